@@ -179,7 +179,7 @@ def lint_files(
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
         asset = load_asset(path, display, compiled)
-        run = run_rules(asset, compiled.rules, compiled.options, compiled.severities)
+        run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         result.internal_errors.extend(run.internal_errors)
         diags = run.diagnostics
         limit = compiled.settings.max_issues

@@ -300,8 +300,16 @@ def run_rules(
     rules: list[Rule],
     options: dict[str, SimpleNamespace],
     severities: dict[str, str],
+    loop: str | list[str] = "auto",
 ) -> RunResult:
-    """Run the given rules on one asset; load issues first, then rules in code order."""
+    """Run the given rules on one asset; load issues first, then rules in code order.
+
+    ``loop`` is the ``loop`` setting: it decides each clip's ``looping`` before any rule runs.
+    """
+    from .loops import loops
+
+    for clip in asset.clips:
+        clip.looping = loops(clip, loop)
     selected = {r.code for r in rules}
     diags: list[Diagnostic] = []
     errors: list[str] = []

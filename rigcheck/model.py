@@ -232,12 +232,24 @@ class Channel:
 
 @dataclass
 class Clip:
+    """A keyframed animation: channels over joints (or other nodes) of the asset.
+
+    - ``duration``: the last finite key time (seconds); clips start at 0.
+    - ``loop``: what the file says (glTF ``extras.loop``, a USD/FBX loop flag), None when silent.
+    - ``looping``: whether the rules judge it as a loop, decided by the ``loop`` setting
+      (``rigcheck.loops.loops``) when rules run; None before that (rules then use ``auto``).
+    - ``rig``: the rig most of its channels animate (the one whose joints its TRS channels target
+      most), or None; each channel's ``joint`` indexes that rig (-1 for other targets).
+    """
+
     name: str
     channels: list[Channel]
     duration: float
     loop: bool | None = None
     site: Site = field(default_factory=Site)
     rig: Rig | None = None
+    looping: bool | None = None
+    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
 
 @dataclass

@@ -540,9 +540,11 @@ def test_clips(tmp_path: Path) -> None:
         "hips",
         "rotation",
         hips,
-        -1,
+        0,
         "LINEAR",
     )
+    assert walk.rig is asset.rigs[0] and tr_ch.joint == 0 and (w_ch.joint, p_ch.joint) == (-1, -1)
+    assert walk.loop is None and empty.rig is None
     assert rot_ch.times.dtype == np.float32 and rot_ch.values.dtype == np.float32
     assert all(ch.times is rot_ch.times for ch in walk.channels)  # one shared input accessor: one array
     np.testing.assert_array_equal(rot_ch.times, [0.0, 0.5, 1.25])
@@ -556,6 +558,31 @@ def test_clips(tmp_path: Path) -> None:
         -1,
         (3, 3),
     )
+
+
+def test_clip_binds_to_the_rig_it_animates_most(tmp_path: Path) -> None:
+    """Two skins; the clip's channels target one joint of skin 0 and two of skin 1 (one of them
+    listed twice): the clip binds to skin 1 and each channel's joint is the first listing."""
+    b = GltfBuilder()
+    a, c, d, prop = (b.add_node(n) for n in ("a", "c", "d", "prop"))
+    b.add_skin([a])
+    b.add_skin([d, c, c])
+    t = b.add_accessor(np.array([0.0, 1.0], np.float32))
+    q = b.add_accessor(np.array([[0, 0, 0, 1], [0, 0, 0, 1]], np.float32))
+    b.doc["animations"] = [
+        {
+            "name": "x",
+            "samplers": [{"input": t, "output": q}],
+            "channels": [{"sampler": 0, "target": {"node": n, "path": "rotation"}} for n in (a, c, d, prop)],
+            "extras": {"loop": True},
+        },
+        {"name": "y", "samplers": [{"input": t, "output": q}], "channels": [], "extras": {"loop": "yes"}},
+    ]
+    asset = load_form(b, tmp_path)
+    x, y = asset.clips
+    assert x.rig is asset.rigs[1]
+    assert [ch.joint for ch in x.channels] == [-1, 1, 0, -1]
+    assert (x.loop, y.loop) == (True, None)  # a non-boolean extras.loop says nothing
 
 
 ANIM_STORED = {

@@ -73,6 +73,7 @@ TYPE_SHAPES: dict[str, tuple[int, ...]] = {
 }
 SPARSE_INDEX_TYPES = {5121, 5123, 5125}
 INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+TRS_PATHS = ("translation", "rotation", "scale")
 TRIANGLES = 4
 DRACO = "KHR_draco_mesh_compression"
 MESHOPT = "EXT_meshopt_compression"
@@ -210,6 +211,7 @@ class _Loader:
         self._prim_cache: dict[tuple[int, int], _Prim | None] = {}
         self._prims_cache: dict[int, list[dict[str, Any]]] = {}
         self.rigs: list[Rig | None] = []
+        self._joint_of_node: dict[int, dict[int, int]] = {}
 
     # -- issues ---------------------------------------------------------------------
     def issue(self, code: str, pointer: str | None, message: str, obj: str | None = None, **data: Any) -> None:
@@ -1448,7 +1450,43 @@ class _Loader:
             finite = times[np.isfinite(times)]
             if finite.size:
                 duration = max(duration, float(finite.max()))
-        return Clip(name=name, channels=channels, duration=duration, site=Site(pointer=ptr, object=obj))
+        extras = anim.get("extras")
+        loop = extras.get("loop") if isinstance(extras, dict) else None
+        clip = Clip(
+            name=name,
+            channels=channels,
+            duration=duration,
+            loop=loop if isinstance(loop, bool) else None,
+            site=Site(pointer=ptr, object=obj),
+        )
+        self._bind_clip(clip)
+        return clip
+
+    def _bind_clip(self, clip: Clip) -> None:
+        """Set ``clip.rig`` to the rig whose joints its TRS channels target most (ties: the first
+        rig), and each channel's ``joint`` to its index in that rig (the first listing of the node)."""
+        nodes = [ch.node for ch in clip.channels if ch.path in TRS_PATHS and ch.node >= 0]
+        if not nodes:
+            return
+        best, best_hits, best_map = None, 0, {}
+        for rig in self.asset.rigs:
+            if rig.nodes is None:
+                continue
+            by_node = self._joint_of_node.get(id(rig))
+            if by_node is None:
+                by_node = self._joint_of_node[id(rig)] = {}
+                for j, n in enumerate(np.asarray(rig.nodes).tolist()):
+                    if n >= 0:
+                        by_node.setdefault(int(n), j)
+            hits = sum(n in by_node for n in nodes)
+            if hits > best_hits:
+                best, best_hits, best_map = rig, hits, by_node
+        if best is None:
+            return
+        clip.rig = best
+        for ch in clip.channels:
+            if ch.path in TRS_PATHS:
+                ch.joint = best_map.get(ch.node, -1)
 
     def _sampler_data(
         self, sampler: dict[str, Any], sptr: str, path: str, interp: str

@@ -29,12 +29,15 @@ def as_asset(obj: Any) -> Asset:
     raise TypeError(f"cannot lint {type(obj).__name__}")
 
 
-def run_rule(code: str, obj: Any, **options: Any) -> list[Diagnostic]:
-    """Run exactly one rule on ``obj`` (an Asset, Rig, SkinnedMesh or Clip)."""
+def run_rule(code: str, obj: Any, loop: str | list[str] = "auto", **options: Any) -> list[Diagnostic]:
+    """Run exactly one rule on ``obj`` (an Asset, Rig, SkinnedMesh or Clip).
+
+    ``loop`` is the ``loop`` setting (``auto``, ``all``, ``none`` or globs) that decides which clips loop.
+    """
     reg = load_builtin_rules()
     r = reg[code]
     kebab = {k.replace("_", "-"): v for k, v in options.items()}
-    result = run_rules(as_asset(obj), [r], {code: make_options(r, kebab)}, {})
+    result = run_rules(as_asset(obj), [r], {code: make_options(r, kebab)}, {}, loop)
     if result.internal_errors:
         raise AssertionError("; ".join(result.internal_errors))
     return [d for d in result.diagnostics if d.code == code]
