@@ -1,0 +1,1 @@
+"""XAS rules: across assets (clips played on the skinned models that share their rig)."""
