@@ -147,7 +147,8 @@ def cmd_inspect(args: argparse.Namespace) -> int:
         raise UsageError(f"{args.asset}: no such file")
     compiled = ConfigResolver().compiled_for(args.asset)
     asset = load_asset(args.asset, display_path(args.asset, Path.cwd()), compiled)
-    desc = describe(asset)
+    settings = compiled.settings
+    desc = describe(asset, settings.loop, compiled.options.get("CLP006"))
     if args.output_format == "json":
         sys.stdout.write(json.dumps(desc, indent=2) + "\n")
     else:

@@ -7,14 +7,82 @@ from typing import Any
 import numpy as np
 
 from .engine import issue_diagnostic
-from .model import Asset
+from .loops import loop_reason, loops
+from .model import Asset, Clip
 from .xform import joint_depths
 
 POSE_BYTES_PER_JOINT = 64  # one 4x4 float32 skinning matrix per joint and frame
+TRS_BYTES = 40  # one local transform as float32 translation (12) + rotation (16) + scale (12)
 
 
-def describe(asset: Asset) -> dict[str, Any]:
-    """A JSON-ready summary: rigs, skinned meshes, clips, memory cost and load issues."""
+def keyframes(clip: Clip) -> int:
+    """The number of distinct finite key times over all channels: the poses of the clip baked as an
+    array of poses, one per keyframe (channels sharing a key-time array are counted once)."""
+    arrays = list({id(ch.times): ch.times for ch in clip.channels}.values())
+    if not arrays:
+        return 0
+    t = np.concatenate([np.asarray(a, np.float64).ravel() for a in arrays])
+    return int(np.unique(t[np.isfinite(t)]).size)
+
+
+def clip_entry(clip: Clip, loop: str | list[str] = "auto", seams: dict[str, list[str]] | None = None) -> dict[str, Any]:
+    """One clip of ``describe``: duration, channels, keys, stored bytes, the pose-array cost and the loop verdict.
+
+    ``pose_bytes`` is the seed's "(num keyframes) x (num bones) x (transform size)": distinct key times x
+    the joints of the clip's rig (the animated nodes when it has none) x ``TRS_BYTES``. ``seams`` maps a
+    clip's pointer to the CLP006 findings on it (their ``kind``): ``seam`` is None when the clip does not
+    loop or CLP006 did not run, ``"clean"`` or the list of kinds.
+    """
+    keys = sum(len(ch.times) for ch in clip.channels)
+    value_bytes = sum(int(ch.values.size) * 4 for ch in clip.channels)
+    nodes = len({(ch.node, ch.target) for ch in clip.channels})
+    frames = keyframes(clip)
+    bones = clip.rig.joint_count if clip.rig is not None else nodes
+    looping = loops(clip, loop)
+    seam: str | list[str] | None = None
+    if looping and seams is not None:
+        seam = seams.get(clip.site.pointer or clip.name) or "clean"
+    return {
+        "name": clip.name,
+        "duration": round(float(clip.duration), 6),
+        "channels": len(clip.channels),
+        "joints": nodes,
+        "rig": clip.rig.name if clip.rig is not None else None,
+        "keys": keys,
+        "keyframes": frames,
+        "bytes": value_bytes + keys * 4,
+        "pose_bytes": frames * bones * TRS_BYTES,
+        "loops": looping,
+        "loop_reason": loop_reason(clip, loop),
+        "seam": seam,
+    }
+
+
+def seam_findings(asset: Asset, loop: str | list[str] = "auto", options: Any = None) -> dict[str, list[str]] | None:
+    """Run CLP006 (loop-discontinuity) on the asset: clip pointer -> the kinds it reported (None without the rule)."""
+    from .engine import load_builtin_rules, make_options, run_rules
+
+    rule = load_builtin_rules().get("CLP006")
+    if rule is None:
+        return None
+    opts = options if options is not None else make_options(rule)
+    run = run_rules(asset, [rule], {"CLP006": opts}, {}, loop)
+    out: dict[str, list[str]] = {}
+    for d in run.diagnostics:
+        ptr = d.site.pointer or ""
+        for c in asset.clips:
+            cp = c.site.pointer
+            if cp and (ptr == cp or ptr.startswith(cp + "/")):
+                out.setdefault(cp, []).append(str(d.data.get("kind")))
+                break
+    return out
+
+
+def describe(asset: Asset, loop: str | list[str] = "auto", seam_options: Any = None) -> dict[str, Any]:
+    """A JSON-ready summary: rigs, skinned meshes, clips, memory cost and load issues.
+
+    ``loop`` is the ``loop`` setting that decides which clips loop; looping clips get CLP006's verdict.
+    """
     rigs = []
     for r in asset.rigs:
         depth = joint_depths(r.parents) if r.joint_count else np.zeros(0, np.int64)
@@ -48,20 +116,8 @@ def describe(asset: Asset) -> dict[str, Any]:
                 "skin_bytes": skin_bytes,
             }
         )
-    clips = []
-    for c in asset.clips:
-        keys = sum(len(ch.times) for ch in c.channels)
-        value_bytes = sum(int(ch.values.size) * 4 for ch in c.channels)
-        clips.append(
-            {
-                "name": c.name,
-                "duration": round(float(c.duration), 6),
-                "channels": len(c.channels),
-                "joints": len({ch.target for ch in c.channels}),
-                "keys": keys,
-                "bytes": value_bytes + keys * 4,
-            }
-        )
+    seams = seam_findings(asset, loop, seam_options) if any(loops(c, loop) for c in asset.clips) else {}
+    clips = [clip_entry(c, loop, seams) for c in asset.clips]
     return {
         "path": asset.path,
         "format": asset.format,
@@ -71,6 +127,10 @@ def describe(asset: Asset) -> dict[str, Any]:
         "clips": clips,
         "issues": [issue_diagnostic(i).to_dict() for i in asset.issues],
     }
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
 
 
 def _kib(n: int) -> str:
@@ -98,9 +158,19 @@ def render_text(desc: dict[str, Any]) -> str:
             f"skin data {_kib(m['skin_bytes'])}" + (" [compressed, not decoded]" if m["compressed"] else "")
         )
     for c in desc["clips"]:
+        if not c["loops"]:
+            verdict = f"does not loop ({c['loop_reason']})"
+        elif c["seam"] is None:
+            verdict = f"loops ({c['loop_reason']})"
+        elif c["seam"] == "clean":
+            verdict = f"loops cleanly ({c['loop_reason']})"
+        else:
+            verdict = f"loops with a {' and '.join(c['seam'])} seam ({c['loop_reason']})"
         out.append(
-            f"  clip {c['name']!r}: {c['duration']} s, {c['channels']} channels on {c['joints']} nodes, "
-            f"{c['keys']} keys, {_kib(c['bytes'])}"
+            f"  clip {c['name']!r}: {c['duration']} s, "
+            f"{_count(c['channels'], 'channel')} on {_count(c['joints'], 'node')}, "
+            f"{_count(c['keys'], 'key')} over {_count(c['keyframes'], 'keyframe')}, {_kib(c['bytes'])} stored, "
+            f"{_kib(c['pose_bytes'])} as poses; {verdict}"
         )
     for i in desc["issues"]:
         out.append(f"  {i['code']} [{i['severity'][0].upper()}] {i['message']}")

@@ -7,9 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rigcheck.cli import main
+from rigcheck.testing.gltf_builder import skinned_chain
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
@@ -127,3 +129,26 @@ def test_console_script_runs_on_a_tiny_file(chain_file):
     p = run("lint", "--isolated", str(chain_file))
     assert p.returncode == 0, p.stderr
     assert "All checks passed!" in p.stdout
+
+
+def test_inspect_lists_clips_with_loop_verdicts_and_costs(tmp_path, capsys):
+    """A 'walk' (loops by name) and an 'idle_to_fight' transition; 5 and 3 shared key times over 3 joints."""
+    b, parts = skinned_chain()
+    j = parts["joint_nodes"]
+    q = np.array([[0, 0, 0, 1.0]] * 5)
+    q[2] = [0, 0, np.sin(0.2), np.cos(0.2)]
+    t5 = np.linspace(0, 1, 5)
+    b.add_animation("walk", [(j[1], "rotation", t5, q, "LINEAR"), (j[2], "rotation", t5, q, "LINEAR")])
+    b.add_animation("idle_to_fight", [(j[1], "rotation", np.array([0.0, 0.5, 0.75]), q[:3], "LINEAR")])
+    path = b.write(tmp_path / "clips.glb")
+    assert main(["inspect", "--output-format", "json", str(path)]) == 0
+    walk, fight = json.loads(capsys.readouterr().out)["clips"]
+    assert (walk["keys"], walk["keyframes"], walk["channels"], walk["joints"]) == (10, 5, 2, 2)
+    assert walk["pose_bytes"] == 5 * 3 * 40 and walk["bytes"] == 10 * 16 + 10 * 4
+    assert (walk["loops"], walk["loop_reason"]) == (True, "loop word 'walk' in the name")
+    assert (fight["loops"], fight["loop_reason"], fight["seam"]) == (False, "transition word 'to' in the name", None)
+    assert (fight["keys"], fight["keyframes"], fight["pose_bytes"], fight["duration"]) == (3, 3, 3 * 3 * 40, 0.75)
+    assert main(["inspect", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "clip 'idle_to_fight': 0.75 s, 1 channel on 1 node, 3 keys over 3 keyframes" in text
+    assert "does not loop (transition word 'to' in the name)" in text
