@@ -1,0 +1,111 @@
+"""Fixture cases for the CLP rules that judge motion: CLP004 bone-length-change and CLP012 pose-pop.
+
+Every case starts from the CLP chain of ``cases.clip`` (a skinned tube on joint0 -> joint1 ->
+joint2 along +Y, every joint weighted) and its good clip ``bend``, and adds or replaces one
+animated thing. ``good`` cases must lint clean under every rule.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..fixtures import FixtureCase
+from ..gltf_builder import GltfBuilder
+from .clip import TIMES, X, Z, _bend, _chain, _quats, good
+
+FPS = 30.0
+BAKED = np.arange(31) / FPS  # 0 .. 1 s at 30 fps, as baking exporters write clips
+GLITCH_KEY = 15
+
+
+# -- CLP004 bone-length-change --------------------------------------------------------
+
+
+def _stretch_y(peak: float, times: np.ndarray = TIMES) -> np.ndarray:
+    """``(n,3)`` translations (0, 1 + (peak - 1) sin(pi t), 0): the chain's unit bone stretched up to ``peak``."""
+    y = 1.0 + (peak - 1.0) * np.sin(np.pi * np.asarray(times) / times[-1])
+    return np.c_[np.zeros_like(y), y, np.zeros_like(y)]
+
+
+def clp004_bad() -> GltfBuilder:
+    """joint2's translation stretches its bone (rest length 1) to 1.3 at 0.5 s, on top of the bend."""
+    b, _, j1, j2 = _chain()
+    b.add_animation("bend", [*_bend(j1, j2), (j2, "translation", TIMES, _stretch_y(1.3), "LINEAR")])
+    return b
+
+
+def _under_armature(b: GltfBuilder, parts: dict[str, Any]) -> int:
+    """Put an unweighted ``Armature`` joint (at the origin, identity bind) above joint0, so that
+    joint0 is the hips of a basis chain; the skin lists it last (the vertices' joint indices stay)."""
+    j0 = parts["joint_nodes"][0]
+    arm = b.add_node("Armature", children=[j0])
+    skin = b.doc["skins"][parts["skin"]]
+    skin["joints"] = [*parts["joint_nodes"], arm]
+    ibm = np.concatenate([parts["ibm"], np.eye(4)[None]]).astype(np.float32)
+    accessors = b.doc["accessors"]
+    new = b.add_accessor(ibm)
+    accessors[skin["inverseBindMatrices"]] = accessors.pop(new)  # replaced in place: no orphan accessor
+    b.doc["scenes"][0]["nodes"] = [arm, parts["mesh_node"]]
+    return arm
+
+
+def clp004_good_root_motion() -> GltfBuilder:
+    """joint0 (the hips below an unweighted Armature root) travels 1.5 forward and bobs: root motion."""
+    b, parts, j1, j2 = _chain()
+    _under_armature(b, parts)
+    u = TIMES / TIMES[-1]
+    hips = np.c_[np.zeros_like(u), 0.1 * np.sin(2 * np.pi * u) ** 2, 1.5 * u**2]
+    b.add_animation("bend", [*_bend(j1, j2), (parts["joint_nodes"][0], "translation", TIMES, hips, "LINEAR")])
+    return b
+
+
+def clp004_good_along() -> GltfBuilder:
+    """joint2's translation keyed within 1% of its rest length (1 -> 1.01): under the 2% tolerance."""
+    b, _, j1, j2 = _chain()
+    b.add_animation("bend", [*_bend(j1, j2), (j2, "translation", TIMES, _stretch_y(1.01), "LINEAR")])
+    return b
+
+
+# -- CLP012 pose-pop -----------------------------------------------------------------
+
+
+def _baked(r1: np.ndarray | None = None) -> GltfBuilder:
+    """The bend baked at 30 fps (31 keys per channel), joint1's keys replaceable."""
+    b, _, j1, j2 = _chain()
+    peak1 = 0.6 * np.sin(np.pi * BAKED)
+    r1 = _quats(Z, peak1) if r1 is None else r1
+    b.add_animation("bend", _bend(j1, j2, r1=r1, t1=BAKED, r2=_quats(X, 0.4 * np.sin(np.pi * BAKED)), t2=BAKED))
+    return b
+
+
+def clp012_bad() -> GltfBuilder:
+    """The 30 fps bend with joint1's key 15 (0.5 s) turned 120 degrees further about Z: a one-key pop."""
+    angles = 0.6 * np.sin(np.pi * BAKED)
+    angles[GLITCH_KEY] += np.radians(120.0)
+    return _baked(_quats(Z, angles))
+
+
+def clp012_good_baked() -> GltfBuilder:
+    """The same 30 fps bend without the glitch."""
+    return _baked()
+
+
+def clp012_good_fast_attack() -> GltfBuilder:
+    """joint1 whips 140 degrees further about Z in 0.2 s (up to 35 degrees a frame) mid-bend, at 30 fps."""
+    u = np.clip((BAKED - 0.41) / 0.2, 0.0, 1.0)  # the inflection (0.51 s) between two keys
+    whip = np.radians(140.0) * u * u * (3 - 2 * u)  # smoothstep: accelerates and stops over 6 frames
+    return _baked(_quats(Z, 0.6 * np.sin(np.pi * BAKED) + whip))
+
+
+CASES: list[FixtureCase] = [
+    FixtureCase("CLP004", "good", good, "rotation channels only"),
+    FixtureCase("CLP004", "good-root-motion", clp004_good_root_motion, "the hips (basis joint) translate: root motion"),
+    FixtureCase("CLP004", "good-along", clp004_good_along, "joint2's bone keyed 1% longer (tolerance 2%)"),
+    FixtureCase("CLP004", "bad", clp004_bad, "joint2's translation stretches its bone 1 -> 1.3"),
+    FixtureCase("CLP012", "good", good, "5 keys a quarter second apart, at most 25 degrees each"),
+    FixtureCase("CLP012", "good-baked", clp012_good_baked, "the bend baked at 30 fps"),
+    FixtureCase("CLP012", "good-fast-attack", clp012_good_fast_attack, "a 140-degree whip over 6 frames at 30 fps"),
+    FixtureCase("CLP012", "bad", clp012_bad, "joint1's key 15 of a 30 fps bend turned 120 degrees: a one-key pop"),
+]
