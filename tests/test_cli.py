@@ -140,9 +140,12 @@ def test_inspect_lists_clips_with_loop_verdicts_and_costs(tmp_path, capsys):
     t5 = np.linspace(0, 1, 5)
     b.add_animation("walk", [(j[1], "rotation", t5, q, "LINEAR"), (j[2], "rotation", t5, q, "LINEAR")])
     b.add_animation("idle_to_fight", [(j[1], "rotation", np.array([0.0, 0.5, 0.75]), q[:3], "LINEAR")])
+    ramp = np.array([[0, 0, np.sin(a), np.cos(a)] for a in np.linspace(0, 0.6, 5)])  # ends 69 degrees away
+    b.add_animation("run", [(j[1], "rotation", t5, ramp, "LINEAR"), (j[2], "rotation", t5, q, "LINEAR")])
     path = b.write(tmp_path / "clips.glb")
     assert main(["inspect", "--output-format", "json", str(path)]) == 0
-    walk, fight = json.loads(capsys.readouterr().out)["clips"]
+    walk, fight, run_ = json.loads(capsys.readouterr().out)["clips"]
+    assert (walk["seam"], run_["loops"], run_["seam"]) == ("clean", True, ["pose"])  # CLP006's verdicts
     assert (walk["keys"], walk["keyframes"], walk["channels"], walk["joints"]) == (10, 5, 2, 2)
     assert walk["pose_bytes"] == 5 * 3 * 40 and walk["bytes"] == 10 * 16 + 10 * 4
     assert (walk["loops"], walk["loop_reason"]) == (True, "loop word 'walk' in the name")
@@ -152,3 +155,5 @@ def test_inspect_lists_clips_with_loop_verdicts_and_costs(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "clip 'idle_to_fight': 0.75 s, 1 channel on 1 node, 3 keys over 3 keyframes" in text
     assert "does not loop (transition word 'to' in the name)" in text
+    assert "; loops cleanly (loop word 'walk' in the name)" in text
+    assert "; loops with a pose seam (loop word 'run' in the name)" in text
