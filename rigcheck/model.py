@@ -73,12 +73,15 @@ class NodeGraph:
     ``children[i]`` lists the children node indices exactly as the file declares them
     (possibly with cycles, duplicates or out-of-range entries already dropped by the
     loader with an IO007). ``local`` is each node's local matrix ``(N, 4, 4)``.
+    ``attached (N,)`` bool, or None when unknown: the node instantiates something of its own
+    (glTF: a ``mesh``, a ``camera`` or a ``KHR_lights_punctual`` light).
     """
 
     names: list[str]
     children: list[list[int]]
     local: np.ndarray
     sites: list[Site]
+    attached: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -276,3 +279,47 @@ class Asset:
             "max_influences": max_infl,
             "vertices": self.vertices,
         }
+
+
+@dataclass
+class RigPair:
+    """A clip of one file beside a skinned rig of another file it is meant to play on: what the
+    cross-asset (``XAS``) rules judge. ``rigcheck.xas`` builds it at the end of a lint run from small
+    per-file summaries (no Asset is alive by then); its arrays are plain copies, never file views.
+
+    - ``clip``, ``site``, ``path``: the clip's name, Site and file (a report path).
+    - ``model``, ``rig``, ``rig_site``: the model's file (a report path), its rig's name and Site;
+      ``model_joints`` the rig's joint count, ``rig_size`` its size (the diagonal of its rest joint
+      positions' box, in rig space, see below).
+    - ``targets (T,)``: the names of the nodes the clip's TRS channels animate (unique, channel order).
+    - ``joint (T,)`` int64: each target's index in the model rig's joints, -1 when it is not one of them;
+      ``in_model (T,)`` bool: the model's file has a node of that name (a joint of the rig or not).
+    - ``clip_parent``, ``model_parent``: per target, the name of its nearest ancestor in the clip's
+      file that is a joint of the model rig, and of its parent joint in the model rig; None for a
+      root (and for targets that are no joint of the rig).
+    - ``clip_length``, ``model_length`` ``(T,)`` float64: the rest length of the bone from each target
+      to that parent in the clip's file and in the model, measured in rig space (the frame above the
+      rig's root joint factored out, so that a unit scale on an ``Armature`` node above the
+      skeleton is not a difference); NaN where there is no bone.
+    - ``matched``: ``"names"`` (joint-name matching) or ``"rigs"`` (a ``[tool.rigcheck.rigs]`` group,
+      named by ``group``).
+    """
+
+    clip: str
+    site: Site
+    path: str
+    model: str
+    rig: str
+    rig_site: Site
+    model_joints: int
+    rig_size: float
+    targets: list[str]
+    joint: np.ndarray
+    in_model: np.ndarray
+    clip_parent: list[str | None]
+    model_parent: list[str | None]
+    clip_length: np.ndarray
+    model_length: np.ndarray
+    matched: str = "names"
+    group: str | None = None
+    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)

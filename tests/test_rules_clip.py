@@ -182,7 +182,7 @@ VALID: dict[str, list[Case]] = {
     "CLP008": [
         Case("moving", lambda: with_rig(clip(rot(), trans([[0, 1, 0], [0, 1.5, 0]])))),
         Case("single-key-pose", lambda: with_rig(clip(trans([[0, 1, 0]], t=[0.0])))),
-        Case("spread-beyond-tolerance", lambda: with_rig(clip(trans([[0, 1, 0], [0, 1.00001, 0]])))),
+        Case("spread-beyond-tolerance", lambda: with_rig(clip(trans([[0, 1, 0], [0, 1.00002, 0]])))),
         Case("slow-drift", lambda: with_rig(clip(trans(drift(2000, 5e-7))))),
         Case(
             "cubic-tangents-move",
@@ -639,7 +639,7 @@ def test_options_and_defaults() -> None:
     assert reg["CLP002"].options == {"tolerance": 0.00769}  # the Khronos validator's unitLengthThresholdVec4
     assert reg["CLP003"].options == {"tolerance": 1e-3}
     assert reg["CLP005"].options == {"tolerance": 1e-3}
-    assert reg["CLP008"].options == {"tolerance": 1e-6}
+    assert reg["CLP008"].options == {"tolerance": 1e-5}
     assert reg["CLP013"].options == {"tolerance": 1e-4}
     assert reg["CLP014"].options == {"allow-poses": True}
     assert all(reg[c].options == {} for c in ("CLP001", "CLP010", "CLP011"))

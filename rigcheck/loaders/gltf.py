@@ -923,8 +923,11 @@ class _Loader:
         r = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
         s = np.ones((n, 3))
         mats: dict[int, list[float]] = {}
+        attached = np.zeros(n, bool)
         for i, node in enumerate(nodes):
             ptr = f"/nodes/{i}"
+            ext = node.get("extensions")
+            attached[i] = "mesh" in node or "camera" in node or (isinstance(ext, dict) and "KHR_lights_punctual" in ext)
             name = self.get_str(node, "name", ptr, "") or ""
             names.append(name)
             sites.append(Site(pointer=ptr, object=f"node '{name}'" if name else f"node {i}", joint=name or None))
@@ -963,7 +966,7 @@ class _Loader:
         bounds = np.searchsorted(depth[order], np.arange(int(depth.max()) + 2 if n else 1))
         self.levels = [order[bounds[d] : bounds[d + 1]] for d in range(len(bounds) - 1)]
         self.depth = depth
-        graph = NodeGraph(names=names, children=children, local=local, sites=sites)
+        graph = NodeGraph(names=names, children=children, local=local, sites=sites, attached=attached)
         self.asset.graph = graph
         return graph
 

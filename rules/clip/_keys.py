@@ -19,6 +19,9 @@ from rigcheck.xform import matrix_to_trs
 
 TRS_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
 CUBIC = "CUBICSPLINE"
+CONSTANT_TOLERANCE = 1e-5
+"""CLP008's default ``tolerance``: a spread of 1e-5 (relative to ``max(1, |first key|)``) is float noise of baked
+keys, 0.01 mm in metres or 0.001 degrees; CLP009 leaves the channels CLP008 calls constant to it."""
 PARTS = ("in-tangent", "value", "out-tangent")
 
 

@@ -10,7 +10,17 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import INFO, Clip
 
-from ._keys import TRS_WIDTH, channel_fields, is_constant, key_values, rest_trs, rounded, rows_per_key, target_name
+from ._keys import (
+    CONSTANT_TOLERANCE,
+    TRS_WIDTH,
+    channel_fields,
+    is_constant,
+    key_values,
+    rest_trs,
+    rounded,
+    rows_per_key,
+    target_name,
+)
 
 FLOAT_BYTES = 4
 REST_TOLERANCE = 1e-5  # exporters compute rest and keys along different paths: a few float32 ulps apart
@@ -48,7 +58,7 @@ def _at_rest(clip: Clip, const: list[int], rest: dict[str, np.ndarray], known: n
     target=Clip,
     severity=INFO,
     summary="a channel whose values never change (bytes wasted)",
-    options={"tolerance": 1e-6},
+    options={"tolerance": CONSTANT_TOLERANCE},
     messages={
         "constant": "{count} of {total} channels never change ({rest_count} at the rest pose); "
         "{bytes} bytes of keys beyond the first (largest: channel {worst} '{target}' {path}, {keys} keys)",
@@ -82,7 +92,7 @@ def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> Non
     "Optimize Animation Size", or deduplicate the keys with glTF-Transform's ``resample``.
 
     ## Options
-    - ``tolerance`` (float, 1e-6): allowed spread of a constant channel's keys, relative to ``max(1, |first key|)``.
+    - ``tolerance`` (float, 1e-5): allowed spread of a constant channel's keys, relative to ``max(1, |first key|)``.
     """
     tol = opts.tolerance
     store: dict[Any, Any] = {}

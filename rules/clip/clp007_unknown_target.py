@@ -1,0 +1,185 @@
+"""CLP007 unknown-target."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from rigcheck.engine import Reporter, rule
+from rigcheck.model import ERROR, Asset, Clip, NodeGraph
+
+from ._keys import TRS_WIDTH, channel_fields, rest_trs, target_name, trs_values
+
+REST_TOLERANCE = 1e-5  # as CLP008: exporters compute rest values and keys along different paths
+
+
+def _first_parents(graph: NodeGraph) -> list[int]:
+    """Each node's first declared parent (node order, then child order), -1 for none, as the loader reads it."""
+    parent = [-1] * graph.count
+    for p, kids in enumerate(graph.children):
+        for c in kids:
+            if 0 <= c < graph.count and c != p and parent[c] < 0:
+                parent[c] = p
+    return parent
+
+
+def _joint_owner(asset: Asset) -> dict[int, tuple[int, int]]:
+    """Node index -> (rig, joint) of the first rig listing it."""
+    out: dict[int, tuple[int, int]] = {}
+    for r, rig in enumerate(asset.rigs):
+        if rig.nodes is None:
+            continue
+        for j, n in enumerate(np.asarray(rig.nodes).tolist()):
+            if n >= 0:
+                out.setdefault(int(n), (r, j))
+    return out
+
+
+def _stray_nodes(asset: Asset, candidates: set[int]) -> dict[int, tuple[int, int]]:
+    """The candidate nodes (not joints) that sit below a joint with nothing that matters below them:
+    node -> (rig, joint) of the nearest joint above it.
+
+    Walks up from the candidates and from every joint or attached node (each walk bounded by the node
+    count, so a cycle in ``children`` cannot hang it); loops over nodes, never over keys."""
+    graph = asset.graph
+    if graph is None or not candidates:
+        return {}
+    n = graph.count
+    parent = _first_parents(graph)
+    owner = _joint_owner(asset)
+    attached = graph.attached if graph.attached is not None else np.zeros(n, bool)
+    # Nodes with a joint or an attachment in their subtree (the node itself included).
+    covered: set[int] = set()
+    for start in [*owner, *np.flatnonzero(np.asarray(attached, bool)).tolist()]:
+        x, steps = int(start), 0
+        while 0 <= x < n and x not in covered and steps <= n:
+            covered.add(x)
+            x, steps = parent[x], steps + 1
+    out: dict[int, tuple[int, int]] = {}
+    for node in candidates:
+        if not 0 <= node < n or node in covered:
+            continue
+        x, steps = parent[node], 0
+        while 0 <= x < n and x not in owner and steps <= n:
+            x, steps = parent[x], steps + 1
+        if 0 <= x < n and x in owner:
+            out[node] = owner[x]
+    return out
+
+
+def _moves(ch: Any, rest: dict[str, np.ndarray], known: np.ndarray) -> bool:
+    """Whether some key of the channel differs from its node's rest value (a rotation up to sign) by more
+    than ``REST_TOLERANCE`` (relative to ``max(1, |rest|)``); True when the rest value is unknown. A channel
+    whose keys cannot be read (CLP011) or are not finite (CLP010) is left to those rules: False."""
+    v = trs_values(ch)
+    if v is None or not len(v) or not np.isfinite(v).all():
+        return False
+    if not (0 <= ch.node < len(known) and known[ch.node]):
+        return True
+    r = rest[ch.path][ch.node]
+    off = np.abs(v - r).max(axis=1)
+    if ch.path == "rotation":
+        off = np.minimum(off, np.abs(v + r).max(axis=1))
+    return bool(off.max() > REST_TOLERANCE * max(1.0, float(np.abs(r).max())))
+
+
+@rule(
+    code="CLP007",
+    name="unknown-target",
+    target=Clip,
+    severity=ERROR,
+    summary="a channel targets a joint that is not in the rig",
+    messages={
+        "unlisted": "{count:~channel animates a node|channels animate nodes} inside the skeleton that no skin "
+        "lists as a joint: the motion deforms nothing (first: channel {worst} '{target}' {path}, "
+        "below joint '{parent_joint}' of {rig})",
+        "unknown": "{count:~channel targets a name|channels target names} that {rig} has no joint of "
+        "(first: channel {worst} '{target}' {path})",
+    },
+)
+def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
+    """## What it does
+    Finds translation, rotation and scale channels whose target is meant to be a joint of a
+    skeleton but is no joint of any rig of the asset, so that the motion never reaches a skin.
+
+    - **glTF** (targets are node indices): a channel whose node is listed by no skin, sits below a
+      joint (some ancestor node is a joint of a skin), and has nothing below it that could make its
+      motion matter: no joint of any skin in its subtree (a non-joint node *between* joints, or above
+      the skeleton like an ``Armature`` node, moves the joints below it and is fine) and no node in
+      its subtree (itself included) that instantiates a mesh, a camera or a light (a prop, a weapon
+      or a camera parented to a bone is a rigid attachment, animated legitimately). What is left is
+      a bone the skin does not list: an exporter that dropped it from ``skins[].joints`` (say,
+      because no vertex used it) but kept its keys. A channel whose node index is out of range is
+      already IO007 at load (and dropped); channels on nodes outside every skeleton (props, cameras,
+      the whole-model node) are not looked at. A channel whose keys all hold the node's rest value
+      (within 1e-5, a rotation up to sign: a bake that keys every node) loses nothing and is not
+      reported either.
+    - **Formats that match channels to joints by name**: a channel of a clip bound to a rig
+      (``clip.rig``) whose target name is none of that rig's joint names.
+
+    A clip of an animation-only file (no skin at all) is not judged here: XAS001 compares it with
+    the models it is meant for. One diagnostic per clip and kind, with the number of channels, their
+    indices and target names (capped); the first such channel is the site.
+
+    ## Why is this bad?
+    The animator keyed a bone, and the player drops the keys: the mesh does not follow, and the
+    clip costs memory and sampling time for nothing. glTF-Validator does not report it (the node
+    exists and any node may be animated); it is the skin that lost a joint, so the usual fix is to
+    list the bone in the skin again (re-export with all bones, or without "deform bones only" when
+    the bone does deform), or to drop the channels.
+
+    ## Example
+    A hand exported with ``index_tip`` as a node under ``index_03`` but not in ``skins[0].joints``
+    (no vertex weighted to it), while the clip keeps a rotation channel on it: 1 channel animates a
+    node inside the skeleton that no skin lists, below joint ``index_03``.
+
+    ## Options
+    None.
+    """
+    asset = report.asset
+    trs = [i for i, ch in enumerate(clip.channels) if ch.path in TRS_WIDTH]
+    if not trs or asset is None:
+        return
+    owner = _joint_owner(asset)
+    if asset.graph is not None and owner:
+        cand = {clip.channels[i].node for i in trs if clip.channels[i].node >= 0 and clip.channels[i].node not in owner}
+        stray = _stray_nodes(asset, cand)
+        found = [i for i in trs if clip.channels[i].node in stray]
+        if found:
+            rest, known = rest_trs(asset)
+            found = [i for i in found if _moves(clip.channels[i], rest, known)]
+        if found:
+            ch = clip.channels[found[0]]
+            r, j = stray[ch.node]
+            rig = asset.rigs[r]
+            report(
+                "unlisted",
+                site=ch.site,
+                count=len(found),
+                worst=found[0],
+                target=target_name(ch),
+                path=ch.path,
+                node=ch.node,
+                nodes=sorted({clip.channels[i].node for i in found}),
+                parent_joint=rig.joint_names[j],
+                rig=rig.site.object or rig.name,
+                **channel_fields(clip, found),
+            )
+    rig = clip.rig
+    if rig is not None and rig.nodes is None:
+        names = {n for n in rig.joint_names if n}
+        found = [i for i in trs if clip.channels[i].joint < 0 and clip.channels[i].target not in names]
+        if found:
+            ch = clip.channels[found[0]]
+            report(
+                "unknown",
+                site=ch.site,
+                count=len(found),
+                worst=found[0],
+                target=target_name(ch),
+                path=ch.path,
+                rig=rig.site.object or rig.name,
+                **channel_fields(clip, found),
+            )
