@@ -1,7 +1,8 @@
 """The Python API: ``rigcheck.api.lint_files(paths)`` -> LintResult.
 
 Collects files (folders are walked for supported extensions, globs expanded), loads
-each, runs the rules its configuration selects and gathers the diagnostics. Reports
+each, runs the rules its configuration selects and gathers the diagnostics; then the
+cross-asset pass (``rigcheck.xas``) checks clips against the models of the other files. Reports
 render ``LintResult.to_json()``; the CLI is a thin layer over this module.
 """
 
@@ -18,6 +19,7 @@ from . import __version__
 from .config import Compiled, ConfigResolver, Overrides, is_excluded, relative_to_root
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
 from .model import ERROR, INFO, WARNING, Asset, Site
+from .xas import CrossAssetPass
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
 SUPPORTED_EXTENSIONS = (".gltf", ".glb")
@@ -174,28 +176,34 @@ def lint_files(
     base_p = Path(base) if base is not None else Path.cwd()
     files = collect(paths, resolver)
     result = LintResult(files=[])
-    total = 0
+    xas = CrossAssetPass()
+    entries: list[tuple[FileResult, Compiled]] = []
     for path in files:
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
         asset = load_asset(path, display, compiled)
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         result.internal_errors.extend(run.internal_errors)
-        diags = run.diagnostics
+        xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
+        entries.append(
+            (FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info()), compiled)
+        )
+        del asset, run
+    # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
+    # diagnostics join the clip's file (after its own, in code order). max-issues holds over the run.
+    extra, errors = xas.run()
+    result.internal_errors.extend(errors)
+    total = 0
+    for i, (entry, compiled) in enumerate(entries):
+        diags = entry.diagnostics + extra.get(i, [])
         limit = compiled.settings.max_issues
         if limit is not None and total + len(diags) > limit:
             diags = diags[: max(0, limit - total)]
             result.truncated = True
         total += len(diags)
-        result.files.append(
-            FileResult(
-                path=display,
-                format=asset.format,
-                diagnostics=diags,
-                info=asset.info(),
-                fails=any(compiled.fails(d.severity) for d in diags),
-            )
-        )
+        entry.diagnostics = diags
+        entry.fails = any(compiled.fails(d.severity) for d in diags)
+        result.files.append(entry)
     return result
 
 

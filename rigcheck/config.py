@@ -44,6 +44,7 @@ KEYS = {
     "max-issues",
     "fail-on",
     "exclude",
+    "rigs",
 }
 FAIL_LEVELS = ("error", "warning", "info", "never")
 
@@ -67,6 +68,7 @@ class Settings:
     max_issues: int | None = None
     fail_on: str = "error"
     exclude: list[str] = field(default_factory=list)
+    rigs: dict[str, list[str]] = field(default_factory=dict)
     root: Path = field(default_factory=Path.cwd)
     source: Path | None = None
 
@@ -150,6 +152,8 @@ def parse_table(table: dict[str, Any], where: str, root: Path) -> Settings:
         s.max_issues = check_max_issues(table["max-issues"], where)
     if "fail-on" in table:
         s.fail_on = check_fail_on(table["fail-on"], where)
+    if "rigs" in table:
+        s.rigs = check_rigs(table["rigs"], where)
     return s
 
 
@@ -177,6 +181,40 @@ def check_fail_on(value: Any, where: str) -> str:
     if value not in FAIL_LEVELS:
         raise ConfigError(f"{where}: fail-on must be one of {', '.join(FAIL_LEVELS)}, got {value!r}")
     return str(value)
+
+
+def check_rigs(value: Any, where: str) -> dict[str, list[str]]:
+    """``[tool.rigcheck.rigs]``: group name -> globs (paths relative to the configuration's folder) of
+    the files that share one rig (the XAS rules compare every clip of a group with its skinned models)."""
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: rigs must be a table of group = [globs] ([tool.rigcheck.rigs]), got {value!r}")
+    out: dict[str, list[str]] = {}
+    for name, globs in value.items():
+        if not str(name).strip():
+            raise ConfigError(f"{where}: rigs: a group needs a non-empty name")
+        if isinstance(globs, str):
+            globs = [globs]
+        if not isinstance(globs, list) or not all(isinstance(g, str) for g in globs):
+            raise ConfigError(
+                f"{where}: rigs.{name}: expected a list of globs relative to the configuration's folder, got {globs!r}"
+            )
+        if not globs:
+            raise ConfigError(f"{where}: rigs.{name}: a group needs at least one glob")
+        for g in globs:
+            parts = g.replace("\\", "/").split("/")
+            if not g.strip():
+                raise ConfigError(f"{where}: rigs.{name}: empty glob")
+            if g.startswith(("/", "\\")) or (len(g) > 1 and g[1] == ":"):
+                raise ConfigError(f"{where}: rigs.{name}: glob {g!r} must be relative to the configuration's folder")
+            if ".." in parts:
+                raise ConfigError(f"{where}: rigs.{name}: glob {g!r} leaves the configuration's folder ('..')")
+        out[str(name)] = list(globs)
+    return out
+
+
+def rig_groups(settings: Settings, rel_path: str) -> list[str]:
+    """The ``[tool.rigcheck.rigs]`` groups whose globs match a file's path relative to the config root."""
+    return [name for name, globs in settings.rigs.items() if any(fnmatch.fnmatchcase(rel_path, g) for g in globs)]
 
 
 def read_config_file(path: Path) -> Settings:

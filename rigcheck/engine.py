@@ -4,7 +4,9 @@ A rule is a plain function ``func(obj, opts, report)`` over one model object
 (``Asset``, ``Rig``, ``SkinnedMesh`` or ``Clip``). It calls
 ``report(key, site=..., **fields)`` once per problem *per object*; the engine formats
 the message template ``messages[key]``, caps index lists and builds the Diagnostic.
-``IO`` rules have ``target=None``: loaders emit them as ``LoadIssue``s.
+``IO`` rules have ``target=None``: loaders emit them as ``LoadIssue``s. Cross-asset
+(``XAS``) rules have ``target=RigPair``: ``run_rules`` finds none in an asset; ``rigcheck.xas``
+runs them at the end of a lint run on the pairs it builds.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .model import ERROR, INFO, SEVERITIES, WARNING, Asset, Clip, LoadIssue, Rig, Site, SkinnedMesh
+from .model import ERROR, INFO, SEVERITIES, WARNING, Asset, Clip, LoadIssue, Rig, RigPair, Site, SkinnedMesh
 
 MAX_INDICES = 20  # offending indices kept per diagnostic (the count is always exact)
 
@@ -273,6 +275,7 @@ TARGETS: dict[type, Callable[[Asset], list[Any]]] = {
     Rig: lambda a: a.rigs,
     SkinnedMesh: lambda a: a.meshes,
     Clip: lambda a: a.clips,
+    RigPair: lambda a: [],  # cross-asset rules: run by rigcheck.xas at the end of a lint run, not per asset
 }
 
 

@@ -118,3 +118,47 @@ def test_cli_overrides_apply_on_top_of_file():
     s = Overrides(select=["SKN"], ignore=["SKN003"]).apply(base)
     assert s.select == ["SKN"] and s.ignore == ["SKN002", "SKN003"]
     assert base.ignore == ["SKN002"]  # the file's settings are not mutated
+
+
+def test_rigs_groups_parse_and_match_paths_relative_to_the_root():
+    from rigcheck.config import rig_groups
+
+    s = parse_table({"rigs": {"hero": ["chars/hero/*.glb", "anims/hero_*.glb"], "fox": "fox/**"}}, "t", Path("."))
+    assert s.rigs == {"hero": ["chars/hero/*.glb", "anims/hero_*.glb"], "fox": ["fox/**"]}
+    assert rig_groups(s, "chars/hero/hero.glb") == ["hero"]
+    assert rig_groups(s, "anims/hero_walk.glb") == ["hero"]
+    assert rig_groups(s, "fox/anims/run.glb") == ["fox"]
+    assert rig_groups(s, "hero_walk.glb") == []  # the whole relative path is matched, not the file name
+    assert parse_table({}, "t", Path(".")).rigs == {}
+
+
+@pytest.mark.parametrize(
+    ("rigs", "fragment"),
+    [
+        (["hero/*.glb"], "rigs must be a table of group = [globs]"),
+        ({"hero": 3}, "rigs.hero: expected a list of globs relative to the configuration's folder, got 3"),
+        ({"hero": ["a.glb", 2]}, "rigs.hero: expected a list of globs"),
+        ({"hero": []}, "rigs.hero: a group needs at least one glob"),
+        ({"hero": ["  "]}, "rigs.hero: empty glob"),
+        ({"hero": ["/assets/hero.glb"]}, "glob '/assets/hero.glb' must be relative to the configuration's folder"),
+        ({"hero": ["C:/assets/*.glb"]}, "must be relative to the configuration's folder"),
+        ({"hero": ["../other/*.glb"]}, "glob '../other/*.glb' leaves the configuration's folder"),
+        ({" ": ["a.glb"]}, "rigs: a group needs a non-empty name"),
+    ],
+)
+def test_bad_rigs_table_is_a_clear_error(rigs, fragment):
+    with pytest.raises(ConfigError) as exc:
+        parse_table({"rigs": rigs}, "pyproject.toml", Path("."))
+    assert fragment in str(exc.value)
+    assert str(exc.value).startswith("pyproject.toml: ")
+
+
+def test_rigs_table_read_from_pyproject(tmp_path):
+    from rigcheck.config import read_config_file
+
+    (tmp_path / "pyproject.toml").write_text('[tool.rigcheck.rigs]\nhero = ["chars/hero/**"]\n')
+    s = read_config_file(tmp_path / "pyproject.toml")
+    assert s.rigs == {"hero": ["chars/hero/**"]} and s.root == tmp_path
+    (tmp_path / "rigcheck.toml").write_text('[rigs]\nhero = "x"\nbad = 1\n')
+    with pytest.raises(ConfigError, match="rigs.bad: expected a list of globs"):
+        read_config_file(tmp_path / "rigcheck.toml")

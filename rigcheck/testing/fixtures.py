@@ -6,6 +6,10 @@ Each case module in ``rigcheck.testing.cases`` defines ``CASES``, a list of
 suffix such as ``bad-unorm8``) and, beside every bad file, its golden report
 ``<file>.report.json``: the file's entry of rigcheck's JSON report with the default
 configuration. The tests regenerate everything into a temporary folder and compare.
+
+Cross-asset cases (XAS) name ``companions``: further asset files written beside the case file
+(``fixtures/<code>/<name>``) and linted together with it, so that the golden report of the case
+file comes from a run that also sees the model its clip is checked against.
 """
 
 from __future__ import annotations
@@ -27,7 +31,10 @@ class FixtureCase:
 
     ``forms`` lists the file kinds to write (``gltf`` with a data URI, ``glb``, or
     ``gltf+bin`` for a ``.gltf`` beside an external ``.bin``). ``extra`` maps further
-    file names (relative to the fixture's folder) to bytes written beside it.
+    file names (relative to the fixture's folder) to bytes written beside it. ``companions`` maps
+    further asset file names (``.gltf`` or ``.glb``, relative to the fixture's folder) to builders: they
+    are written beside the case and linted together with it (cross-asset rules); only the case
+    file's entry of that run is its report.
     """
 
     code: str
@@ -36,6 +43,7 @@ class FixtureCase:
     description: str
     forms: tuple[str, ...] = ("gltf", "glb")
     extra: dict[str, bytes] = field(default_factory=dict)
+    companions: dict[str, Callable[[], GltfBuilder]] = field(default_factory=dict)
 
     @property
     def is_bad(self) -> bool:
@@ -81,15 +89,37 @@ def write_case(case: FixtureCase, root: Path) -> list[Path]:
     for rel, data in case.extra.items():
         (folder / rel).parent.mkdir(parents=True, exist_ok=True)
         (folder / rel).write_bytes(data)
+    for rel, build in case.companions.items():
+        path = folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        b = build()
+        path.write_bytes(b.glb_bytes() if path.suffix.lower() == ".glb" else b.gltf_bytes())
     return written
 
 
-def golden_entry(path: Path, root: Path) -> dict:
-    """The file's entry of the JSON report, with its path relative to ``root``'s parent."""
-    from ..api import lint_files
+def companions_of(path: Path) -> list[Path]:
+    """The companion files of the case that writes ``path`` (``fixtures/<code>/<file>``), if any."""
+    for case in all_cases():
+        if case.companions and case.code.lower() == path.parent.name and path.name in case.file_names():
+            return [path.parent / rel for rel in case.companions]
+    return []
 
-    result = lint_files([path], base=root.parent, isolated=True)
-    return result.to_json()["files"][0]
+
+def golden_entry(path: Path, root: Path, companions: list[Path] | None = None) -> dict:
+    """The file's entry of the JSON report, with its path relative to ``root``'s parent.
+
+    The file is linted alone, or with its case's companion files (``companions``, by default looked
+    up from the case that writes ``path``); the entry is the file's own either way.
+    """
+    from ..api import display_path, lint_files
+
+    others = companions_of(path) if companions is None else companions
+    if not others:
+        result = lint_files([path], base=root.parent, isolated=True)
+        return result.to_json()["files"][0]
+    result = lint_files([path, *others], base=root.parent, isolated=True)
+    want = display_path(path, root.parent)
+    return next(f for f in result.to_json()["files"] if f["path"] == want)
 
 
 def generate(root: Path) -> list[Path]:
@@ -102,6 +132,10 @@ def generate(root: Path) -> list[Path]:
                 golden = path.with_name(path.name + ".report.json")
                 golden.write_text(json.dumps(entry, indent=2, sort_keys=True) + "\n")
                 written.append(golden)
+        for rel in case.companions:
+            path = root / case.code.lower() / rel
+            if path not in written:
+                written.append(path)
     return written
 
 
