@@ -14,9 +14,11 @@ from rigcheck.testing.fixtures import all_cases
 
 ROOT = Path(__file__).resolve().parents[1]
 RULES = sorted(load_builtin_rules().values(), key=lambda r: r.code)
-# Rules required by the glTF milestone (issue 2): they must all be registered.
+# Rules required by the glTF milestone (issue 2): they must all be registered ...
 REQUIRED = [f"IO00{i}" for i in range(1, 8)] + [f"RIG{i:03d}" for i in (*range(1, 11), 13)]
 REQUIRED += [f"SKN{i:03d}" for i in range(1, 14)]
+# ... and by the clips milestone (issue 3).
+REQUIRED += [f"CLP{i:03d}" for i in range(1, 15)] + ["XAS001", "XAS002"]
 
 
 def test_required_rules_are_registered():
