@@ -50,3 +50,16 @@ def test_bad_fixture_matches_golden_report(case, path):
     assert case.code in [d["code"] for d in entry["diagnostics"]]
     golden = json.loads(path.with_name(path.name + ".report.json").read_text())
     assert entry == golden
+
+
+def test_linting_the_whole_folder_gives_every_file_its_golden_report():
+    """``rigcheck lint fixtures/`` sees every file at once, so the cross-asset pass could pair a clip with a
+    model of another rule's folder: each file must still get exactly its golden report (good ones: none)."""
+    from rigcheck.api import lint_files
+
+    res = lint_files([FIXTURES], base=ROOT, isolated=True).to_json()
+    assert len(res["files"]) == sum(1 for p in FIXTURES.rglob("*") if p.suffix in (".gltf", ".glb"))
+    for f in res["files"]:
+        golden = FIXTURES.parent / (f["path"] + ".report.json")
+        want = json.loads(golden.read_text())["diagnostics"] if golden.exists() else []
+        assert f["diagnostics"] == want, f["path"]
