@@ -38,7 +38,7 @@ import numpy as np
 
 from .engine import Diagnostic, Reporter, Rule
 from .model import Asset, RigPair, Site
-from .xform import global_transforms, trs_to_matrix
+from .xform import first_parents, global_transforms, trs_to_matrix
 
 if TYPE_CHECKING:
     from .config import Compiled
@@ -193,26 +193,7 @@ def model_rig(rig: Any) -> ModelRig:
 
 def _forest(children: list[list[int]]) -> np.ndarray:
     """Each node's first declared parent, cycles broken at their lowest node (as the glTF loader does)."""
-    n = len(children)
-    parent = [-1] * n
-    for p, kids in enumerate(children):
-        for c in kids:
-            if 0 <= c < n and c != p and parent[c] == -1:
-                parent[c] = p
-    state = [0] * n
-    for start in range(n):
-        walk = []
-        x = start
-        while x != -1 and state[x] == 0:
-            state[x] = 1
-            walk.append(x)
-            x = parent[x]
-        if x != -1 and state[x] == 1:
-            cycle = walk[walk.index(x) :]
-            parent[min(cycle)] = -1
-        for y in walk:
-            state[y] = 2
-    return np.asarray(parent, np.int64)
+    return first_parents(children)
 
 
 def _trim(

@@ -148,6 +148,35 @@ def joint_depths(parents: np.ndarray) -> np.ndarray:
     return depth
 
 
+def first_parents(children: list[list[int]]) -> np.ndarray:
+    """``(N,)`` int64: each node's first declared parent (node order, then child order), -1 for none.
+
+    ``children[p]`` lists the children of node ``p`` as a file declares them; entries out of range and
+    self-links are ignored, and every cycle is broken at its lowest node index (that node becomes a
+    root), so the result is always a forest. Loops over the nodes of a document (not over data).
+    """
+    n = len(children)
+    parent = [-1] * n
+    for p, kids in enumerate(children):
+        for c in kids:
+            if 0 <= c < n and c != p and parent[c] == -1:
+                parent[c] = p
+    state = [0] * n  # 0 new, 1 on the current walk, 2 done
+    for start in range(n):
+        walk = []
+        x = start
+        while x != -1 and state[x] == 0:
+            state[x] = 1
+            walk.append(x)
+            x = parent[x]
+        if x != -1 and state[x] == 1:
+            cycle = walk[walk.index(x) :]
+            parent[min(cycle)] = -1
+        for y in walk:
+            state[y] = 2
+    return np.asarray(parent, dtype=np.int64)
+
+
 def is_forest(parents: np.ndarray) -> bool:
     """True when ``parents`` (``(J,)``, -1 for a root) is a valid acyclic forest.
 

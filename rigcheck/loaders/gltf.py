@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Rig, Site, SkinnedMesh
-from ..xform import global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
+from ..xform import first_parents, global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
 from ._glb import GLB_MAGIC, parse_glb
 
 COMPONENT_DTYPES = {
@@ -973,26 +973,7 @@ class _Loader:
     @staticmethod
     def _forest(children: list[list[int]]) -> np.ndarray:
         """Each node's first declared parent, with cycles broken at their lowest node index."""
-        n = len(children)
-        parent = [-1] * n
-        for p, kids in enumerate(children):
-            for c in kids:
-                if c != p and parent[c] == -1:
-                    parent[c] = p
-        state = [0] * n  # 0 new, 1 on the current walk, 2 done
-        for start in range(n):
-            walk = []
-            x = start
-            while x != -1 and state[x] == 0:
-                state[x] = 1
-                walk.append(x)
-                x = parent[x]
-            if x != -1 and state[x] == 1:
-                cycle = walk[walk.index(x) :]
-                parent[min(cycle)] = -1
-            for y in walk:
-                state[y] = 2
-        return np.asarray(parent, dtype=np.int64)
+        return first_parents(children)
 
     def _check_scenes(self) -> None:
         scenes = self.coll("scenes")

@@ -8,21 +8,12 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import ERROR, Asset, Clip, NodeGraph
+from rigcheck.model import ERROR, Asset, Clip
+from rigcheck.xform import first_parents
 
 from ._keys import TRS_WIDTH, channel_fields, rest_trs, target_name, trs_values
 
 REST_TOLERANCE = 1e-5  # as CLP008: exporters compute rest values and keys along different paths
-
-
-def _first_parents(graph: NodeGraph) -> list[int]:
-    """Each node's first declared parent (node order, then child order), -1 for none, as the loader reads it."""
-    parent = [-1] * graph.count
-    for p, kids in enumerate(graph.children):
-        for c in kids:
-            if 0 <= c < graph.count and c != p and parent[c] < 0:
-                parent[c] = p
-    return parent
 
 
 def _joint_owner(asset: Asset) -> dict[int, tuple[int, int]]:
@@ -47,7 +38,7 @@ def _stray_nodes(asset: Asset, candidates: set[int]) -> dict[int, tuple[int, int
     if graph is None or not candidates:
         return {}
     n = graph.count
-    parent = _first_parents(graph)
+    parent = first_parents(graph.children).tolist()  # as the loader reads the tree (cycles broken)
     owner = _joint_owner(asset)
     attached = graph.attached if graph.attached is not None else np.zeros(n, bool)
     # Nodes with a joint or an attachment in their subtree (the node itself included).
