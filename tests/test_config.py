@@ -162,3 +162,26 @@ def test_rigs_table_read_from_pyproject(tmp_path):
     (tmp_path / "rigcheck.toml").write_text('[rigs]\nhero = "x"\nbad = 1\n')
     with pytest.raises(ConfigError, match="rigs.bad: expected a list of globs"):
         read_config_file(tmp_path / "rigcheck.toml")
+
+
+@pytest.mark.parametrize(
+    ("loop", "name", "fires"),
+    [
+        (None, "walk", True),  # auto: the name loops
+        ('"none"', "walk", False),
+        (None, "bend", False),  # auto: not a loop word
+        ('"all"', "bend", True),
+        ('["be*"]', "bend", True),
+        ('["run*"]', "walk", False),
+    ],
+)
+def test_loop_setting_decides_which_clips_clp006_judges(tmp_path, loop, name, fires):
+    """The ``loop`` key of the file's configuration reaches CLP006 through ``lint_files``."""
+    from rigcheck.testing.cases.clip_loop import bad_pose
+
+    b = bad_pose()
+    b.doc["animations"][0]["name"] = name
+    path = b.write(tmp_path / "clip.glb")
+    (tmp_path / "rigcheck.toml").write_text(f"select = ['CLP006']\n{'' if loop is None else f'loop = {loop}'}\n")
+    res = lint_files([path], base=tmp_path)
+    assert [d.code for d in res.diagnostics] == (["CLP006"] if fires else [])
