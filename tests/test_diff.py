@@ -1,0 +1,97 @@
+"""``rigcheck diff``: diagnostics new / fixed / unchanged, and pictures compared with OpenImageIO."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigcheck.diff import compare_diagnostics, compare_pictures, diagnostic_key, diff_files, render_text
+from rigcheck.engine import Diagnostic
+from rigcheck.model import Site
+from rigcheck.testing.gltf_builder import skinned_chain
+
+
+def diag(code: str, pointer: str, message: str = "m", kind: str = "k") -> Diagnostic:
+    return Diagnostic(code, code.lower(), "error", message, Site(pointer=pointer), {"kind": kind})
+
+
+def test_diagnostics_are_matched_by_code_kind_and_site_not_message():
+    old = [diag("SKN001", "/meshes/0", "3 vertices"), diag("RIG004", "/skins/0"), diag("CLP003", "/animations/0")]
+    new = [diag("SKN001", "/meshes/0", "5 vertices"), diag("CLP003", "/animations/1"), diag("RIG004", "/skins/0")]
+    added, fixed, same = compare_diagnostics(old, new)
+    assert [d.site.pointer for d in added] == ["/animations/1"]
+    assert [d.site.pointer for d in fixed] == ["/animations/0"]
+    assert [(a.message, b.message) for a, b in same] == [("3 vertices", "5 vertices"), ("m", "m")]
+    assert diagnostic_key(diag("SKN001", "/x", kind="a")) != diagnostic_key(diag("SKN001", "/x", kind="b"))
+
+
+def _bad_weights(path: Path) -> Path:
+    b, parts = skinned_chain()
+    w = parts["weights"].copy()
+    w[:3] *= 0.9
+    b2, _ = skinned_chain()
+    b2.doc["accessors"][parts["accessors"]["WEIGHTS_0"]]["bufferView"] = b2.add_buffer_view(w.tobytes())
+    return b2.write(path)
+
+
+def test_a_new_error_fails_and_a_fix_passes(tmp_path):
+    good = skinned_chain()[0].write(tmp_path / "good.glb")
+    bad = _bad_weights(tmp_path / "bad.glb")
+    worse = diff_files(good, bad, isolated=True, pictures=False)
+    assert [d.code for d in worse.new_diagnostics] == ["SKN001"] and worse.fixed == [] and worse.failed
+    better = diff_files(bad, good, isolated=True, pictures=False)
+    assert [d.code for d in better.fixed] == ["SKN001"] and better.new_diagnostics == [] and not better.failed
+    text = render_text(worse)
+    assert "1 new, 0 fixed, 0 unchanged" in text and "+ SKN001 [E]" in text and "verdict: FAIL" in text
+    summary = worse.to_json()["summary"]
+    assert summary == {
+        "added": 1,
+        "fixed": 0,
+        "unchanged": 0,
+        "changed": 0,
+        "views": 0,
+        "views_differ": 0,
+        "failed": True,
+    }
+
+
+def _png(path: Path, rgb: np.ndarray) -> Path:
+    oiio = pytest.importorskip("OpenImageIO")
+    h, w, c = rgb.shape
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, c, oiio.UINT8))
+    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, c), np.ascontiguousarray(rgb, np.uint8))
+    assert buf.write(str(path)), buf.geterror()
+    return path
+
+
+def test_pictures_compared_by_view(tmp_path):
+    base = np.full((20, 20, 3), 128, np.uint8)
+    moved = base.copy()
+    moved[:4, :10] = 255  # 40 of 400 pixels change by 127/255
+    faint = base.copy()
+    faint[0, 0] = 140  # one pixel by 12/255, below the 0.1 threshold
+    old = {
+        "rest": _png(tmp_path / "o-rest.png", base),
+        "pose": _png(tmp_path / "o-pose.png", base),
+        "faint": _png(tmp_path / "o-faint.png", base),
+        "gone": _png(tmp_path / "o-gone.png", base),
+        "size": _png(tmp_path / "o-size.png", base),
+    }
+    new = {
+        "rest": _png(tmp_path / "n-rest.png", base),
+        "pose": _png(tmp_path / "n-pose.png", moved),
+        "faint": _png(tmp_path / "n-faint.png", faint),
+        "size": _png(tmp_path / "n-size.png", base[:10]),
+        "added": _png(tmp_path / "n-added.png", base),
+    }
+    out = tmp_path / "out"
+    res = {c.view: c for c in compare_pictures(old, new, out)}
+    assert sorted(res) == ["added", "faint", "gone", "pose", "rest", "size"]
+    assert (res["rest"].differs, res["rest"].max_error, res["rest"].difference) == (False, 0.0, None)
+    assert res["pose"].differs and res["pose"].changed_share == pytest.approx(0.1)
+    assert res["pose"].max_error == pytest.approx(127 / 255, abs=1e-6)
+    assert Path(res["pose"].difference) == out / "pose-diff.png" and (out / "pose-diff.png").is_file()
+    assert not res["faint"].differs and res["faint"].changed_share == 0.0 and res["faint"].max_error > 0
+    assert all(res[v].differs for v in ("gone", "added", "size"))
