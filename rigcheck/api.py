@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import glob as globlib
 import os
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
@@ -22,7 +23,7 @@ from .model import ERROR, INFO, WARNING, Asset, Site
 from .xas import CrossAssetPass
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
-SUPPORTED_EXTENSIONS = (".gltf", ".glb")
+SUPPORTED_EXTENSIONS = (".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz")
 SKIP_DIRS = {".git", ".hg", ".svn", "node_modules", "__pycache__", ".venv", "venv"}
 
 
@@ -38,6 +39,7 @@ class FileResult:
     info: dict[str, int]
     fails: bool = False
     thumbnails: list[str] = field(default_factory=list)
+    thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
 
     def counts(self) -> dict[str, int]:
         return {
@@ -54,6 +56,8 @@ class FileResult:
             "diagnostics": [d.to_dict() for d in self.diagnostics],
             "info": self.info,
             "thumbnails": list(self.thumbnails),
+            # only with thumbnails, so that reports without --report-dir keep their shape
+            **({"thumbnail_titles": list(self.thumbnail_titles)} if self.thumbnails else {}),
         }
 
 
@@ -62,6 +66,9 @@ class LintResult:
     files: list[FileResult]
     truncated: bool = False
     internal_errors: list[str] = field(default_factory=list)
+    # Non-fatal problems of the run itself (a thumbnail that could not be rendered): the CLI prints
+    # them as warnings on stderr and the HTML report lists them; they never change the exit code.
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def diagnostics(self) -> list[Diagnostic]:
@@ -166,10 +173,15 @@ def lint_files(
     base: str | Path | None = None,
     overrides: Overrides | None = None,
     isolated: bool = False,
+    report_dir: Path | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
-    ``isolated`` ignores configuration files (the defaults plus ``overrides`` only).
+    ``isolated`` ignores configuration files (the defaults plus ``overrides`` only). With
+    ``report_dir`` each file's thumbnails are rendered into ``report_dir/thumbs`` while its asset
+    is loaded and listed in ``FileResult.thumbnails`` (``thumbs/...png``, relative to ``report_dir``);
+    ``rigcheck.reports.html.write`` then writes the page beside them. A thumbnail that fails is a
+    warning (``LintResult.warnings``), never a failure of the lint.
     """
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
@@ -178,16 +190,18 @@ def lint_files(
     result = LintResult(files=[])
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
-    for path in files:
+    thumbs = Thumbnailer(Path(report_dir), len(files), result.warnings) if report_dir is not None else None
+    for index, path in enumerate(files):
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
         asset = load_asset(path, display, compiled)
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         result.internal_errors.extend(run.internal_errors)
+        entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
+        if thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
+            entry.thumbnails, entry.thumbnail_titles = thumbs.render(asset, index, path, display)
         xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
-        entries.append(
-            (FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info()), compiled)
-        )
+        entries.append((entry, compiled))
         del asset, run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file (after its own, in code order). max-issues holds over the run.
@@ -207,10 +221,62 @@ def lint_files(
     return result
 
 
+def thumb_prefix(index: int, count: int, path: Path) -> str:
+    """A unique, filesystem-safe file-name prefix for one file's thumbnails: ``007-walk_glb``."""
+    stem = re.sub(r"[^A-Za-z0-9_-]+", "_", path.name).strip("_-")[:48] or "asset"
+    return f"{index + 1:0{len(str(max(count, 1)))}d}-{stem}"
+
+
+class Thumbnailer:
+    """Renders each file's thumbnails into ``report_dir/thumbs`` via ``rigcheck.render.thumbnails``.
+
+    Imported lazily (pictures cost OpenImageIO); a missing renderer or a failing file adds a
+    warning and no thumbnail, never an error of the lint. Only paths inside ``thumbs/`` are kept.
+    """
+
+    def __init__(self, report_dir: Path, count: int, warnings: list[str]) -> None:
+        self.out = report_dir / "thumbs"
+        self.count = count
+        self.warnings = warnings
+        self.func: Any = None
+        try:
+            from .render import thumbnails
+
+            self.func = thumbnails
+        except Exception as exc:  # the renderer is optional for the lint itself
+            warnings.append(f"thumbnails are not available: {type(exc).__name__}: {exc}")
+
+    def render(self, asset: Asset, index: int, path: Path, display: str) -> tuple[list[str], list[str]]:
+        """``(paths relative to report_dir, titles)`` of one file's thumbnails."""
+        if self.func is None or asset.format == "unknown":
+            return [], []
+        errors: list[str] = []  # views the renderer left out, with their reasons
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            made = self.func(asset, self.out, thumb_prefix(index, self.count, path), errors=errors)
+        except Exception as exc:
+            made = []
+            errors.append(f"thumbnails failed: {type(exc).__name__}: {exc}")
+        self.warnings.extend(f"{display}: {e}" for e in errors)
+        root = self.out.resolve()
+        kept: list[str] = []
+        titles: list[str] = []
+        for t in made:
+            rel = PurePosixPath(str(getattr(t, "path", t)).replace("\\", "/"))
+            target = (self.out / rel).resolve()
+            if rel.is_absolute() or ".." in rel.parts or not target.is_relative_to(root) or not target.is_file():
+                self.warnings.append(f"{display}: thumbnail {rel.as_posix()!r} is not a file inside thumbs/, left out")
+                continue
+            kept.append(f"thumbs/{rel.as_posix()}")
+            titles.append(str(getattr(t, "title", "") or rel.stem))
+        return kept, titles
+
+
 def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
     """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``."""
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
+    report_dir = options.pop("report_dir", None)
     ov = Overrides(
         select=options.pop("select", None),
         extend_select=options.pop("extend_select", []),
@@ -223,7 +289,9 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
     options.pop("config", None)
     if options:
         raise UsageError(f"unknown option(s): {', '.join(sorted(options))}")
-    return lint_files(paths, base=base, overrides=ov, isolated=isolated)
+    return lint_files(
+        paths, base=base, overrides=ov, isolated=isolated, report_dir=Path(report_dir) if report_dir else None
+    )
 
 
 __all__ = ["FileResult", "LintResult", "UsageError", "issue_diagnostic", "lint", "lint_files"]

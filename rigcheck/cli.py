@@ -1,4 +1,4 @@
-"""The ``rigcheck`` command line: ``lint``, ``rules``, ``rule CODE``, ``inspect ASSET``.
+"""The ``rigcheck`` command line: ``lint``, ``rules``, ``rule CODE``, ``inspect``, ``render``, ``diff``.
 
 Exit codes: 0 nothing at or above the fail level; 1 diagnostics at or above it;
 2 usage, configuration or internal error.
@@ -33,8 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     lint.add_argument("--profile", help="target profile: rigid, mobile, default, desktop, unity, unreal, godot, three")
     lint.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
     lint.add_argument("--isolated", action="store_true", help="ignore all configuration files")
-    lint.add_argument("--output-format", choices=["text", "json"], default="text")
+    lint.add_argument("--output-format", choices=["text", "json", "html"], default="text")
     lint.add_argument("--output-file", "-o", type=Path, help="write the report to this file instead of stdout")
+    lint.add_argument("--report-dir", type=Path, help="also write an HTML report with thumbnails: DIR/index.html")
     lint.add_argument("--max-issues", type=int, help="stop reporting after this many diagnostics")
     lint.add_argument("--fail-on", choices=["error", "warning", "info", "never"], help="lowest failing severity")
     lint.add_argument("--exit-zero", action="store_true", help="exit 0 even when diagnostics fail")
@@ -50,6 +51,45 @@ def build_parser() -> argparse.ArgumentParser:
     insp = sub.add_parser("inspect", help="summarize an asset", description="Joints, skins, clips and their cost.")
     insp.add_argument("asset", type=Path)
     insp.add_argument("--output-format", choices=["text", "json"], default="text")
+
+    rend = sub.add_parser(
+        "render",
+        help="write an asset's thumbnails (PNG)",
+        description="Rest pose, clip frames, LBS vs DQS and the weight heatmap as PNGs in DIR.",
+    )
+    rend.add_argument("asset", type=Path)
+    rend.add_argument("--out", type=Path, required=True, metavar="DIR", help="folder for the PNGs (created)")
+    rend.add_argument("--clip", help="the clip to sample (default: the first that animates the skinned meshes)")
+    rend.add_argument(
+        "--times", help="comma-separated times: seconds, N%% of the clip, first, middle, last (default: all three)"
+    )
+    rend.add_argument("--method", choices=["lbs", "dqs", "both"], default="lbs", help="skinning of the pose views")
+    rend.add_argument("--size", type=int, default=256, help="image size in pixels (default 256)")
+    rend.add_argument("--joint", help="also a heatmap of this joint's weights")
+    rend.add_argument(
+        "--view", choices=["three-quarter", "front", "back", "left", "right", "top"], default="three-quarter"
+    )
+
+    dif = sub.add_parser(
+        "diff",
+        help="compare two versions of an asset",
+        description="Diagnostics new, fixed and unchanged, and the thumbnails of both versions compared. "
+        "Exit 1 when a new diagnostic fails or a view differs beyond the thresholds (a CI gate).",
+    )
+    dif.add_argument("old", type=Path)
+    dif.add_argument("new", type=Path)
+    dif.add_argument("--out", type=Path, metavar="DIR", help="keep both versions' thumbnails and the differences here")
+    dif.add_argument("--no-pictures", action="store_true", help="compare diagnostics only")
+    dif.add_argument("--size", type=int, default=256, help="thumbnail size in pixels (default 256)")
+    dif.add_argument(
+        "--pixel-threshold", type=float, default=0.1, help="a pixel changed when a channel differs by more (0-1)"
+    )
+    dif.add_argument(
+        "--max-changed", type=float, default=0.01, help="a view differs when a larger share of its pixels changed"
+    )
+    dif.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
+    dif.add_argument("--isolated", action="store_true", help="ignore all configuration files")
+    dif.add_argument("--output-format", choices=["text", "json"], default="text")
     return p
 
 
@@ -78,12 +118,30 @@ def cmd_lint(args: argparse.Namespace) -> int:
     )
     if args.config is not None and not args.config.is_file():
         raise UsageError(f"--config {args.config}: no such file")
-    result = lint_files(args.paths, overrides=ov, isolated=args.isolated)
+    if args.report_dir is not None:
+        try:
+            args.report_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
+    result = lint_files(args.paths, overrides=ov, isolated=args.isolated, report_dir=args.report_dir)
     report = result.to_json()
+    if args.report_dir is not None:
+        from .reports import html
+
+        html.write(report, args.report_dir, notes=result.warnings)
+    for warning in result.warnings:
+        print(f"rigcheck: warning: {warning}", file=sys.stderr)
     if args.output_format == "json":
         from .reports import json as json_report
 
         _emit(json_report.render(report), args.output_file)
+    elif args.output_format == "html":
+        from .reports import html
+
+        # Thumbnails only when the page lands in the report folder, where thumbs/ is.
+        beside = args.report_dir is not None and args.output_file is not None
+        beside = beside and args.output_file.resolve().parent == args.report_dir.resolve()
+        _emit(html.render(report, thumbnails=beside, notes=result.warnings), args.output_file)
     else:
         from .reports import text
 
@@ -156,13 +214,99 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return 1 if any(i["code"].startswith("IO") and i["severity"] == "error" for i in desc["issues"]) else 0
 
 
+def cmd_render(args: argparse.Namespace) -> int:
+    """Exit 0 with the PNGs written; 1 when the asset has nothing to draw; 2 for usage errors."""
+    from .api import UsageError, display_path, load_asset
+    from .config import ConfigResolver
+    from .render import KEY_TIMES, parse_time, thumbnails
+
+    if not args.asset.is_file():
+        raise UsageError(f"{args.asset}: no such file")
+    if not 16 <= args.size <= 4096:
+        raise UsageError(f"--size must be between 16 and 4096, got {args.size}")
+    times = None
+    if args.times is not None:
+        times = [t.strip() for t in args.times.split(",") if t.strip()]
+        if not times:
+            raise UsageError("--times: give at least one time")
+        for t in times:
+            if t.lower() not in KEY_TIMES:
+                try:
+                    parse_time(t, 1.0)
+                except ValueError as exc:
+                    raise UsageError(f"--times: {exc}") from None
+    display = display_path(args.asset, Path.cwd())
+    asset = load_asset(args.asset, display, ConfigResolver().compiled_for(args.asset))
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out {args.out}: {exc.strerror or exc}") from None
+    errors: list[str] = []
+    try:
+        made = thumbnails(
+            asset, args.out, args.asset.stem, size=args.size, clip=args.clip, times=times, method=args.method,
+            joint=args.joint, view=args.view, errors=errors,
+        )  # fmt: skip
+    except ValueError as exc:  # an unknown --clip or --joint
+        raise UsageError(str(exc)) from None
+    for err in errors:
+        print(f"rigcheck: warning: {display}: {err}", file=sys.stderr)
+    if not made:
+        why = "; ".join(f"{i.code} {i.message}" for i in asset.issues[:3]) or "no skinned mesh with triangles"
+        print(f"rigcheck: {display}: nothing to render ({why})", file=sys.stderr)
+        return 1
+    for t in made:
+        sys.stdout.write(f"{(args.out / t.path).as_posix()}  {t.title}\n")
+    return 0
+
+
+def cmd_diff(args: argparse.Namespace) -> int:
+    from .api import UsageError
+    from .config import Overrides
+    from .diff import diff_files, render_text
+
+    for p in (args.old, args.new):
+        if not p.is_file():
+            raise UsageError(f"{p}: no such file")
+    if args.size < 16 or args.size > 4096:
+        raise UsageError("--size must be between 16 and 4096")
+    if not (0 <= args.pixel_threshold <= 1 and 0 <= args.max_changed <= 1):
+        raise UsageError("--pixel-threshold and --max-changed are shares between 0 and 1")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"{args.out}: exists and is not a folder")
+    ov = Overrides(config=args.config)
+    result = diff_files(
+        args.old,
+        args.new,
+        overrides=ov,
+        isolated=args.isolated,
+        out_dir=args.out,
+        pictures=not args.no_pictures,
+        size=args.size,
+        pixel_threshold=args.pixel_threshold,
+        max_changed=args.max_changed,
+    )
+    if args.output_format == "json":
+        sys.stdout.write(json.dumps(result.to_json(), indent=2) + "\n")
+    else:
+        sys.stdout.write(render_text(result))
+    return 1 if result.failed else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     from .api import UsageError
     from .engine import RuleError
 
     parser = build_parser()
     args = parser.parse_args(argv)
-    handlers = {"lint": cmd_lint, "rules": cmd_rules, "rule": cmd_rule, "inspect": cmd_inspect}
+    handlers = {
+        "lint": cmd_lint,
+        "rules": cmd_rules,
+        "rule": cmd_rule,
+        "inspect": cmd_inspect,
+        "render": cmd_render,
+        "diff": cmd_diff,
+    }
     try:
         return handlers[args.command](args)
     except (UsageError, RuleError) as exc:
