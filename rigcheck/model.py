@@ -101,6 +101,13 @@ class Rig:
     - ``bind_global (J,4,4)`` or None: the bind pose (inverse of glTF's inverse-bind
       matrices, USD ``bindTransforms``); ``inverse_bind (J,4,4)`` or None as stored.
     - ``nodes (J,)``: for node-graph formats (glTF), the node index of each joint.
+    - USD only (None elsewhere): ``joint_paths (J,)`` the Skeleton's ``joints`` tokens exactly as
+      written (``joint_names`` are then the ``jointNames`` when authored, else each token's last
+      path element); ``parent_paths (J,)`` the parent path each token names (``""`` for a
+      top-level joint, None for a token that is not a valid relative prim path: RIG013);
+      ``missing_parents (J,)`` bool: the parent path is not a listed joint, so the loader made the
+      joint a root (``parents`` -1; RIG011). Parents come from the paths, not from the joint order
+      (a parent listed after its child keeps its index: RIG012 compares ``parents[j] > j``).
     """
 
     name: str
@@ -118,6 +125,9 @@ class Rig:
     skeleton_root: int | None = None
     graph: NodeGraph | None = None
     index: int = 0
+    joint_paths: list[str] | None = None
+    parent_paths: list[str | None] | None = None
+    missing_parents: np.ndarray | None = None
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -169,6 +179,15 @@ class SkinnedMesh:
       holds the stored integers for the unorm kinds (for exact-sum checks).
     - ``joint_sets``/``weight_sets``: the attribute sets as declared (SKN011).
     - ``bind_shape (4,4)``: geometry bind transform (identity in glTF).
+    - ``skinning_method``: ``"lbs"`` or ``"dqs"`` when the file declares one (USD
+      ``primvars:skel:skinningMethod``), None when the format has no such setting (glTF: LBS).
+    - ``rigid``: the file gives one set of influences for the whole prim (USD ``constant``
+      interpolation); ``joints``/``weights`` are then that set broadcast to every vertex
+      (read-only, stride 0).
+    - ``usdskel_bound``: USD only: whether UsdSkel itself skins the prim (a skinning target of a
+      ``SkelRoot`` binding whose influences UsdSkel accepts). False for prims the loader binds from
+      authored ``skel:skeleton``/``primvars:skel:*`` that UsdSkel ignores (no ``SkelBindingAPI``, no
+      ``SkelRoot``, influences UsdSkel rejects); None for other formats.
     """
 
     name: str
@@ -185,6 +204,9 @@ class SkinnedMesh:
     bind_shape: np.ndarray = field(default_factory=lambda: np.eye(4))
     site: Site = field(default_factory=Site)
     compressed: bool = False
+    skinning_method: str | None = None
+    rigid: bool = False
+    usdskel_bound: bool | None = None
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -257,7 +279,11 @@ class Clip:
 
 @dataclass
 class Asset:
-    """One loaded file: its rigs, skinned meshes, clips and load issues."""
+    """One loaded file: its rigs, skinned meshes, clips and load issues.
+
+    ``up_axis``: the world's up axis, ``"Y"`` (glTF, and USD's default) or ``"Z"`` (USD ``upAxis``
+    stage metadata); positions are never rotated by the loader.
+    """
 
     path: str
     format: str
@@ -267,6 +293,7 @@ class Asset:
     issues: list[LoadIssue] = field(default_factory=list)
     graph: NodeGraph | None = None
     vertices: int = 0
+    up_axis: str = "Y"
 
     def info(self) -> dict[str, int]:
         max_infl = 0

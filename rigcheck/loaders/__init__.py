@@ -1,10 +1,12 @@
 """Format loaders: each turns a file into a ``rigcheck.model.Asset``.
 
 ``load(path, display, limits)`` picks the loader from the file's content first (a GLB is
-recognised by its ``glTF`` magic whatever its extension), then from its extension. Formats
-without a loader yet (USD, BVH, SMD, FBX) and unknown files give an Asset holding one
-IO002 issue. ``limits`` is the options namespace of rule IO005 (``max_file_bytes``, ...);
-``None`` means its defaults. ``load`` never raises on bad input.
+recognised by its ``glTF`` magic whatever its extension; USD by ``#usda``, ``PXR-USDC`` or, for a
+``.usdz``, the zip magic), then from its extension (``.gltf``/``.glb``; ``.usd``/``.usda``/``.usdc``/
+``.usdz``, read by usd-core, imported only then). USD content under another extension is IO002:
+USD picks its file format from the extension. Formats without a loader yet (BVH, SMD, FBX) and
+unknown files give an Asset holding one IO002 issue. ``limits`` is the options namespace of rule
+IO005 (``max_file_bytes``, ...); ``None`` means its defaults. ``load`` never raises on bad input.
 """
 
 from __future__ import annotations
@@ -15,11 +17,8 @@ from types import SimpleNamespace
 from ..model import Asset, LoadIssue, Site
 
 GLTF_EXTENSIONS = {".gltf", ".glb"}
+USD_EXTENSIONS = {".usd", ".usda", ".usdc", ".usdz"}
 PLANNED = {
-    ".usd": ("usd", "USD"),
-    ".usda": ("usd", "USD"),
-    ".usdc": ("usd", "USD"),
-    ".usdz": ("usd", "USD"),
     ".bvh": ("bvh", "BVH"),
     ".smd": ("smd", "SMD"),
     ".fbx": ("fbx", "FBX"),
@@ -42,6 +41,15 @@ def default_limits() -> SimpleNamespace:
 
 def _unsupported(display: str, fmt: str, message: str) -> Asset:
     return Asset(path=display, format=fmt, issues=[LoadIssue("IO002", message, Site())])
+
+
+def _internal(display: str, fmt: str, e: Exception) -> Asset:
+    """A loader bug surfaces as a finding, never a traceback."""
+    return Asset(
+        path=display,
+        format=fmt,
+        issues=[LoadIssue("IO001", f"internal loader error: {type(e).__name__}: {e}", Site(), {"internal": True})],
+    )
 
 
 def load(path: Path, display: str | None = None, limits: SimpleNamespace | None = None) -> Asset:
@@ -71,18 +79,23 @@ def load(path: Path, display: str | None = None, limits: SimpleNamespace | None 
         try:
             return load_gltf(path, display, limits)
         except Exception as e:  # a loader bug must surface as a finding, never a traceback
-            return Asset(
-                path=display,
-                format="glb" if is_glb else "gltf",
-                issues=[
-                    LoadIssue(
-                        "IO001",
-                        f"internal loader error: {type(e).__name__}: {e}",
-                        Site(),
-                        {"internal": True},
-                    )
-                ],
-            )
+            return _internal(display, "glb" if is_glb else "gltf", e)
+    is_usd = head.startswith((b"#usda", b"PXR-USDC"))
+    if suffix in USD_EXTENSIONS and (suffix != ".usdz" or not is_usd):
+        from .usd import load_usd
+
+        try:
+            return load_usd(path, display, limits, head)
+        except Exception as e:  # a loader bug must surface as a finding, never a traceback
+            return _internal(display, "usd", e)
+    if is_usd:
+        what = "a USD crate (.usdc) file" if head.startswith(b"PXR-USDC") else "a USD text (.usda) layer"
+        return _unsupported(
+            display,
+            "usd",
+            f"content is {what} but the extension is {suffix or 'missing'!s}: USD reads layers by extension, "
+            "rename it .usd",
+        )
     if suffix in PLANNED:
         fmt, name = PLANNED[suffix]
         return _unsupported(display, fmt, f"{name} files ({suffix}) are not supported yet")
@@ -90,7 +103,9 @@ def load(path: Path, display: str | None = None, limits: SimpleNamespace | None 
         if head.startswith(magic):
             return _unsupported(display, fmt, f"content is {what}: not supported yet")
     shown = suffix or "no extension"
-    return _unsupported(display, "unknown", f"unsupported file type ({shown}): rigcheck reads .gltf and .glb")
+    return _unsupported(
+        display, "unknown", f"unsupported file type ({shown}): rigcheck reads .gltf, .glb, .usd, .usda, .usdc and .usdz"
+    )
 
 
 __all__ = ["default_limits", "load"]

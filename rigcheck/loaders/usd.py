@@ -1,0 +1,1291 @@
+"""The USD loader: ``.usda``, ``.usdc``, ``.usdz`` (and ``.usd``) files -> ``Asset``, through usd-core.
+
+``pxr`` is imported only here, lazily: linting a glTF file never loads it.
+
+What is read (DESIGN §2; every USD matrix is row-vector, ``p' = p · M``, and is transposed to the
+model's column-vector convention):
+
+- every ``Skeleton`` prim -> a ``Rig``. Parents come from the joint tokens' path structure, computed
+  here (``UsdSkel.Topology`` silently accepts duplicates, unlisted parents and bad paths): the parent
+  of ``A/B/C`` is the joint ``A/B`` (its first listing); an unlisted parent path makes the joint a root
+  and sets ``Rig.missing_parents``; a token that is no valid relative prim path is a root with
+  ``Rig.parent_paths[j] = None``. ``joint_paths`` keeps the tokens; ``joint_names`` are ``jointNames``
+  when authored, else each token's last element. Rest = ``restTransforms`` decomposed into TRS
+  (when not authored: the local transforms implied by ``bindTransforms``, else identity);
+  ``rest_world`` = the Skeleton prim's local-to-world · the joints' skeleton-space rest transforms;
+  ``bind_global`` = ``bindTransforms`` as authored (UsdSkel's "world-space" bind pose, the frame
+  skeleton-space joint transforms are skinned against), ``inverse_bind`` its inverse.
+- every skinned prim -> a ``SkinnedMesh``: the skinning targets of ``UsdSkel.Cache`` bindings under
+  each ``SkelRoot`` (``usdskel_bound`` True when UsdSkel finds joint influences), plus gprims with
+  authored (or inherited) ``primvars:skel:jointIndices``/``jointWeights`` that UsdSkel ignores
+  (no ``SkelBindingAPI``, no ``SkelRoot``; ``usdskel_bound`` False), bound to the skeleton of the
+  nearest authored ``skel:skeleton``. Influences ``(V, elementSize)``; ``constant`` interpolation
+  (rigid binding) is broadcast to every vertex; ``skel:joints`` (the prim's own joint order) is
+  remapped to the skeleton's by token (an index past ``skel:joints`` stays past the rig's joints, a
+  token the skeleton lacks gives -1 and an IO007). ``geomBindTransform`` -> ``bind_shape``;
+  ``skinningMethod`` -> ``skinning_method``. Triangles: ``faceVertexCounts``/``Indices`` fan-
+  triangulated (vectorized; ``leftHanded`` flips winding); normals when authored per vertex.
+  Gprims without points (``Sphere``, ``Cube``: rigidly bound) get one vertex at their origin.
+- every ``SkelAnimation`` -> a ``Clip``: one channel per joint token and authored attribute
+  (``translations``, ``rotations``, ``scales``; ``blendShapeWeights`` as one ``weights`` channel),
+  times in seconds (stage time code / ``timeCodesPerSecond``; sublayer and reference offsets applied
+  by USD), values float32 read-only, ``LINEAR`` (USD interpolates time samples linearly, slerping
+  quaternions). An attribute with only a default value is one key at the clip's first time.
+  ``clip.rig`` is the skeleton whose (inherited)
+  ``skel:animationSource`` is the animation, else the one sharing most joint tokens; each
+  channel's ``joint`` is the token's index in that rig (-1 when the rig lacks it).
+
+Safety (DESIGN §3, IO003-IO005): the file's size is checked before it is opened; a ``.usdz`` is
+walked header by header as USD reads it (local file headers, in order) and refused when an entry's
+name is absolute or climbs out (``..``, IO004), declares more bytes than the archive holds or than
+``max-file-bytes`` (IO001/IO005), is compressed, or uses data descriptors (IO001). Then the root layer
+is opened alone and every composition dependency (sublayers, references, payloads, in every layer,
+breadth first with a visited set, so a reference loop ends) is checked *before composition*: remote,
+absolute, expression and folder-escaping asset paths (IO004) and missing or oversized layers
+(IO003/IO005) are removed from the in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``;
+nothing is ever saved), so the stage composes only layers inside the asset's folder. A layer that was
+already open in the process before the load is never edited (the stage is then not composed, IO001).
+Value clips, which USD opens on the first value read, are checked the same way right after
+composition and refused clip sets are disabled in the stage's own session layer. USD's own errors
+and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
+around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
+UsdSkel's joint-influence and skeleton-definition warnings are dropped because the loader reads the
+same data itself (IO001 when it cannot be read; SKN011 through ``joint_sets``/``weight_sets`` when
+influences disagree; ``joint_paths``/``parent_paths``/``missing_parents`` for RIG011-RIG013).
+Remaining gaps: a crate (``.usdc``) whose arrays declare huge sizes is bounded only by USD's own
+checks; asset paths of non-composition attributes (textures) are never read at all.
+
+Value reads go through USD's API: one call per time sample (a loop over keys in Python, bounded by
+``max-accessor-elements``); everything after that is numpy.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, Rig, Site, SkinnedMesh
+from ..xform import global_transforms, matrix_to_trs, trs_to_matrix
+
+USD_EXTENSIONS = {".usd", ".usda", ".usdc", ".usdz"}
+ZIP_MAGIC = b"PK\x03\x04"
+USDA_MAGIC = b"#usda"
+USDC_MAGIC = b"PXR-USDC"
+_LOCAL_HEADER = struct.Struct("<IHHHHHIIIHH")  # zip local file header, 30 bytes
+_SCHEME_RE = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*):")
+_ERROR_RE = re.compile(r"Error in '[^']*' at line \d+ in file \S+ : '(.*?)'(?=\n\tError in |\s*$)", re.S)
+_LINE_RE = re.compile(r":(\d+):(\d+): ")
+_STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Error): in \S+ at line \d+ of \S+ -- ")
+# UsdSkel's checks of data the loader reads and the rules judge themselves (influence primvars:
+# IO001/SKN011; joint paths, order and pose array sizes: IO001/RIG011-RIG013), and the path-parse
+# warnings UsdSkel's topology raises for bad joint tokens.
+_SUPERSEDED = (
+    "UsdSkelSkinningQuery::_InitializeJointInfluenceBindings",
+    "UsdSkel_SkelDefinition::_Init",
+    "UsdSkelTopology",
+)
+_SKEL_PHASE_SUPERSEDED = ("::SdfPath",)
+_METHODS = {"classicLinear": "lbs", "dualQuaternion": "dqs"}
+_ANIM_ATTRS = (("translation", "translations", 3), ("rotation", "rotations", 4), ("scale", "scales", 3))
+_MAX_MESSAGE = 400
+_MAX_STDERR = 1 << 16
+
+
+def _short(text: str, n: int = 80) -> str:
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+def _invert(m: np.ndarray) -> np.ndarray:
+    """Inverse of each (4,4); a singular or non-finite one gives a NaN matrix (never raises)."""
+    out = np.full_like(m, np.nan)
+    if not len(m):
+        return out
+    with np.errstate(all="ignore"):
+        ok = np.all(np.isfinite(m), axis=(1, 2))
+        det = np.zeros(len(m))
+        det[ok] = np.linalg.det(m[ok])
+        ok &= np.isfinite(det) & (np.abs(det) > 1e-300)
+        if ok.any():
+            out[ok] = np.linalg.inv(m[ok])
+    return out
+
+
+def _matrices(value: Any, count: int | None = None) -> np.ndarray | None:
+    """A USD ``matrix4d[]`` value -> ``(N,4,4)`` float64 column-vector matrices, or None."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    if arr.ndim != 3 or arr.shape[1:] != (4, 4) or (count is not None and len(arr) != count):
+        return None
+    return np.ascontiguousarray(arr.transpose(0, 2, 1))
+
+
+def _matrix(value: Any) -> np.ndarray | None:
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return arr.T.copy() if arr.shape == (4, 4) else None
+
+
+class _Capture:
+    """Traps USD diagnostics (``Tf.DiagnosticTrap``) and redirects file descriptor 2 to a temporary
+    file while open: nothing USD emits reaches the terminal. ``drain()`` returns what was trapped
+    since the last call as ``(kind, commentary, source function)``; ``close()`` adds the lines
+    printed directly to fd 2."""
+
+    def __init__(self) -> None:
+        self._saved: int | None = None
+        self._tmp: Any = None
+        self._trap: Any = None
+        self._ctx: Any = None
+
+    def open(self) -> None:
+        try:
+            sys.stderr.flush()
+        except Exception:  # a closed or odd stderr: nothing to flush
+            pass
+        try:
+            self._tmp = tempfile.TemporaryFile()
+            self._saved = os.dup(2)
+            os.dup2(self._tmp.fileno(), 2)
+        except OSError:  # no fd 2 to redirect: the trap alone still catches USD's diagnostics
+            self._restore()
+        from pxr import Tf
+
+        self._trap = Tf.DiagnosticTrap()  # must stay referenced: a dropped trap stops trapping
+        self._ctx = self._trap.__enter__()
+
+    def drain(self) -> list[tuple[str, str, str]]:
+        out: list[tuple[str, str, str]] = []
+        ctx = self._ctx
+        if ctx is None:
+            return out
+        for kind, items in (("error", ctx.GetErrors()), ("warning", ctx.GetWarnings())):
+            for d in items:
+                out.append((kind, str(d.commentary), str(d.sourceFunction)))
+        ctx.Clear()
+        return out
+
+    def _restore(self) -> None:
+        if self._saved is not None:
+            try:
+                os.dup2(self._saved, 2)
+            finally:
+                os.close(self._saved)
+                self._saved = None
+
+    def close(self) -> list[tuple[str, str, str]]:
+        out = self.drain()
+        if self._trap is not None:
+            try:
+                self._trap.__exit__(None, None, None)
+            finally:
+                self._trap = self._ctx = None
+        self._restore()
+        if self._tmp is not None:
+            try:
+                self._tmp.seek(0)
+                text = self._tmp.read(_MAX_STDERR).decode("utf-8", "replace")
+            finally:
+                self._tmp.close()
+                self._tmp = None
+            for line in text.splitlines():
+                line = line.strip()
+                if line:
+                    kind = (
+                        "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
+                    )
+                    out.append((kind, _STDERR_RE.sub("", line), "stderr"))
+        return out
+
+
+class _Refused(Exception):
+    """The stage cannot be read safely: stop (the reason is already an issue)."""
+
+
+def _exception_text(exc: BaseException) -> str:
+    """The commentary of a ``Tf.ErrorException`` (its errors joined), else ``str(exc)``."""
+    text = str(exc)
+    found = [m.group(1).strip() for m in _ERROR_RE.finditer(text)]
+    return "; ".join(found) if found else text.strip()
+
+
+class _UsdLoader:
+    def __init__(self, path: Path, display: str, limits: SimpleNamespace | None) -> None:
+        from . import default_limits
+
+        defaults = default_limits()
+        lim = limits if limits is not None else defaults
+        self.max_file = int(getattr(lim, "max_file_bytes", defaults.max_file_bytes))
+        self.max_elements = int(getattr(lim, "max_accessor_elements", defaults.max_accessor_elements))
+        self.max_nodes = int(getattr(lim, "max_nodes", defaults.max_nodes))
+        self.path = path
+        self.abs_path = os.path.normpath(os.path.abspath(str(path)))
+        self.base = os.path.dirname(self.abs_path)
+        self.asset = Asset(path=display, format="usd")
+        self._seen: set[tuple[str, str | None, str | None, str]] = set()
+        self.layers: dict[str, Any] = {}  # identifier -> Sdf.Layer (kept alive: composition finds them)
+        self.foreign: set[str] = set()  # layers this process had open before: never edited
+        self.capture = _Capture()
+        self.stage: Any = None
+        self.rig_of: dict[str, Rig] = {}
+        self.index_of: dict[int, dict[str, int]] = {}  # id(rig) -> token -> first joint index
+
+    # -- issues ---------------------------------------------------------------------
+    def issue(
+        self, code: str, message: str, path: str | None = None, obj: str | None = None, line: int | None = None, **data
+    ) -> None:
+        message = _short(self._clean(message), _MAX_MESSAGE)
+        key = (code, path, obj, message)
+        if key in self._seen:
+            return
+        self._seen.add(key)
+        self.asset.issues.append(LoadIssue(code, message, Site(path=path, line=line, object=obj), data))
+
+    def _clean(self, text: str) -> str:
+        """Deterministic, relative text: no memory addresses, anonymous layer ids or absolute folder."""
+        text = re.sub(r"\s*\(instantiating stage on stage @[^@]*@ <0x[0-9a-fA-F]+>\)", "", text)
+        text = re.sub(r"\s*<0x[0-9a-fA-F]+>", "", text)
+        text = re.sub(r"anon:0x[0-9a-fA-F]+:", "anon:", text)
+        text = text.replace(self.base + os.sep, "")
+        return " ".join(text.split())
+
+    def diagnostics(self, items: list[tuple[str, str, str]], obj: str | None = None, skel: bool = False) -> None:
+        """USD's trapped diagnostics -> IO issues (never printed). ``skel``: raised while UsdSkel
+        reads the composed stage, where path-parse warnings come from joint tokens."""
+        for kind, text, func in items:
+            if any(s in func for s in _SUPERSEDED) or (skel and any(func.endswith(s) for s in _SKEL_PHASE_SUPERSEDED)):
+                continue  # problems the loader reads and reports itself
+            if "Could not open asset" in text:
+                code = "IO003"
+            elif "Cycle detected" in text or "Unresolved" in text or "invalid target" in text.lower():
+                code = "IO007"
+            else:
+                code = "IO001"
+            m = _LINE_RE.search(text)
+            self.issue(code, f"USD {kind}: {text}", obj=obj, line=int(m.group(1)) if m else None, usd=kind)
+
+    # -- entry ----------------------------------------------------------------------
+    def run(self, head: bytes) -> None:
+        try:
+            size = self.path.stat().st_size
+        except OSError as e:
+            self.issue("IO001", f"cannot read the file: {e.strerror or e}")
+            return
+        if head.startswith(ZIP_MAGIC) or self.path.suffix.lower() == ".usdz":
+            self.asset.format = "usdz"
+        elif head.startswith(USDC_MAGIC):
+            self.asset.format = "usdc"
+        elif head.startswith(USDA_MAGIC):
+            self.asset.format = "usda"
+        if size > self.max_file:
+            self.issue(
+                "IO005",
+                f"the file has {size} bytes, more than max-file-bytes ({self.max_file}): not read",
+                count=size,
+                limit=self.max_file,
+            )
+            return
+        if self.asset.format == "usdz" and not self._check_usdz(size):
+            return
+        try:
+            self.capture.open()
+        except ImportError as e:
+            self.capture.close()
+            self.issue("IO002", f"USD files need usd-core (the pxr package), which cannot be imported: {e}")
+            return
+        try:
+            self._load()
+        finally:
+            self.diagnostics(self.capture.close())
+
+    def _load(self) -> None:
+        from pxr import Sdf, Tf, Usd
+
+        try:
+            if Sdf.Layer.Find(self.abs_path):
+                self.foreign.add(self.abs_path)
+            root = Sdf.Layer.FindOrOpen(self.abs_path)
+        except Tf.ErrorException as e:
+            text = _exception_text(e)
+            m = _LINE_RE.search(text)
+            self.issue("IO001", f"cannot parse the USD layer: {text}", line=int(m.group(1)) if m else None)
+            self.diagnostics(self.capture.drain())
+            return
+        self.diagnostics(self.capture.drain())
+        if root is None:
+            self.issue("IO001", "USD cannot open the file as a layer")
+            return
+        self.layers[root.identifier] = root
+        if not self._check_dependencies(root):
+            return
+        try:
+            self.stage = Usd.Stage.Open(root, Usd.Stage.LoadAll)
+        except Tf.ErrorException as e:
+            self.issue("IO001", f"USD cannot compose the stage: {_exception_text(e)}")
+            return
+        finally:
+            self.diagnostics(self.capture.drain())
+        if self.stage is None:
+            self.issue("IO001", "USD cannot compose the stage")
+            return
+        try:
+            self._read_stage()
+        except _Refused:
+            self.asset.rigs, self.asset.meshes, self.asset.clips = [], [], []
+
+    # -- usdz -----------------------------------------------------------------------
+    def _check_usdz(self, size: int) -> bool:
+        """Walk the archive's local file headers in order, as USD's SdfZipFile does; False = refuse it."""
+        ok = True
+        entries = 0
+        try:
+            with open(self.path, "rb") as f:
+                pos = 0
+                while pos + _LOCAL_HEADER.size <= size:
+                    f.seek(pos)
+                    raw = f.read(_LOCAL_HEADER.size)
+                    if len(raw) < _LOCAL_HEADER.size or raw[:4] != ZIP_MAGIC:
+                        break
+                    _, _, flags, method, _, _, _, csize, usize, nlen, xlen = _LOCAL_HEADER.unpack(raw)
+                    name_b = f.read(nlen)
+                    data = pos + _LOCAL_HEADER.size + nlen + xlen
+                    name = name_b.decode("utf-8", "backslashreplace")
+                    obj = f"usdz entry '{_short(name)}'"
+                    entries += 1
+                    if entries > self.max_nodes:
+                        self.issue("IO005", f"more than max-nodes ({self.max_nodes}) archive entries: not read")
+                        return False
+                    if not self._entry_name_ok(name, obj):
+                        ok = False
+                    declared = max(csize, usize)
+                    if declared > self.max_file:
+                        self.issue(
+                            "IO005",
+                            f"entry declares {declared} bytes, more than max-file-bytes ({self.max_file}): not read",
+                            obj=obj,
+                            count=declared,
+                            limit=self.max_file,
+                        )
+                        return False
+                    if len(name_b) < nlen or data + csize > size:
+                        self.issue(
+                            "IO001",
+                            f"entry declares {csize} bytes at offset {data}, beyond the end of the "
+                            f"{size}-byte archive (truncated or corrupt)",
+                            obj=obj,
+                        )
+                        return False
+                    if flags & 0x8:
+                        self.issue("IO001", "entry uses a zip data descriptor, which usdz forbids", obj=obj)
+                        return False
+                    if method != 0:
+                        self.issue(
+                            "IO001",
+                            f"entry is compressed (zip method {method}); usdz entries must be stored uncompressed",
+                            obj=obj,
+                        )
+                        return False
+                    pos = data + csize
+        except OSError as e:
+            self.issue("IO001", f"cannot read the file: {e.strerror or e}")
+            return False
+        if entries == 0:
+            self.issue("IO001", "not a usdz package: no zip entry at the start of the file")
+            return False
+        # Extracting tools use the central directory, which may name other entries: check those too.
+        try:
+            with zipfile.ZipFile(self.path) as z:
+                infos = z.infolist()
+                if len(infos) > self.max_nodes:
+                    self.issue("IO005", f"more than max-nodes ({self.max_nodes}) archive entries: not read")
+                    return False
+                for info in infos:
+                    if not self._entry_name_ok(info.filename, f"usdz entry '{_short(info.filename)}'"):
+                        ok = False
+        except Exception:  # zipfile's own errors on a hostile directory (BadZipFile, OSError, ...)
+            pass  # USD does not read the central directory; the local headers above are what it uses
+        return ok
+
+    def _entry_name_ok(self, name: str, obj: str) -> bool:
+        norm = name.replace("\\", "/")
+        parts = norm.split("/")
+        if norm.startswith("/") or re.match(r"^[A-Za-z]:", norm) or ".." in parts or "\x00" in norm:
+            self.issue(
+                "IO004",
+                f"archive entry {_short(name)!r} is an absolute path or climbs out of the package: "
+                "the package is not read",
+                obj=obj,
+                entry=_short(name),
+            )
+            return False
+        return True
+
+    # -- composition dependencies -------------------------------------------------------
+    def _layer_name(self, layer: Any) -> str:
+        ident = str(layer.identifier)
+        return _short(self._clean(ident), 120)
+
+    def _check_dependencies(self, root: Any) -> bool:
+        """Check every composition dependency, breadth first over the layers (a visited set ends
+        loops), and cut the refused ones from the in-memory layers; False: do not compose."""
+        from pxr import Sdf, Tf
+
+        queue = [root]
+        while queue:
+            layer = queue.pop(0)
+            obj = f"layer '{self._layer_name(layer)}'"
+            for dep in sorted(str(d) for d in layer.GetCompositionAssetDependencies()):
+                if not dep:
+                    continue
+                target = self._classify(layer, dep, obj)
+                if target is not None and target not in self.layers and len(self.layers) >= self.max_nodes:
+                    self.issue("IO005", f"more than max-nodes ({self.max_nodes}) layers: {dep!r} not read", obj=obj)
+                    target = None
+                if target is not None and target not in self.layers:
+                    try:
+                        if Sdf.Layer.Find(target):
+                            self.foreign.add(target)
+                        sub = Sdf.Layer.FindOrOpen(target)
+                    except Tf.ErrorException as e:  # the message names the layer's file and line
+                        self.issue("IO001", f"cannot parse the layer {dep!r}: {_exception_text(e)}", obj=obj, asset=dep)
+                        sub = None
+                    else:
+                        if sub is None:
+                            self.issue("IO003", f"layer {dep!r} not found beside the asset", obj=obj, asset=dep)
+                    self.diagnostics(self.capture.drain(), obj)
+                    if sub is None:
+                        target = None
+                    else:
+                        self.layers[target] = sub
+                        self.layers[str(sub.identifier)] = sub
+                        queue.append(sub)
+                if target is None and not self._cut(layer, dep, obj):
+                    return False
+        return True
+
+    def _cut(self, layer: Any, dep: str, obj: str) -> bool:
+        """Remove a refused dependency from the in-memory layer (never saved); False when the layer
+        was already open in this process before the load (editing it would change another's data)."""
+        if str(layer.identifier) in self.foreign or str(layer.realPath) in self.foreign:
+            self.issue(
+                "IO001",
+                "the layer is already open in this process and names assets rigcheck does not read: "
+                "the stage is not composed",
+                obj=obj,
+            )
+            return False
+        layer.UpdateCompositionAssetDependency(dep, "")
+        return True
+
+    def _classify(self, layer: Any, dep: str, obj: str) -> str | None:
+        """The identifier a dependency resolves to inside the asset's folder, or None (reported)."""
+        if dep.startswith("`"):
+            self.issue("IO004", f"asset path expression {_short(dep)!r} is not followed", obj=obj, asset=_short(dep))
+            return None
+        m = _SCHEME_RE.match(dep)
+        if m and len(m.group(1)) > 1:
+            self.issue(
+                "IO004",
+                f"{_short(m.group(1), 20)}: asset path {_short(dep)!r} is not read (only relative paths)",
+                obj=obj,
+                asset=_short(dep),
+            )
+            return None
+        if dep.startswith(("/", "\\")) or m:
+            self.issue("IO004", f"absolute asset path {_short(dep)!r} is not read", obj=obj, asset=_short(dep))
+            return None
+        target = str(layer.ComputeAbsolutePath(dep))
+        outer, inner = target, ""
+        if target.endswith("]") and "[" in target:
+            cut = target.index("[")
+            outer, inner = target[:cut], target[cut + 1 : -1]
+        if not os.path.isabs(outer):
+            self.issue(
+                "IO003", f"layer {_short(dep)!r} not found beside the asset (search paths are not used)", obj=obj
+            )
+            return None
+        norm = os.path.normpath(outer)
+        inside = norm == self.abs_path or norm.startswith(self.base.rstrip(os.sep) + os.sep)
+        if not inside or ".." in inner.replace("\\", "/").split("/"):
+            self.issue(
+                "IO004", f"asset path {_short(dep)!r} escapes the asset's folder: not read", obj=obj, asset=_short(dep)
+            )
+            return None
+        if not inner:
+            try:
+                st = os.stat(norm)
+            except (OSError, ValueError):
+                self.issue("IO003", f"layer {_short(dep)!r} not found beside the asset", obj=obj, asset=_short(dep))
+                return None
+            if not os.path.isfile(norm):
+                self.issue("IO003", f"layer {_short(dep)!r} is not a file", obj=obj, asset=_short(dep))
+                return None
+            if st.st_size > self.max_file:
+                self.issue(
+                    "IO005",
+                    f"layer {_short(dep)!r} has {st.st_size} bytes, more than max-file-bytes ({self.max_file}): "
+                    "not read",
+                    obj=obj,
+                    count=st.st_size,
+                    limit=self.max_file,
+                )
+                return None
+        return target
+
+    # -- the stage --------------------------------------------------------------------
+    def _read_stage(self) -> None:
+        from pxr import Usd, UsdGeom, UsdSkel
+
+        stage = self.stage
+        up = str(UsdGeom.GetStageUpAxis(stage) or "Y")
+        self.asset.up_axis = "Z" if up == "Z" else "Y"
+        pred = Usd.TraverseInstanceProxies()
+        prims = list(stage.Traverse(pred))
+        self._check_value_clips(prims)  # before any value is read: clip layers open on first read
+        self.diagnostics(self.capture.drain())
+        self.xcache = UsdGeom.XformCache(Usd.TimeCode.EarliestTime())
+        cache = UsdSkel.Cache()
+        skels = [p for p in prims if p.IsA(UsdSkel.Skeleton)]
+        for p in skels:
+            rig = self._guard(p, self._rig, p, len(self.asset.rigs))
+            if rig is not None:
+                self.rig_of[str(p.GetPath())] = rig
+                self.asset.rigs.append(rig)
+        self.diagnostics(self.capture.drain(), skel=True)
+        # UsdSkel's own bindings: skinning targets under each SkelRoot.
+        targets: dict[str, tuple[Any, Any]] = {}  # prim path -> (skinning query, skeleton prim path)
+        for p in prims:
+            if not p.IsA(UsdSkel.Root):
+                continue
+            root = UsdSkel.Root(p)
+            try:
+                cache.Populate(root, pred)
+                for b in cache.ComputeSkelBindings(root, pred):
+                    skel_path = str(b.GetSkeleton().GetPrim().GetPath())
+                    for q in b.GetSkinningTargets():
+                        targets.setdefault(str(q.GetPrim().GetPath()), (q, skel_path))
+            except Exception as e:  # Tf.ErrorException: a broken binding is a finding, not a crash
+                self.issue("IO001", f"UsdSkel cannot bind the skeletons: {_exception_text(e)}", path=str(p.GetPath()))
+        self.diagnostics(self.capture.drain(), skel=True)
+        vertices = 0
+        for p in prims:
+            if not p.IsA(UsdGeom.Gprim):
+                continue
+            key = str(p.GetPath())
+            query, skel_path = targets.get(key, (None, None))
+            mesh = self._guard(p, self._skinned, p, query, skel_path)
+            if mesh is not None:
+                self.asset.meshes.append(mesh)
+                vertices += mesh.vertex_count
+        self.asset.vertices = vertices
+        self.diagnostics(self.capture.drain(), skel=True)
+        # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource.
+        bound: dict[str, Rig] = {}
+        for p in skels:
+            rig = self.rig_of.get(str(p.GetPath()))
+            if rig is None:
+                continue
+            anim = None
+            try:
+                q = cache.GetSkelQuery(UsdSkel.Skeleton(p))
+                aq = q.GetAnimQuery() if q else None
+                if aq:
+                    anim = str(aq.GetPrim().GetPath())
+            except Exception:  # an invalid query: fall back to the authored relationship
+                anim = None
+            if anim is None:
+                anim = self._inherited_target(p, "skel:animationSource")
+            if anim is not None:
+                bound.setdefault(anim, rig)
+        self.diagnostics(self.capture.drain(), skel=True)
+        tcps = float(stage.GetTimeCodesPerSecond())
+        if not np.isfinite(tcps) or tcps <= 0:
+            self.issue("IO001", f"timeCodesPerSecond is {tcps!r}: times read at 24 per second")
+            tcps = 24.0
+        # USD interpolates time samples linearly (quaternions by slerp); "held" is a runtime setting
+        # of a stage (UsdStage::SetInterpolationType), never authored data.
+        interp = "STEP" if stage.GetInterpolationType() == Usd.InterpolationTypeHeld else "LINEAR"
+        start = float(stage.GetStartTimeCode()) if stage.HasAuthoredTimeCodeRange() else 0.0
+        for p in prims:
+            if p.IsA(UsdSkel.Animation):
+                clip = self._guard(p, self._clip, p, bound.get(str(p.GetPath())), tcps, interp, start)
+                if clip is not None:
+                    self.asset.clips.append(clip)
+        self.diagnostics(self.capture.drain(), skel=True)
+
+    def _guard(self, prim: Any, read: Any, *args: Any) -> Any:
+        """``read(*args)``; a USD error while reading one prim is an IO001 for that prim, not a crash."""
+        from pxr import Tf
+
+        try:
+            return read(*args)
+        except Tf.ErrorException as e:
+            self.issue("IO001", f"USD cannot read the prim: {_exception_text(e)}", str(prim.GetPath()))
+            return None
+
+    def _check_value_clips(self, prims: list[Any]) -> None:
+        """Value clips (``clips`` metadata) name layers that USD opens when a value is read, outside
+        composition: check their asset paths like dependencies, and disable the refused clip sets
+        in the stage's own (anonymous) session layer."""
+        from pxr import Sdf, Usd, Vt
+
+        stage = self.stage
+        for p in prims:
+            if not p.HasAuthoredMetadata("clips"):
+                continue
+            ppath = str(p.GetPath())
+            obj = f"prim '{p.GetName()}' value clips"
+            clips = p.GetMetadata("clips") or {}
+            refused = []
+            for set_name, d in sorted(clips.items()):
+                if not isinstance(d, dict):
+                    continue
+                paths = list(d.get("assetPaths", []) or [])
+                if d.get("manifestAssetPath"):
+                    paths.append(d["manifestAssetPath"])
+                ok = True
+                for ap in paths:
+                    authored = str(getattr(ap, "authoredPath", ap))
+                    resolved = str(getattr(ap, "resolvedPath", "") or "")
+                    ok = self._clip_path_ok(authored, resolved, ppath, obj) and ok
+                template = d.get("templateAssetPath")
+                if template:
+                    t = str(template).replace("\\", "/")
+                    if _SCHEME_RE.match(t) or t.startswith("/") or ".." in t.split("/") or t.startswith("`"):
+                        self.issue(
+                            "IO004", f"value clip template {_short(t)!r} is not read", ppath, obj, asset=_short(t)
+                        )
+                        ok = False
+                if not ok:
+                    refused.append(set_name)
+            if not refused:
+                continue
+            try:
+                with Usd.EditContext(stage, stage.GetSessionLayer()):
+                    for name in refused:
+                        # ``active`` first: each edit recomposes, and no moment may name a missing clip.
+                        p.SetMetadataByDictKey("clips", f"{name}:active", Vt.Vec2dArray())
+                        p.SetMetadataByDictKey("clips", f"{name}:assetPaths", Sdf.AssetPathArray())
+                        p.SetMetadataByDictKey("clips", f"{name}:manifestAssetPath", Sdf.AssetPath(""))
+                        p.SetMetadataByDictKey("clips", f"{name}:templateAssetPath", "")
+            except Exception as e:  # an instance proxy cannot be edited: drop the stage rather than read
+                self.issue("IO001", f"value clips that cannot be disabled ({_exception_text(e)})", ppath, obj)
+                raise _Refused from e
+
+    def _clip_path_ok(self, authored: str, resolved: str, ppath: str, obj: str) -> bool:
+        a = authored.replace("\\", "/")
+        m = _SCHEME_RE.match(a)
+        if a.startswith(("/", "`")) or m:
+            self.issue("IO004", f"value clip asset {_short(authored)!r} is not read", ppath, obj, asset=_short(a))
+            return False
+        outer = resolved.split("[", 1)[0]
+        norm = os.path.normpath(outer) if outer else ""
+        if not norm or not os.path.isfile(norm):
+            self.issue("IO003", f"value clip asset {_short(authored)!r} not found beside the asset", ppath, obj)
+            return False
+        if not (norm == self.abs_path or norm.startswith(self.base.rstrip(os.sep) + os.sep)):
+            self.issue(
+                "IO004",
+                f"value clip asset {_short(authored)!r} escapes the asset's folder: not read",
+                ppath,
+                obj,
+                asset=_short(a),
+            )
+            return False
+        if os.path.getsize(norm) > self.max_file:
+            self.issue("IO005", f"value clip asset {_short(authored)!r} is larger than max-file-bytes", ppath, obj)
+            return False
+        return True
+
+    def _inherited_target(self, prim: Any, rel_name: str) -> str | None:
+        """The first target of the nearest authored ``rel_name`` on the prim or an ancestor (None when
+        blocked or absent), regardless of applied API schemas."""
+        p = prim
+        while p and p.IsValid() and not p.IsPseudoRoot():
+            rel = p.GetRelationship(rel_name)
+            if rel and rel.HasAuthoredTargets():
+                targets = rel.GetForwardedTargets() if rel_name == "skel:skeleton" else rel.GetTargets()
+                return str(targets[0]) if targets else None
+            p = p.GetParent()
+        return None
+
+    # -- skeletons --------------------------------------------------------------------
+    def _rig(self, prim: Any, index: int) -> Rig | None:
+        from pxr import Sdf, UsdSkel
+
+        skel = UsdSkel.Skeleton(prim)
+        spath = str(prim.GetPath())
+        name = prim.GetName()
+        obj = f"skeleton '{name}'"
+        raw = skel.GetJointsAttr().Get()
+        tokens = [str(t) for t in raw] if raw is not None else []
+        jn = len(tokens)
+        if jn > self.max_nodes:
+            self.issue("IO005", f"{jn} joints, more than max-nodes ({self.max_nodes})", path=spath, obj=obj)
+            return None
+        names: list[str] = []
+        parent_paths: list[str | None] = []
+        for tok in tokens:
+            ok = bool(tok) and Sdf.Path.IsValidPathString(tok)
+            p = Sdf.Path(tok) if ok else None
+            if p is None or not p.IsPrimPath() or p.IsAbsolutePath() or ".." in tok.split("/"):
+                names.append(tok.rsplit("/", 1)[-1])
+                parent_paths.append(None)
+                continue
+            names.append(p.name)
+            parent = p.GetParentPath()
+            parent_paths.append("" if parent == Sdf.Path.reflexiveRelativePath else str(parent))
+        index_of: dict[str, int] = {}
+        for j, tok in enumerate(tokens):
+            index_of.setdefault(tok, j)
+        parents = np.full(jn, -1, np.int64)
+        missing = np.zeros(jn, bool)
+        for j, pp in enumerate(parent_paths):
+            if pp:
+                k = index_of.get(pp, -1)
+                if k < 0 or k == j:
+                    missing[j] = True
+                else:
+                    parents[j] = k
+        jnames = skel.GetJointNamesAttr().Get() if skel.GetJointNamesAttr().HasAuthoredValue() else None
+        if jnames is not None:
+            if len(jnames) == jn:
+                names = [str(x) for x in jnames]
+            else:
+                self.issue(
+                    "IO001",
+                    f"jointNames has {len(jnames)} names for {jn} joints: the joint paths name them instead",
+                    path=spath,
+                    obj=obj,
+                )
+        bind = self._joint_matrices(skel.GetBindTransformsAttr(), jn, spath, obj, "bindTransforms")
+        rest = self._joint_matrices(skel.GetRestTransformsAttr(), jn, spath, obj, "restTransforms")
+        if rest is None and bind is not None:
+            with np.errstate(all="ignore"):
+                rest = bind.copy()
+                has = parents >= 0
+                rest[has] = _invert(bind[parents[has]]) @ bind[has]
+                rest[~np.all(np.isfinite(rest), axis=(1, 2))] = np.eye(4)
+        if rest is None:
+            rest = np.tile(np.eye(4), (jn, 1, 1))
+        with np.errstate(all="ignore"):
+            translation, rotation, scale = matrix_to_trs(rest)
+            local = trs_to_matrix(translation, rotation, scale)
+            skel_world = _matrix(self.xcache.GetLocalToWorldTransform(prim))
+            if skel_world is None:
+                skel_world = np.eye(4)
+            rest_world = skel_world @ global_transforms(local, parents) if jn else np.zeros((0, 4, 4))
+        rig = Rig(
+            name=name,
+            joint_names=names,
+            parents=parents,
+            translation=translation,
+            rotation=rotation,
+            scale=scale,
+            rest_world=rest_world,
+            bind_global=bind,
+            inverse_bind=None if bind is None else _invert(bind),
+            site=Site(path=spath, object=obj),
+            joint_sites=[Site(path=spath, object=obj, joint=tok) for tok in tokens],
+            index=index,
+            joint_paths=tokens,
+            parent_paths=parent_paths,
+            missing_parents=missing,
+        )
+        self.index_of[id(rig)] = index_of
+        return rig
+
+    def _joint_matrices(self, attr: Any, jn: int, spath: str, obj: str, what: str) -> np.ndarray | None:
+        if not attr or not attr.HasAuthoredValue():
+            return None
+        value = attr.Get()
+        if value is None:
+            return None
+        arr = _matrices(value)
+        if arr is None:
+            self.issue("IO001", f"{what} is not an array of 4x4 matrices", path=f"{spath}.{what}", obj=obj)
+            return None
+        if len(arr) != jn:
+            self.issue(
+                "IO001",
+                f"{what} has {len(arr)} matrices for {jn} joints: not used",
+                path=f"{spath}.{what}",
+                obj=obj,
+                count=len(arr),
+                joints=jn,
+            )
+            return None
+        return arr
+
+    # -- skinned prims ----------------------------------------------------------------
+    def _skinned(self, prim: Any, query: Any, skel_path: str | None) -> SkinnedMesh | None:
+        from pxr import UsdGeom
+
+        pv_api = UsdGeom.PrimvarsAPI(prim)
+        if query is not None:
+            ji, jw = query.GetJointIndicesPrimvar(), query.GetJointWeightsPrimvar()
+        else:
+            own = [prim.GetAttribute(f"primvars:skel:{n}") for n in ("jointIndices", "jointWeights")]
+            if any(a and a.HasAuthoredValueOpinion() and not a.HasAuthoredValue() for a in own):
+                return None  # blocked here (``= None``): not skinned, whatever an ancestor says
+            ji = pv_api.FindPrimvarWithInheritance("skel:jointIndices")
+            jw = pv_api.FindPrimvarWithInheritance("skel:jointWeights")
+        ji_ok = bool(ji) and ji.GetAttr().HasAuthoredValue()
+        jw_ok = bool(jw) and jw.GetAttr().HasAuthoredValue()
+        if not ji_ok and not jw_ok:
+            return None  # a gprim without influences: not skinned (props under a SkelRoot)
+        ppath = str(prim.GetPath())
+        name = prim.GetName()
+        tname = str(prim.GetTypeName()) or "prim"
+        obj = f"{tname[:1].lower()}{tname[1:]} '{name}'"
+        if skel_path is None:
+            skel_path = self._inherited_target(prim, "skel:skeleton")
+        rig = self.rig_of.get(skel_path) if skel_path else None
+        if skel_path and rig is None:
+            self.issue("IO007", f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton", ppath, obj)
+        # Points.
+        point_based = prim.IsA(UsdGeom.PointBased)
+        if point_based:
+            pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
+            try:
+                positions = np.asarray(pts if pts is not None else [], dtype=np.float32).reshape(-1, 3)
+            except ValueError:
+                self.issue("IO001", "points are not an array of 3-vectors", ppath, obj)
+                positions = np.zeros((0, 3), np.float32)
+        else:
+            positions = np.zeros((1, 3), np.float32)  # a rigidly bound gprim: its origin
+        nv = len(positions)
+        if nv > self.max_elements:
+            self.issue("IO005", f"{nv} points, more than max-accessor-elements ({self.max_elements})", ppath, obj)
+            return None
+        joints, weights, jsets, wsets, rigid = self._influences(ji, jw, nv, ppath, obj)
+        # skel:joints: the prim's own joint order, remapped to the skeleton's by token.
+        order = None
+        if query is not None:
+            order = query.GetJointOrder()
+        else:
+            order = self._inherited_attr(prim, "skel:joints")
+        if order is not None and rig is not None and joints.size:
+            if rigid:  # remap the one row, keep the broadcast
+                row = self._remap(joints[:1], [str(t) for t in order], rig, ppath, obj)
+                joints = np.broadcast_to(row, joints.shape)
+            else:
+                joints = self._remap(joints, [str(t) for t in order], rig, ppath, obj)
+        # Geometry bind transform and skinning method.
+        bind_shape = None
+        if query is not None:
+            bind_shape = _matrix(query.GetGeomBindTransform(self._earliest()))
+            method_tok = str(query.GetSkinningMethod())
+        else:
+            gb = self._inherited_attr(prim, "primvars:skel:geomBindTransform")
+            bind_shape = _matrix(gb) if gb is not None else np.eye(4)
+            method_tok = self._inherited_attr(prim, "primvars:skel:skinningMethod")
+            method_tok = str(method_tok) if method_tok is not None else "classicLinear"
+        if bind_shape is None:
+            self.issue("IO001", "geomBindTransform is not a 4x4 matrix: identity used", ppath, obj)
+            bind_shape = np.eye(4)
+        method = _METHODS.get(method_tok)
+        if method is None:
+            self.issue("IO001", f"unknown skinningMethod {method_tok!r}: classicLinear used", ppath, obj)
+            method = "lbs"
+        triangles = self._triangles(prim, nv, ppath, obj) if prim.IsA(UsdGeom.Mesh) else None
+        normals = self._normals(prim, nv) if point_based else None
+        return SkinnedMesh(
+            name=name,
+            rig=rig,
+            positions=_readonly(positions),
+            joints=joints,
+            weights=weights,
+            weight_storage="float",
+            normals=normals,
+            triangles=triangles,
+            joint_sets=jsets,
+            weight_sets=wsets,
+            bind_shape=bind_shape,
+            site=Site(path=ppath, object=obj),
+            skinning_method=method,
+            rigid=rigid,
+            usdskel_bound=bool(query is not None and query.HasJointInfluences()),
+        )
+
+    @staticmethod
+    def _earliest() -> Any:
+        from pxr import Usd
+
+        return Usd.TimeCode.EarliestTime()
+
+    def _inherited_attr(self, prim: Any, name: str) -> Any:
+        p = prim
+        while p and p.IsValid() and not p.IsPseudoRoot():
+            a = p.GetAttribute(name)
+            if a and a.HasAuthoredValue():
+                return a.Get(self._earliest())
+            p = p.GetParent()
+        return None
+
+    def _influences(
+        self, ji: Any, jw: Any, nv: int, ppath: str, obj: str
+    ) -> tuple[np.ndarray, np.ndarray, list[InfluenceSet], list[InfluenceSet], bool]:
+        """``(joints (V,K) int32, weights (V,K) float32, joint sets, weight sets, rigid)``; K = 0 when
+        the influences cannot be paired (IO001 said why, or SKN011 will from the sets)."""
+        empty_j = _readonly(np.zeros((nv, 0), np.int32))
+        empty_w = _readonly(np.zeros((nv, 0), np.float32))
+        read: list[tuple[str, np.ndarray | None, str, int, str]] = []
+        for pv, label, dtype in ((ji, "jointIndices", np.int32), (jw, "jointWeights", np.float32)):
+            if not pv or not pv.GetAttr().HasAuthoredValue():
+                read.append((label, None, "", 0, ""))
+                continue
+            apath = str(pv.GetAttr().GetPath())
+            value = pv.Get(self._earliest())
+            arr = None
+            if value is not None:
+                try:
+                    arr = np.asarray(value)
+                    if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+                        arr = None
+                    else:
+                        arr = arr.astype(dtype, copy=False)
+                except (TypeError, ValueError):
+                    arr = None
+                if arr is None:
+                    self.issue("IO001", f"{label} is not an array of {np.dtype(dtype).name} values", apath, obj)
+            read.append((label, arr, str(pv.GetInterpolation()), int(pv.GetElementSize()), apath))
+        (_, ai, ii, ki, _), (_, aw, iw, kw, _) = read
+        sets: list[list[InfluenceSet]] = [[], []]
+        usable = True
+        rigid = ii == "constant" and iw == "constant"
+        for n, (label, arr, interp, k, apath) in enumerate(read):
+            if arr is None and not apath:
+                continue
+            bad = arr is None  # already reported: not an array of numbers
+            if interp not in ("constant", "vertex"):
+                self.issue(
+                    "IO001",
+                    f"{label} has interpolation {interp!r}; joint influences are 'constant' or 'vertex'",
+                    apath,
+                    obj,
+                )
+                bad = True
+            size = 0 if arr is None else len(arr)
+            if k < 1:
+                self.issue("IO001", f"{label} has elementSize {k}; it must be at least 1", apath, obj)
+                bad = True
+            elif size % k:
+                self.issue(
+                    "IO001", f"{label} has {size} values, not a multiple of its elementSize {k}", apath, obj, count=size
+                )
+                bad = True
+            count = size // k if k >= 1 else 0
+            if interp == "constant" and not bad:
+                if count != 1 and size:
+                    self.issue(
+                        "IO001",
+                        f"{label} has constant interpolation but {count} elements of {k}: "
+                        "a rigid binding has exactly elementSize values",
+                        apath,
+                        obj,
+                    )
+                    bad = True
+                count = nv if count == 1 else count  # one element for the whole prim: each vertex has it
+            if bad:  # reported above: the set is declared, its count left neutral (no second report)
+                usable = False
+                count = nv
+            semantic = f"primvars:skel:{label}"
+            ctype = "int" if n == 0 else "float"
+            sets[n].append(InfluenceSet(semantic, count, k, ctype, False, Site(path=apath, object=obj)))
+        if ai is None or aw is None:
+            # One half missing: SKN011 ("sets") reports it from the declared sets.
+            return empty_j, empty_w, sets[0], sets[1], False
+        if ii != iw and ii in ("constant", "vertex") and iw in ("constant", "vertex"):
+            self.issue(
+                "IO001",
+                f"jointIndices interpolation {ii!r} differs from jointWeights interpolation {iw!r}",
+                ppath,
+                obj,
+            )
+            usable = False
+        if not usable or ki != kw:
+            return empty_j, empty_w, sets[0], sets[1], False
+        k = ki
+        if rigid:
+            if len(ai) != k or len(aw) != k:
+                return empty_j, empty_w, sets[0], sets[1], False
+            joints = np.broadcast_to(ai.reshape(1, k), (nv, k))
+            weights = np.broadcast_to(aw.reshape(1, k), (nv, k))
+            return joints, weights, sets[0], sets[1], True
+        if len(ai) != nv * k or len(aw) != nv * k:
+            return empty_j, empty_w, sets[0], sets[1], False  # SKN011 ("count") reports it
+        return (
+            _readonly(ai.reshape(nv, k)),
+            _readonly(aw.reshape(nv, k)),
+            sets[0],
+            sets[1],
+            False,
+        )
+
+    def _remap(self, joints: np.ndarray, order: list[str], rig: Rig, ppath: str, obj: str) -> np.ndarray:
+        index_of = self.index_of.get(id(rig), {})
+        lut = np.asarray([index_of.get(t, -1) for t in order], np.int64)
+        unknown = [t for t, k in zip(order, lut.tolist(), strict=True) if k < 0]
+        if unknown:
+            self.issue(
+                "IO007",
+                f"skel:joints names {len(unknown)} joint(s) that skeleton '{rig.name}' does not have "
+                f"(first: {_short(unknown[0])!r}): their influences point at no joint (-1)",
+                ppath,
+                obj,
+                count=len(unknown),
+                joints=[_short(t) for t in unknown[:10]],
+            )
+        j = np.asarray(joints, np.int64)
+        n = len(lut)
+        # An index past skel:joints stays past the rig's joints (SKN004 reports it); negatives stay.
+        out = np.where(j >= n, rig.joint_count + j - n, j)
+        if n:
+            inside = (j >= 0) & (j < n)
+            out = np.where(inside, lut[np.clip(j, 0, n - 1)], out)
+        return _readonly(np.ascontiguousarray(out, np.int32))
+
+    def _triangles(self, prim: Any, nv: int, ppath: str, obj: str) -> np.ndarray | None:
+        from pxr import UsdGeom
+
+        mesh = UsdGeom.Mesh(prim)
+        counts_v = mesh.GetFaceVertexCountsAttr().Get(self._earliest())
+        index_v = mesh.GetFaceVertexIndicesAttr().Get(self._earliest())
+        if counts_v is None or index_v is None:
+            return None
+        counts = np.asarray(counts_v, np.int64)
+        idx = np.asarray(index_v, np.int64)
+        if len(idx) > self.max_elements or len(counts) > self.max_elements:
+            self.issue("IO005", f"{len(idx)} face vertex indices, more than max-accessor-elements", ppath, obj)
+            return None
+        if counts.size and (counts.min() < 0 or counts.sum() != len(idx)):
+            self.issue(
+                "IO001",
+                f"faceVertexCounts add up to {int(counts[counts > 0].sum())} but there are {len(idx)} "
+                "faceVertexIndices: no triangles",
+                ppath,
+                obj,
+            )
+            return None
+        starts = np.cumsum(counts) - counts
+        ntri = np.maximum(counts - 2, 0)
+        total = int(ntri.sum())
+        if total == 0:
+            return np.zeros((0, 3), np.int64)
+        face = np.repeat(np.arange(len(counts)), ntri)
+        k = np.arange(total) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
+        s = starts[face]
+        tri = np.stack([idx[s], idx[s + k], idx[s + k + 1]], axis=1)
+        if str(mesh.GetOrientationAttr().Get()) == "leftHanded":
+            tri = tri[:, [0, 2, 1]]
+        bad = np.any((tri < 0) | (tri >= nv), axis=1)
+        if bad.any():
+            self.issue(
+                "IO007",
+                f"{int(bad.sum())} triangles use vertex indices outside the {nv} points: left out",
+                ppath,
+                obj,
+                count=int(bad.sum()),
+            )
+            tri = tri[~bad]
+        return _readonly(np.ascontiguousarray(tri))
+
+    def _normals(self, prim: Any, nv: int) -> np.ndarray | None:
+        from pxr import UsdGeom
+
+        pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
+        if pv and pv.GetAttr().HasAuthoredValue():
+            interp = str(pv.GetInterpolation())
+            value = pv.ComputeFlattened(self._earliest())
+        else:
+            attr = UsdGeom.PointBased(prim).GetNormalsAttr()
+            if not attr or not attr.HasAuthoredValue():
+                return None
+            interp = str(UsdGeom.PointBased(prim).GetNormalsInterpolation())
+            value = attr.Get(self._earliest())
+        if interp not in ("vertex", "varying") or value is None:
+            return None
+        try:
+            n = np.asarray(value, np.float32).reshape(-1, 3)
+        except (TypeError, ValueError):
+            return None
+        return _readonly(n) if len(n) == nv else None
+
+    # -- animations -------------------------------------------------------------------
+    def _clip(self, prim: Any, rig: Rig | None, tcps: float, interp: str, start: float) -> Clip | None:
+        from pxr import UsdSkel
+
+        anim = UsdSkel.Animation(prim)
+        apath = str(prim.GetPath())
+        name = prim.GetName()
+        obj = f"animation '{name}'"
+        raw = anim.GetJointsAttr().Get()
+        tokens = [str(t) for t in raw] if raw is not None else []
+        ja = len(tokens)
+        if ja > self.max_nodes:
+            self.issue("IO005", f"{ja} joints, more than max-nodes ({self.max_nodes})", apath, obj)
+            return None
+        if rig is None:
+            best = 0
+            wanted = set(tokens)
+            for r in self.asset.rigs:
+                hits = len(wanted & set(self.index_of.get(id(r), {})))
+                if hits > best:
+                    rig, best = r, hits
+        index_of = self.index_of.get(id(rig), {}) if rig is not None else {}
+        data: list[tuple[str, str, np.ndarray, np.ndarray]] = []
+        sampled_times: list[float] = []
+        for path, attr_name, width in _ANIM_ATTRS:
+            attr = prim.GetAttribute(attr_name)
+            if not attr or not attr.HasAuthoredValue():
+                continue
+            times = [float(t) for t in attr.GetTimeSamples()]
+            if len(times) * max(ja, 1) > self.max_elements:
+                self.issue(
+                    "IO005",
+                    f"{attr_name} has {len(times)} time samples of {ja} joints, more than max-accessor-elements "
+                    f"({self.max_elements})",
+                    f"{apath}.{attr_name}",
+                    obj,
+                )
+                continue
+            values = [attr.Get(t) for t in times] if times else [attr.Get()]
+            arrays = []
+            for t, v in zip(times or [None], values, strict=True):
+                a = None
+                if v is not None:
+                    try:
+                        a = np.asarray(v, np.float32)
+                    except (TypeError, ValueError):
+                        a = None
+                when = "its default value" if t is None else f"time code {t:g}"
+                if a is None or a.ndim != 2 or a.shape[1] != width:
+                    self.issue(
+                        "IO001",
+                        f"{attr_name} at {when} is not an array of {width}-vectors",
+                        f"{apath}.{attr_name}",
+                        obj,
+                    )
+                    arrays = []
+                    break
+                if len(a) != ja:
+                    self.issue(
+                        "IO001",
+                        f"{attr_name} at {when} has {len(a)} values for {ja} joints: not read",
+                        f"{apath}.{attr_name}",
+                        obj,
+                        count=len(a),
+                        joints=ja,
+                    )
+                    arrays = []
+                    break
+                arrays.append(a)
+            if not arrays:
+                continue
+            stacked = np.stack(arrays)  # (T, Ja, width)
+            per_joint = _readonly(np.ascontiguousarray(stacked.transpose(1, 0, 2)))  # (Ja, T, width)
+            data.append((path, attr_name, np.asarray(times, np.float64), per_joint))
+            sampled_times.extend(times[:1])
+        weights = self._blend_weights(prim, apath, obj)
+        if weights is not None:
+            sampled_times.extend(weights[0][:1].tolist())
+        first = min(sampled_times) if sampled_times else start
+        channels: list[Channel] = []
+        duration = 0.0
+        for path, attr_name, times_tc, per_joint in data:
+            tc = times_tc if len(times_tc) else np.asarray([first], np.float64)
+            secs = _readonly((tc / tcps).astype(np.float32))
+            finite = secs[np.isfinite(secs)]
+            if finite.size:
+                duration = max(duration, float(finite.max()))
+            for j, tok in enumerate(tokens):
+                k = index_of.get(tok, -1)
+                target = rig.joint_names[k] if rig is not None and k >= 0 else tok.rsplit("/", 1)[-1]
+                channels.append(
+                    Channel(
+                        target=target,
+                        path=path,
+                        times=secs,
+                        values=per_joint[j],
+                        interpolation=interp,
+                        node=-1,
+                        joint=k,
+                        site=Site(path=f"{apath}.{attr_name}", object=obj, joint=tok),
+                    )
+                )
+        if weights is not None:
+            times_tc, values = weights
+            tc = times_tc if len(times_tc) else np.asarray([first], np.float64)
+            secs = _readonly((tc / tcps).astype(np.float32))
+            finite = secs[np.isfinite(secs)]
+            if finite.size:
+                duration = max(duration, float(finite.max()))
+            channels.append(
+                Channel(
+                    target=name,
+                    path="weights",
+                    times=secs,
+                    values=values,
+                    interpolation=interp,
+                    site=Site(path=f"{apath}.blendShapeWeights", object=obj),
+                )
+            )
+        return Clip(
+            name=name, channels=channels, duration=duration, loop=None, site=Site(path=apath, object=obj), rig=rig
+        )
+
+    def _blend_weights(self, prim: Any, apath: str, obj: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """``blendShapeWeights`` -> ``(time codes (T,), values (T,B) float32)``: one ``weights`` channel."""
+        attr = prim.GetAttribute("blendShapeWeights")
+        if not attr or not attr.HasAuthoredValue():
+            return None
+        times = [float(t) for t in attr.GetTimeSamples()]
+        site = f"{apath}.blendShapeWeights"
+        if len(times) > self.max_elements:
+            self.issue("IO005", f"blendShapeWeights has {len(times)} time samples, too many", site, obj)
+            return None
+        rows = []
+        for v in [attr.Get(t) for t in times] if times else [attr.Get()]:
+            try:
+                a = np.asarray(v, np.float32) if v is not None else None
+            except (TypeError, ValueError):
+                a = None
+            if a is None or a.ndim != 1 or (rows and len(a) != len(rows[0])):
+                self.issue("IO001", "blendShapeWeights samples are not float arrays of one length: not read", site, obj)
+                return None
+            rows.append(a)
+        if not rows or not len(rows[0]) or len(rows) * len(rows[0]) > self.max_elements:
+            return None
+        return np.asarray(times, np.float64), _readonly(np.stack(rows))
+
+
+def load_usd(path: Path, display: str, limits: SimpleNamespace | None = None, head: bytes = b"") -> Asset:
+    """Load a USD file (``.usda``/``.usdc``/``.usd``/``.usdz``). Never raises on bad input."""
+    loader = _UsdLoader(Path(path), display, limits)
+    try:
+        loader.run(head)
+    finally:
+        loader.stage = None
+        loader.layers.clear()
+    return loader.asset
+
+
+__all__ = ["USD_EXTENSIONS", "load_usd"]
