@@ -95,3 +95,29 @@ def test_pictures_compared_by_view(tmp_path):
     assert Path(res["pose"].difference) == out / "pose-diff.png" and (out / "pose-diff.png").is_file()
     assert not res["faint"].differs and res["faint"].changed_share == 0.0 and res["faint"].max_error > 0
     assert all(res[v].differs for v in ("gone", "added", "size"))
+
+
+def test_cli_diff_with_pictures(tmp_path, capsys):
+    """A clip edited to twist joint1: the same diagnostics-free file, but the clip views differ -> exit 1;
+    the file against itself -> exit 0 with every view the same."""
+    from rigcheck.cli import main
+    from rigcheck.testing.cases import vis
+
+    old = vis.good().write(tmp_path / "old.glb")
+    new = vis.bad().write(tmp_path / "new.glb")
+    out = tmp_path / "out"
+    assert main(["diff", str(old), str(old), "--isolated", "--out", str(out / "same")]) == 0
+    text = capsys.readouterr().out
+    assert "0 new, 0 fixed, 0 unchanged" in text and "DIFFERS" not in text and "verdict: pass" in text
+    assert main(["diff", str(old), str(new), "--isolated", "--out", str(out / "edit"), "--output-format", "json"]) == 1
+    report = __import__("json").loads(capsys.readouterr().out)
+    views = {i["view"]: i for i in report["images"]}
+    assert views["rest"]["differs"] is False and views["rest"]["max_error"] == 0.0  # same mesh, same rest pose
+    assert views["clip-middle"]["differs"] is True and Path(views["clip-middle"]["difference"]).is_file()
+    assert [d["code"] for d in report["added"]] == ["VIS001"]  # the twist collapses under LBS
+    assert report["summary"]["failed"] is True
+    diffs = sorted(p.name for p in (out / "edit").glob("*-diff.png"))
+    assert diffs == sorted(f"{v}-diff.png" for v, i in views.items() if i["max_error"] > 0)
+    assert "clip-middle-diff.png" in diffs and "rest-diff.png" not in diffs
+    assert {p.name for p in (out / "edit").iterdir() if p.is_dir()} == {"old", "new"}
+    assert main(["diff", str(old), str(tmp_path / "missing.glb")]) == 2

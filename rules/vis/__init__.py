@@ -1,0 +1,1 @@
+"""VIS rules: checks on posed (skinned) geometry."""

@@ -1,0 +1,171 @@
+"""VIS001 lbs-collapse."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from rigcheck.engine import Reporter, rule
+from rigcheck.model import WARNING, Clip, Site, SkinnedMesh
+from rigcheck.xform import joint_depths
+
+_EPS_AREA = 1e-12  # relative to the squared mesh size: triangles below it (slivers) are not judged
+
+
+def _sample(n: int, limit: int) -> np.ndarray:
+    """Indices ``0..n-1`` thinned to at most ``limit`` by a fixed stride (deterministic)."""
+    if n <= limit:
+        return np.arange(n)
+    return np.arange(0, n, -(-n // limit))
+
+
+def _areas(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    a, b, c = p[tri[:, 0]], p[tri[:, 1]], p[tri[:, 2]]
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+
+
+def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> list[tuple[Clip, float]]:
+    """``(clip, time)`` pairs: ``per_clip`` uniform times per clip of the mesh's rig, at most ``limit`` in all."""
+    out: list[tuple[Clip, float]] = []
+    for c in clips:
+        if c.rig is not mesh.rig or not np.isfinite(c.duration) or c.duration <= 0:
+            continue
+        out.extend((c, float(t)) for t in np.linspace(0.0, c.duration, per_clip))
+    return out[:limit]
+
+
+@rule(
+    code="VIS001",
+    name="lbs-collapse",
+    target=SkinnedMesh,
+    severity=WARNING,
+    summary="LBS loses volume against DQS beyond tolerance at a sampled pose (candy-wrapper)",
+    options={"tolerance": 0.3, "min-triangles": 3, "poses": 5, "max-poses": 16, "max-triangles": 20000},
+    messages={
+        "collapse": "linear blend skinning collapses around {count:~joint} at sampled poses (worst: '{joint}' in "
+        "clip '{clip}' at {at:.4g} s: its {triangles:~blended triangle} keep {ratio:.0%} of their "
+        "dual-quaternion area)",
+    },
+)
+def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> None:
+    """## What it does
+    Poses the mesh with linear blend skinning (LBS) and with dual-quaternion skinning (DQS) at
+    ``poses`` uniform times of each clip that animates its rig (at most ``max-poses`` in all).
+    Each triangle whose vertices blend two or more joints belongs to the deepest joint with at
+    least 10 % of the weight on its three vertices (the joint whose turn against the bones above
+    it bends or twists the skin there); per joint and pose, the summed LBS area of its triangles is compared
+    with their summed DQS area. Where LBS keeps less than ``1 - tolerance`` of it, LBS has
+    collapsed there (a region, not one sliver: a joint needs ``min-triangles`` blended triangles
+    to be judged). The worst joint is the one with the smallest share, at its worst pose; the
+    reported vertices are those of the triangles that shrank beyond the tolerance themselves.
+    Meshes above ``max-triangles`` blended triangles are judged on a fixed, evenly strided
+    subset. Without a clip there is no pose to judge (the rest pose is the same in both
+    methods); rigid meshes (one influence per vertex) cannot collapse. Skinning is
+    ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
+    ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
+
+    ## Why is this bad?
+    LBS averages matrices: where a clip twists a joint far (a forearm roll, a neck turn) or bends
+    it sharply, the blended transforms shrink the skin between the two bones — the
+    "candy-wrapper" and the collapsing elbow. Engines that skin with LBS (most real-time ones)
+    show it; DQS does not. The fix is in the rig (twist joints that share the roll, better
+    weights around the joint, corrective shapes) or in the clip (less twist on one joint).
+
+    ## Example
+    A forearm roll of 150° on a rig without a twist bone: the blended triangles around the
+    elbow keep 67 % of their DQS area — the forearm pinches to a thin neck in the engine.
+
+    ## Options
+    - ``tolerance`` (float, 0.3): a triangle collapses when its LBS area is below ``1 - tolerance`` of its DQS area.
+    - ``min-triangles`` (int, 3): blended triangles a joint needs to be judged.
+    - ``poses`` (int, 5): uniform sample times per clip, ends included.
+    - ``max-poses`` (int, 16): sampled poses in all, over the clips of the rig.
+    - ``max-triangles`` (int, 20000): blended triangles judged (a strided subset beyond).
+    """
+    rig = mesh.rig
+    tri = mesh.triangles
+    if rig is None or tri is None or not len(tri) or mesh.weights.ndim != 2 or mesh.weights.shape[1] < 2:
+        return
+    poses = _poses(mesh, report.asset.clips if report.asset is not None else [], max(opts.poses, 1), opts.max_poses)
+    if not poses:
+        return
+    from rigcheck.pose import final_pose
+    from rigcheck.skinning import dqs, lbs
+
+    jn = rig.joint_count
+    joints = np.asarray(mesh.joints)
+    w = np.where(np.isfinite(mesh.weights), mesh.weights, 0.0)
+    w = np.where((joints >= 0) & (joints < jn), w, 0.0)
+    blended = mesh.influences_per_vertex() >= 2
+    tri = np.asarray(tri, np.int64)
+    tri = tri[blended[tri].any(axis=1)]
+    tri = tri[_sample(len(tri), max(opts.max_triangles, 1))]
+    if not len(tri):
+        return
+    verts, local = np.unique(tri, return_inverse=True)
+    local = local.reshape(-1, 3)
+    pts = mesh.positions[verts].astype(np.float64)
+    bind = np.asarray(mesh.bind_shape, np.float64)
+    pts = pts @ bind[:3, :3].T + bind[:3, 3]
+    jv, wv = joints[verts], w[verts]
+    # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
+    tw = wv[local]  # (F,3,K)
+    tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
+    sums = np.zeros((len(tri), jn))
+    rows = np.broadcast_to(np.arange(len(tri))[:, None, None], tw.shape)
+    np.add.at(sums, (rows.reshape(-1), tj.reshape(-1)), tw.reshape(-1))
+    # The collapse is the work of the deepest joint that weighs on the triangle (its local turn against
+    # the bones above): attribute each triangle to it, among joints with >= 10% of the triangle's weight.
+    depth = joint_depths(np.asarray(rig.parents, np.int64)).astype(np.float64)
+    share = sums >= 0.1 * sums.sum(axis=1, keepdims=True)
+    owner = np.where(share, depth[None, :] + sums / (1.0 + sums.sum(axis=1, keepdims=True)), -1.0).argmax(axis=1)
+    size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
+    min_area = _EPS_AREA * size * size
+    best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
+    by_clip: dict[int, list[float]] = {}
+    for c, t in poses:
+        by_clip.setdefault(id(c), []).append(t)
+    clips = {id(c): c for c, _ in poses}
+    for key, times in by_clip.items():
+        clip = clips[key]
+        finals = final_pose(rig, clip, np.asarray(times))
+        for k, t in enumerate(times):
+            with np.errstate(all="ignore"):
+                pl, _ = lbs(pts, jv, wv, finals[k])
+                pd, _ = dqs(pts, jv, wv, finals[k])
+                al, ad = _areas(pl, local), _areas(pd, local)
+                ratio = np.where(ad > min_area, al / np.where(ad > min_area, ad, 1.0), 1.0)
+            ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area)
+            n_j = np.bincount(owner[ok], minlength=jn)
+            la = np.bincount(owner[ok], al[ok], minlength=jn)
+            da = np.bincount(owner[ok], ad[ok], minlength=jn)
+            region = np.divide(la, da, out=np.ones(jn), where=da > 0)
+            for j in np.flatnonzero((n_j >= opts.min_triangles) & (region < 1.0 - opts.tolerance)).tolist():
+                mine = np.flatnonzero(ok & (owner == j) & (ratio < 1.0 - opts.tolerance))
+                worst = float(region[j])
+                prev = best.get(j)
+                if prev is None or worst < prev[1]:
+                    best[j] = (int(n_j[j]), worst, clip, t, mine)
+    if not best:
+        return
+    j = min(best, key=lambda x: (best[x][1], x))
+    n, worst, clip, t, mine = best[j]
+    bad_verts = np.unique(np.concatenate([verts[local[best[x][4]]].ravel() for x in sorted(best)]))
+    report(
+        "collapse",
+        site=Site(mesh.site.pointer, mesh.site.path, mesh.site.line, mesh.site.object, rig.joint_names[j] or None),
+        vertices=bad_verts,
+        time=t,
+        count=len(best),
+        joint=rig.joint_names[j],
+        joint_index=j,
+        joints=sorted(best),
+        joint_names=[rig.joint_names[x] for x in sorted(best)],
+        clip=clip.name,
+        at=t,
+        triangles=n,
+        ratio=worst,
+        judged=len(tri),
+        vertex_count=int(bad_verts.size),
+    )

@@ -1,0 +1,70 @@
+"""VIS001 lbs-collapse on the skinned chain: exact joint, clip, time, counts and area share."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rigcheck.loaders import load
+from rigcheck.model import Asset
+from rigcheck.testing.cases import vis
+from rigcheck.testing.gltf_builder import skinned_chain
+from rigcheck.testing.ruletester import run_rule
+
+
+def loaded(b, tmp_path: Path) -> Asset:
+    path = b.write(tmp_path / "chain.glb")
+    asset = load(path, path.name)
+    assert asset.issues == []
+    return asset
+
+
+def test_candy_wrapper_is_reported_at_the_twisting_joint(tmp_path):
+    (d,) = run_rule("VIS001", loaded(vis.bad(), tmp_path))
+    assert (d.site.pointer, d.site.joint, d.time) == ("/meshes/0/primitives/0", "joint1", 0.5)
+    data = {k: d.data[k] for k in ("count", "joint", "joint_index", "joints", "clip", "at", "triangles", "judged")}
+    assert data == {
+        "count": 1,
+        "joint": "joint1",
+        "joint_index": 1,
+        "joints": [1],
+        "clip": "twist",
+        "at": 0.5,
+        "triangles": 64,
+        "judged": 128,  # the triangles with a vertex that blends two joints
+    }
+    assert d.data["ratio"] == pytest.approx(0.674, abs=0.001)
+    # the vertices of the triangles that shrank beyond the tolerance: 4 rings of 8 around joint1 (20 listed)
+    assert d.data["vertex_count"] == 32 and d.vertices == list(range(8, 28))
+    assert "'joint1' in clip 'twist' at 0.5 s: its 64 blended triangles keep 67% of their" in d.message
+
+
+@pytest.mark.parametrize(
+    ("build", "options"),
+    [
+        (vis.good, {}),  # a 34-degree bend
+        (vis.good_bend90, {}),  # a 90-degree bend keeps the blended area
+        (vis.bad, {"tolerance": 0.4}),  # 67% kept is within a 40% tolerance
+        (vis.bad, {"min_triangles": 65}),  # joint1 has 64 blended triangles
+        (vis.bad, {"poses": 2}),  # only t = 0 and 1: the rest pose both times
+    ],
+)
+def test_valid(tmp_path, build, options):
+    assert run_rule("VIS001", loaded(build(), tmp_path), **options) == []
+
+
+def test_no_clip_and_rigid_meshes_are_not_judged(tmp_path):
+    b, _ = skinned_chain()
+    assert run_rule("VIS001", loaded(b, tmp_path)) == []
+    rigid, parts = skinned_chain(influences=1)
+    q = np.array([[0, np.sin(h), 0, np.cos(h)] for h in np.radians([0, 75, 0])])
+    rigid.add_animation("twist", [(parts["joint_nodes"][1], "rotation", np.array([0.0, 0.5, 1.0]), q, "LINEAR")])
+    assert run_rule("VIS001", loaded(rigid, tmp_path)) == []
+
+
+def test_large_meshes_are_judged_on_a_strided_subset(tmp_path):
+    (d,) = run_rule("VIS001", loaded(vis.bad(), tmp_path), max_triangles=40)
+    assert d.data["judged"] == 32 and d.data["joint"] == "joint1"  # every 4th of the 128 blended triangles
+    assert d.data["triangles"] < 64
