@@ -19,6 +19,8 @@ REQUIRED = [f"IO00{i}" for i in range(1, 8)] + [f"RIG{i:03d}" for i in (*range(1
 REQUIRED += [f"SKN{i:03d}" for i in range(1, 14)]
 # ... and by the clips milestone (issue 3).
 REQUIRED += [f"CLP{i:03d}" for i in range(1, 15)] + ["XAS001", "XAS002"]
+# ... and by the pictures milestone (issue 4).
+REQUIRED += ["VIS001"]
 
 
 def test_required_rules_are_registered():
