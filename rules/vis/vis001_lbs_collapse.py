@@ -41,7 +41,7 @@ def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> l
     target=SkinnedMesh,
     severity=WARNING,
     summary="LBS loses volume against DQS beyond tolerance at a sampled pose (candy-wrapper)",
-    options={"tolerance": 0.3, "min-triangles": 3, "poses": 5, "max-poses": 16, "max-triangles": 20000},
+    options={"tolerance": 0.3, "min-triangles": 3, "poses": 5, "max-poses": 16, "max-triangles": 8000},
     messages={
         "collapse": "linear blend skinning collapses around {count:~joint} at sampled poses (worst: '{joint}' in "
         "clip '{clip}' at {at:.4g} s: its {triangles:~blended triangle} keep {ratio:.0%} of their "
@@ -81,7 +81,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     - ``min-triangles`` (int, 3): blended triangles a joint needs to be judged.
     - ``poses`` (int, 5): uniform sample times per clip, ends included.
     - ``max-poses`` (int, 16): sampled poses in all, over the clips of the rig.
-    - ``max-triangles`` (int, 20000): blended triangles judged (a strided subset beyond).
+    - ``max-triangles`` (int, 8000): blended triangles judged (a strided subset beyond).
     """
     rig = mesh.rig
     tri = mesh.triangles
@@ -94,13 +94,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     from rigcheck.skinning import dqs, lbs
 
     jn = rig.joint_count
-    joints = np.asarray(mesh.joints)
-    w = np.where(np.isfinite(mesh.weights), mesh.weights, 0.0)
-    w = np.where((joints >= 0) & (joints < jn), w, 0.0)
     blended = mesh.influences_per_vertex() >= 2
-    tri = np.asarray(tri, np.int64)
+    limit = max(opts.max_triangles, 1)
+    tri = np.asarray(tri[_sample(len(tri), 4 * limit)], np.int64)  # thin a huge mesh before any gather
     tri = tri[blended[tri].any(axis=1)]
-    tri = tri[_sample(len(tri), max(opts.max_triangles, 1))]
+    tri = tri[_sample(len(tri), limit)]
     if not len(tri):
         return
     verts, local = np.unique(tri, return_inverse=True)
@@ -108,18 +106,23 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     pts = mesh.positions[verts].astype(np.float64)
     bind = np.asarray(mesh.bind_shape, np.float64)
     pts = pts @ bind[:3, :3].T + bind[:3, 3]
-    jv, wv = joints[verts], w[verts]
+    # Influences of the judged vertices only (never a copy of the whole mesh's arrays).
+    jv = np.asarray(mesh.joints)[verts]
+    wv = np.asarray(mesh.weights)[verts].astype(np.float64)
+    wv[~np.isfinite(wv) | (jv < 0) | (jv >= jn)] = 0.0
     # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
     tw = wv[local]  # (F,3,K)
     tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
-    sums = np.zeros((len(tri), jn))
-    rows = np.broadcast_to(np.arange(len(tri))[:, None, None], tw.shape)
-    np.add.at(sums, (rows.reshape(-1), tj.reshape(-1)), tw.reshape(-1))
+    rows = np.broadcast_to(np.arange(len(tri))[:, None, None] * jn, tw.shape)
+    sums = np.bincount((rows + tj).reshape(-1), tw.reshape(-1), minlength=len(tri) * jn).reshape(len(tri), jn)
     # The collapse is the work of the deepest joint that weighs on the triangle (its local turn against
     # the bones above): attribute each triangle to it, among joints with >= 10% of the triangle's weight.
     depth = joint_depths(np.asarray(rig.parents, np.int64)).astype(np.float64)
-    share = sums >= 0.1 * sums.sum(axis=1, keepdims=True)
-    owner = np.where(share, depth[None, :] + sums / (1.0 + sums.sum(axis=1, keepdims=True)), -1.0).argmax(axis=1)
+    ej = tj.reshape(len(tri), -1)  # (F, 3K): each triangle's (vertex, slot) joints
+    ew = sums[np.arange(len(tri))[:, None], ej]  # the triangle's summed weight of that joint
+    total = sums.sum(axis=1, keepdims=True)
+    key = np.where(ew >= 0.1 * total, depth[ej] + ew / (1.0 + total), -1.0)
+    owner = ej[np.arange(len(tri)), key.argmax(axis=1)]
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     min_area = _EPS_AREA * size * size
     best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
