@@ -684,6 +684,7 @@ class _Scene:
     offsets: np.ndarray
     triangles: np.ndarray
     bind: dict[int, np.ndarray] = field(default_factory=dict)  # bind-space points per mesh, once
+    up: str = "Y"  # the asset's up axis: a Z-up world is turned Y-up for the camera, (x, y, z) -> (x, z, -y)
 
     @property
     def vertex_count(self) -> int:
@@ -709,6 +710,8 @@ class _Scene:
             if id(m.rig) not in finals:
                 finals[id(m.rig)] = final_pose(m.rig, clip, np.array([float(t)]))[0]
             out[o0:o1] = fn(self.bind[i], m.joints, m.weights, finals[id(m.rig)])[0]
+        if self.up == "Z":
+            out = np.stack([out[:, 0], out[:, 2], -out[:, 1]], axis=1)
         return out
 
 
@@ -731,7 +734,9 @@ def _scene(asset: Asset) -> _Scene | None:
         offs.append(offs[-1] + len(pos))
     if not meshes:
         return None
-    return _Scene(meshes, np.asarray(offs, np.int64), np.concatenate(tris) if len(tris) > 1 else tris[0])
+    scene = _Scene(meshes, np.asarray(offs, np.int64), np.concatenate(tris) if len(tris) > 1 else tris[0])
+    scene.up = "Z" if getattr(asset, "up_axis", "Y") == "Z" else "Y"
+    return scene
 
 
 def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:

@@ -529,3 +529,17 @@ def test_cli_render_of_a_model_without_mesh_exits_1(tmp_path, capsys):
     path = b.write(tmp_path / "empty.gltf")
     assert main(["render", str(path), "--out", str(tmp_path / "o")]) == 1
     assert "empty.gltf: nothing to render (no skinned mesh with triangles)" in capsys.readouterr().err
+
+
+def test_a_z_up_asset_is_turned_y_up_for_the_camera(tmp_path):
+    """USD stages may be Z-up (``Asset.up_axis``): the renderer maps (x, y, z) -> (x, z, -y) before framing."""
+    from rigcheck.loaders import load
+    from rigcheck.render import _scene
+    from rigcheck.testing.gltf_builder import skinned_chain
+
+    path = skinned_chain()[0].write(tmp_path / "chain.glb")
+    asset = load(path, path.name)
+    rest_y = _scene(asset).pose(None, 0.0)
+    asset.up_axis = "Z"
+    rest_z = _scene(asset).pose(None, 0.0)
+    np.testing.assert_allclose(rest_z, np.stack([rest_y[:, 0], rest_y[:, 2], -rest_y[:, 1]], axis=1))
