@@ -105,8 +105,9 @@ class Rig:
       written (``joint_names`` are then the ``jointNames`` when authored, else each token's last
       path element); ``parent_paths (J,)`` the parent path each token names (``""`` for a
       top-level joint, None for a token that is not a valid relative prim path: RIG013);
-      ``missing_parents (J,)`` bool: the parent path is not a listed joint, so the loader made the
-      joint a root (``parents`` -1; RIG011). Parents come from the paths, not from the joint order
+      ``missing_parents (J,)`` bool: the parent path is not a listed joint (RIG011); the loader then
+      takes the nearest listed ancestor as the parent, as UsdSkel does, or makes the joint a root
+      (``parents`` -1) when no ancestor is listed. Parents come from the paths, not from the joint order
       (a parent listed after its child keeps its index: RIG012 compares ``parents[j] > j``).
     """
 

@@ -68,3 +68,11 @@ def test_large_meshes_are_judged_on_a_strided_subset(tmp_path):
     (d,) = run_rule("VIS001", loaded(vis.bad(), tmp_path), max_triangles=40)
     assert d.data["judged"] == 32 and d.data["joint"] == "joint1"  # every 4th of the 128 blended triangles
     assert d.data["triangles"] < 64
+
+
+def test_a_mesh_skinned_with_dqs_is_not_judged(tmp_path):
+    asset = loaded(vis.bad(), tmp_path)
+    asset.meshes[0].skinning_method = "dqs"  # USD skel:skinningMethod = "dualQuaternion"
+    assert run_rule("VIS001", asset) == []
+    asset.meshes[0].skinning_method = "lbs"
+    assert [d.code for d in run_rule("VIS001", asset)] == ["VIS001"]

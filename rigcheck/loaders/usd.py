@@ -7,8 +7,10 @@ model's column-vector convention):
 
 - every ``Skeleton`` prim -> a ``Rig``. Parents come from the joint tokens' path structure, computed
   here (``UsdSkel.Topology`` silently accepts duplicates, unlisted parents and bad paths): the parent
-  of ``A/B/C`` is the joint ``A/B`` (its first listing); an unlisted parent path makes the joint a root
-  and sets ``Rig.missing_parents``; a token that is no valid relative prim path is a root with
+  of ``A/B/C`` is the joint ``A/B`` (its first listing; UsdSkel's topology takes the last); when
+  ``A/B`` is not listed, ``Rig.missing_parents`` is set and the parent is the nearest listed ancestor
+  (``A``), else none (a root), as UsdSkel's topology does; a token that is no well-formed relative
+  prim path (empty, absolute, ``.``/``..`` elements, a property or variant selection) is a root with
   ``Rig.parent_paths[j] = None``. ``joint_paths`` keeps the tokens; ``joint_names`` are ``jointNames``
   when authored, else each token's last element. Rest = ``restTransforms`` decomposed into TRS
   (when not authored: the local transforms implied by ``bindTransforms``, else identity);
@@ -30,7 +32,12 @@ model's column-vector convention):
   (``translations``, ``rotations``, ``scales``; ``blendShapeWeights`` as one ``weights`` channel),
   times in seconds (stage time code / ``timeCodesPerSecond``; sublayer and reference offsets applied
   by USD), values float32 read-only, ``LINEAR`` (USD interpolates time samples linearly, slerping
-  quaternions). An attribute with only a default value is one key at the clip's first time.
+  quaternions). An attribute with only a default value is one key at the clip's first time. An
+  attribute whose array at some time sample does not hold one value per joint (3 translations for 4
+  joints) is not read, with one IO001 at the attribute (its first bad sample, how many are bad): UsdSkel
+  cannot pair such values with joints (which joint lacks one is unknowable) and poses nothing from them,
+  like wrong-size ``bindTransforms``. It is a load issue rather than CLP011's: CLP011 compares a
+  sampler's values with its key times, which a USD attribute (one array per time sample) cannot violate.
   ``clip.rig`` is the skeleton whose (inherited)
   ``skel:animationSource`` is the animation, else the one sharing most joint tokens; each
   channel's ``joint`` is the token's index in that rig (-1 when the rig lacks it).
@@ -122,6 +129,24 @@ def _invert(m: np.ndarray) -> np.ndarray:
         if ok.any():
             out[ok] = np.linalg.inv(m[ok])
     return out
+
+
+def _joint_path(tok: str) -> Any:
+    """The ``Sdf.Path`` of a joint token when it is a well-formed relative prim path (``A/B/C``: no
+    ``/`` at either end, no ``.``/``..`` element, no property or variant selection), else None (RIG013)."""
+    from pxr import Sdf
+
+    if not tok:
+        return None
+    valid = Sdf.Path.IsValidPathString(tok)  # True, or (False, reason) in current usd-core
+    if not (valid[0] if isinstance(valid, tuple) else valid):
+        return None
+    p = Sdf.Path(tok)
+    if not p.IsPrimPath() or p.IsAbsolutePath() or p.ContainsPrimVariantSelection():
+        return None
+    if any(e in ("", ".", "..") for e in tok.split("/")):
+        return None
+    return p
 
 
 def _matrices(value: Any, count: int | None = None) -> np.ndarray | None:
@@ -743,9 +768,8 @@ class _UsdLoader:
         names: list[str] = []
         parent_paths: list[str | None] = []
         for tok in tokens:
-            ok = bool(tok) and Sdf.Path.IsValidPathString(tok)
-            p = Sdf.Path(tok) if ok else None
-            if p is None or not p.IsPrimPath() or p.IsAbsolutePath() or ".." in tok.split("/"):
+            p = _joint_path(tok)
+            if p is None:
                 names.append(tok.rsplit("/", 1)[-1])
                 parent_paths.append(None)
                 continue
@@ -755,15 +779,22 @@ class _UsdLoader:
         index_of: dict[str, int] = {}
         for j, tok in enumerate(tokens):
             index_of.setdefault(tok, j)
+        # UsdSkel's topology: the parent is the nearest *listed* ancestor path ('A' for 'A/B/C' when
+        # 'A/B' is not listed), a root when none is; rigcheck flags the unlisted direct parent (RIG011).
         parents = np.full(jn, -1, np.int64)
         missing = np.zeros(jn, bool)
         for j, pp in enumerate(parent_paths):
-            if pp:
-                k = index_of.get(pp, -1)
-                if k < 0 or k == j:
-                    missing[j] = True
-                else:
-                    parents[j] = k
+            if not pp:
+                continue
+            k = index_of.get(pp, -1)
+            if k < 0:
+                missing[j] = True
+                up = pp
+                while k < 0 and "/" in up:
+                    up = up.rsplit("/", 1)[0]
+                    k = index_of.get(up, -1)
+            if k >= 0 and k != j:
+                parents[j] = k
         jnames = skel.GetJointNamesAttr().Get() if skel.GetJointNamesAttr().HasAuthoredValue() else None
         if jnames is not None:
             if len(jnames) == jn:
@@ -1187,13 +1218,20 @@ class _UsdLoader:
                     arrays = []
                     break
                 if len(a) != ja:
+                    # UsdSkel cannot pair the values with the joints at such a sample (nor tell which
+                    # joint lacks one): the attribute is not read (a schema violation, as wrong-size
+                    # bindTransforms; see rigcheck/testing/cases/usd.py).
+                    sizes = [len(x) if x is not None and hasattr(x, "__len__") else -1 for x in values]
+                    nbad = sum(1 for n in sizes if n != ja)
                     self.issue(
                         "IO001",
-                        f"{attr_name} at {when} has {len(a)} values for {ja} joints: not read",
+                        f"{attr_name} at {when} has {len(a)} values for {ja} joints "
+                        f"({nbad} of {len(values)} samples of the wrong size): not read",
                         f"{apath}.{attr_name}",
                         obj,
                         count=len(a),
                         joints=ja,
+                        samples=nbad,
                     )
                     arrays = []
                     break

@@ -27,10 +27,11 @@ from .gltf_builder import GltfBuilder
 
 @dataclass
 class FixtureCase:
-    """One fixture. ``build`` returns a GltfBuilder, or raw bytes for unparsable files.
+    """One fixture. ``build`` returns a GltfBuilder, or raw bytes for unparsable files, or (form
+    ``usda``) the text of a USD layer (``str``, written as UTF-8, or ``bytes``).
 
-    ``forms`` lists the file kinds to write (``gltf`` with a data URI, ``glb``, or
-    ``gltf+bin`` for a ``.gltf`` beside an external ``.bin``). ``extra`` maps further
+    ``forms`` lists the file kinds to write (``gltf`` with a data URI, ``glb``, ``gltf+bin`` for a
+    ``.gltf`` beside an external ``.bin``, or ``usda`` for ``<kind>.usda``). ``extra`` maps further
     file names (relative to the fixture's folder) to bytes written beside it. ``companions`` maps
     further asset file names (``.gltf`` or ``.glb``, relative to the fixture's folder) to builders: they
     are written beside the case and linted together with it (cross-asset rules); only the case
@@ -39,7 +40,7 @@ class FixtureCase:
 
     code: str
     kind: str
-    build: Callable[[], GltfBuilder | bytes]
+    build: Callable[[], GltfBuilder | bytes | str]
     description: str
     forms: tuple[str, ...] = ("gltf", "glb")
     extra: dict[str, bytes] = field(default_factory=dict)
@@ -52,7 +53,7 @@ class FixtureCase:
     def file_names(self) -> list[str]:
         out = []
         for form in self.forms:
-            ext = "glb" if form == "glb" else "gltf"
+            ext = {"glb": "glb", "usda": "usda"}.get(form, "gltf")
             stem = self.kind if form != "gltf+bin" else f"{self.kind}-external"
             out.append(f"{stem}.{ext}")
         return out
@@ -77,6 +78,8 @@ def write_case(case: FixtureCase, root: Path) -> list[Path]:
         path = folder / name
         if isinstance(built, bytes):
             path.write_bytes(built)
+        elif isinstance(built, str):
+            path.write_bytes(built.encode("utf-8"))
         elif form == "glb":
             path.write_bytes(built.glb_bytes())
         elif form == "gltf+bin":

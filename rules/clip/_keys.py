@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import MAX_INDICES, Reporter
-from rigcheck.model import Asset, Channel, Clip
+from rigcheck.model import Asset, Channel, Clip, Rig
 from rigcheck.xform import matrix_to_trs
 
 TRS_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
@@ -134,8 +134,40 @@ def is_constant(ch: Channel, tolerance: float, store: dict[Any, Any]) -> bool:
     return memo(store, ch.values, f"constant.{ch.interpolation}.{len(ch.times)}.{tolerance!r}", compute)
 
 
-def joint_nodes(asset: Asset | None) -> dict[int, np.ndarray]:
-    """Node index -> the joint's rest scale ``(3,)``, for every node that is a joint of some rig."""
+def _node_rows(asset: Asset | None) -> int:
+    """The number of node rows of the rest tables: the graph's nodes and every rig's node indices."""
+    g = asset.graph if asset is not None else None
+    n = g.count if g is not None else 0
+    for rig in asset.rigs if asset is not None else []:
+        if rig.nodes is not None and len(rig.nodes):
+            n = max(n, int(np.max(rig.nodes)) + 1)
+    return n
+
+
+def _nodeless_rig(clip: Clip | None) -> Rig | None:
+    """The clip's rig when it has no node graph (USD: channels name joints, ``ch.node`` is -1)."""
+    rig = clip.rig if clip is not None else None
+    return rig if rig is not None and rig.nodes is None else None
+
+
+def channel_rows(clip: Clip, asset: Asset | None) -> np.ndarray:
+    """``(C,)`` int64: each channel's row in ``rest_trs(asset, clip)`` and key in ``joint_nodes(asset, clip)``:
+    its node (glTF), else ``node rows + ch.joint`` for a joint of the clip's rig when that rig has no
+    nodes (USD), else -1."""
+    base = _node_rows(asset)
+    nodeless = _nodeless_rig(clip) is not None
+    rows = np.full(len(clip.channels), -1, np.int64)
+    for i, ch in enumerate(clip.channels):  # per channel, never per key
+        if ch.node >= 0:
+            rows[i] = ch.node
+        elif nodeless and ch.joint >= 0:
+            rows[i] = base + ch.joint
+    return rows
+
+
+def joint_nodes(asset: Asset | None, clip: Clip | None = None) -> dict[int, np.ndarray]:
+    """Node index -> the joint's rest scale ``(3,)``, for every node that is a joint of some rig; with
+    ``clip`` whose rig has no nodes (USD), also ``channel_rows`` key -> rest scale for that rig's joints."""
     out: dict[int, np.ndarray] = {}
     for rig in asset.rigs if asset is not None else []:
         if rig.nodes is None:
@@ -143,23 +175,30 @@ def joint_nodes(asset: Asset | None) -> dict[int, np.ndarray]:
         for j, n in enumerate(np.asarray(rig.nodes).tolist()):
             if n >= 0 and n not in out:
                 out[n] = np.asarray(rig.scale[j], np.float64)
+    rig = _nodeless_rig(clip)
+    if rig is not None:
+        base = _node_rows(asset)
+        for j in range(rig.joint_count):
+            out[base + j] = np.asarray(rig.scale[j], np.float64)
     return out
 
 
-def rest_trs(asset: Asset | None) -> tuple[dict[str, np.ndarray], np.ndarray]:
+def rest_trs(asset: Asset | None, clip: Clip | None = None) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Every node's rest ``{"translation" (N,3), "rotation" (N,4), "scale" (N,3)}`` and ``known (N,)``:
-    the rigs' joint TRS as written in the file, other nodes' decomposed from their local matrices."""
+    the rigs' joint TRS as written in the file, other nodes' decomposed from their local matrices.
+
+    With ``clip`` whose rig has no nodes (USD, where channels name joints), that rig's joints follow as
+    rows ``N + j``; ``channel_rows`` gives each channel's row either way."""
     g = asset.graph if asset is not None else None
-    n = g.count if g is not None else 0
-    for rig in asset.rigs if asset is not None else []:
-        if rig.nodes is not None and len(rig.nodes):
-            n = max(n, int(np.max(rig.nodes)) + 1)
+    n = _node_rows(asset)
+    extra = _nodeless_rig(clip)
+    total = n + (extra.joint_count if extra is not None else 0)
     rest = {
-        "translation": np.zeros((n, 3)),
-        "rotation": np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
-        "scale": np.ones((n, 3)),
+        "translation": np.zeros((total, 3)),
+        "rotation": np.tile([0.0, 0.0, 0.0, 1.0], (total, 1)),
+        "scale": np.ones((total, 3)),
     }
-    known = np.zeros(n, bool)
+    known = np.zeros(total, bool)
     if g is not None and g.count:
         with np.errstate(all="ignore"):
             t, r, s = matrix_to_trs(g.local)
@@ -174,6 +213,11 @@ def rest_trs(asset: Asset | None) -> tuple[dict[str, np.ndarray], np.ndarray]:
         rest["rotation"][nodes[ok]] = rig.rotation[ok]
         rest["scale"][nodes[ok]] = rig.scale[ok]
         known[nodes[ok]] = True
+    if extra is not None and extra.joint_count:
+        rest["translation"][n:] = extra.translation
+        rest["rotation"][n:] = extra.rotation
+        rest["scale"][n:] = extra.scale
+        known[n:] = True
     return rest, known
 
 

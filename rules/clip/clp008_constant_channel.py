@@ -14,6 +14,7 @@ from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
     channel_fields,
+    channel_rows,
     is_constant,
     key_values,
     rest_trs,
@@ -26,7 +27,9 @@ FLOAT_BYTES = 4
 REST_TOLERANCE = 1e-5  # exporters compute rest and keys along different paths: a few float32 ulps apart
 
 
-def _at_rest(clip: Clip, const: list[int], rest: dict[str, np.ndarray], known: np.ndarray, tol: float) -> np.ndarray:
+def _at_rest(
+    clip: Clip, const: list[int], rest: dict[str, np.ndarray], known: np.ndarray, rows: np.ndarray, tol: float
+) -> np.ndarray:
     """``(len(const),)`` bool: which constant channels hold their node's rest value (a rotation up to
     sign), compared for all channels of a path at once."""
     out = np.zeros(len(const), bool)
@@ -36,14 +39,14 @@ def _at_rest(clip: Clip, const: list[int], rest: dict[str, np.ndarray], known: n
             j
             for j, i in enumerate(const)
             if clip.channels[i].path == path
-            and 0 <= clip.channels[i].node < len(known)
-            and known[clip.channels[i].node]
+            and 0 <= rows[i] < len(known)
+            and known[rows[i]]
             and clip.channels[i].values.shape[1] == width
         ]
         if not sel:
             continue
         v = np.array([key_values(clip.channels[const[j]])[0] for j in sel], np.float64)  # type: ignore[index]
-        r = rest[path][[clip.channels[const[j]].node for j in sel]]
+        r = rest[path][[rows[const[j]] for j in sel]]
         scale = np.maximum(1.0, np.maximum(np.abs(v).max(axis=1), np.abs(r).max(axis=1)))
         off = np.abs(v - r).max(axis=1)
         if path == "rotation":
@@ -102,8 +105,8 @@ def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> Non
             const.append(i)
     if not const:
         return
-    rest, known = rest_trs(report.asset)
-    at_rest = _at_rest(clip, const, rest, known, tol)
+    rest, known = rest_trs(report.asset, clip)  # USD: the clip's rig's joints, rows by channel_rows
+    at_rest = _at_rest(clip, const, rest, known, channel_rows(clip, report.asset), tol)
     cost = [
         (len(clip.channels[i].times) - 1)
         * rows_per_key(clip.channels[i])

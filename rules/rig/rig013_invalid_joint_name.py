@@ -14,6 +14,8 @@ from rigcheck.model import ERROR, Rig
 CONTROL_RE = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff]")
 # Formats whose joints may be unnamed: a glTF node name is optional.
 OPTIONAL_NAMES = {"gltf", "glb"}
+# A USD prim name (an identifier; USD also accepts UTF-8 letters): for RIG013's explanation of a bad token.
+_PRIM_NAME_RE = re.compile(r"[^\W\d]\w*")
 
 
 @rule(
@@ -27,6 +29,8 @@ OPTIONAL_NAMES = {"gltf", "glb"}
         "empty": "{count:~joint} without a name (first: joint {worst})",
         "whitespace": "{count:~joint name} beginning or ending with white space (first: joint {worst} {name!r})",
         "control": "{count:~joint name} with control characters (first: joint {worst} '{name}', escaped)",
+        "path": "{count:~joint path|joint paths} that {verb} not a well-formed relative prim path "
+        "(first: joint {worst} '{path}': {reason})",
     },
 )
 def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
@@ -43,7 +47,17 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
       escapes (``Sp\\x01ine``) so that it stays printable.
 
     Separators such as ``:`` (``mixamorig:Hips``), ``.``, ``-`` and ``|`` are common and
-    accepted.
+    accepted in names.
+
+    USD joints are paths: each token of a ``Skeleton``'s ``joints`` must be a relative prim
+    path (``Hips/Spine``), and UsdSkel's ``Topology.Validate()`` does not check it (an
+    unparsable token silently becomes a root joint). Kind ``path`` reports the tokens that are
+    not: empty, absolute (``/Hips``), with an empty, ``.`` or ``..`` element (``Hips//Spine``,
+    ``Hips/``), naming a property or a variant (``Bone.001``, ``Arm{side=L}``), or holding
+    characters a prim name cannot (``Upper Arm``, ``mixamorig:Hips``, ``L-Hand``). Such a joint is
+    reported once, as a path: the name checks above skip it when its name is the token's last
+    element (the name comes from the token). The name checks apply to USD names too (the
+    ``jointNames`` when authored, else the tokens' last elements).
 
     ## Why is this bad?
     Clips, retargeting maps, attachment sockets and engine humanoid definitions find
@@ -52,8 +66,15 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
     (and break text formats such as BVH and USD paths on re-export); an unnamed joint
     cannot be targeted by name at all.
 
+    A malformed USD path makes UsdSkel's topology (and any tool that parses it) treat the joint
+    as an unconnected root: its rest transform, meant to be local to its parent, is then read in
+    skeleton space, and animations, ``skel:joints`` lists and retargeting maps that name the joint
+    by path cannot be written at all (``Bone.001`` is a property path to USD).
+
     ## Example
-    A joint named ``"LeftHand\\t"`` (a tab pasted with the name): rename it ``LeftHand``.
+    A joint named ``"LeftHand\\t"`` (a tab pasted with the name): rename it ``LeftHand``. A USD
+    skeleton converted from Blender with ``joints = ["Armature/Bone.001"]``: write
+    ``"Armature/Bone_001"``, as usd-wg's converted samples do.
 
     ## Options
     - ``require-names`` (bool, false): report unnamed joints in glTF files too.
@@ -63,7 +84,8 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
         return
     fmt = (report.asset.format if report.asset is not None else "gltf").lower()
     arr = np.array(names, dtype=object)
-    empty = np.flatnonzero(arr == "")
+    as_path = _ill_formed_paths(rig, report)  # USD: reported as a path, not again as a name
+    empty = np.flatnonzero((arr == "") & ~as_path)
     if empty.size and (opts.require_names or fmt not in OPTIONAL_NAMES):
         report(
             "empty",
@@ -72,7 +94,7 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
             worst=int(empty[0]),
             joints=empty,
         )
-    ws = np.flatnonzero([x != "" and x != x.strip() for x in names])
+    ws = np.flatnonzero([x != "" and x != x.strip() and not a for x, a in zip(names, as_path, strict=True)])
     if ws.size:
         w = int(ws[0])
         report(
@@ -84,7 +106,7 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
             joints=ws,
             names=[names[i] for i in ws[:MAX_INDICES]],
         )
-    ctl = np.flatnonzero([CONTROL_RE.search(x) is not None for x in names])
+    ctl = np.flatnonzero([CONTROL_RE.search(x) is not None and not a for x, a in zip(names, as_path, strict=True)])
     if ctl.size:
         w = int(ctl[0])
         report(
@@ -96,6 +118,59 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
             joints=ctl,
             names=[escaped(names[i]) for i in ctl[:MAX_INDICES]],
         )
+
+
+def path_problem(tok: str) -> str:
+    """Why a USD joint token is no well-formed relative prim path (the loader decided that it is not)."""
+    if tok == "":
+        return "empty"
+    if tok.startswith("/"):
+        return "absolute; joint paths are relative to the skeleton"
+    parts = tok.split("/")
+    if "" in parts:
+        return "an empty path element ('//' or a '/' at the end)"
+    if any(e in (".", "..") for e in parts):
+        return "a '.' or '..' element"
+    if "{" in tok or "}" in tok:
+        return "a variant selection"
+    if CONTROL_RE.search(tok):
+        return f"control characters ('{escaped(tok)}', escaped)"
+    bad = next((e for e in parts if not _PRIM_NAME_RE.fullmatch(e)), None)
+    if bad is not None and "." in bad and _PRIM_NAME_RE.fullmatch(bad.split(".", 1)[0]):
+        return f"'{escaped(bad)}' holds a '.', which USD reads as a property separator"
+    if bad is not None:
+        chars = sorted({c for c in bad if not (c.isalnum() or c == "_")})
+        if chars:
+            return "characters a prim name cannot hold: " + " ".join(repr(c) for c in chars)
+        return f"'{escaped(bad)}' is no prim name (it must not begin with a digit)"
+    return "not a prim path"
+
+
+def _ill_formed_paths(rig: Rig, report: Reporter) -> np.ndarray:
+    """``(J,)`` bool: USD joints whose token is ill-formed and whose name comes from it; reports them."""
+    n = rig.joint_count
+    out = np.zeros(n, bool)
+    paths, parents = rig.joint_paths, rig.parent_paths
+    if paths is None or parents is None or len(paths) != n or len(parents) != n:
+        return out
+    bad = np.flatnonzero([p is None for p in parents])
+    if not bad.size:
+        return out
+    w = int(bad[0])
+    report(
+        "path",
+        site=rig.joint_site(w),
+        count=int(bad.size),
+        verb="is" if bad.size == 1 else "are",
+        worst=w,
+        path=escaped(paths[w]),
+        reason=path_problem(paths[w]),
+        joints=bad,
+        paths=[escaped(paths[i]) for i in bad[:MAX_INDICES]],
+    )
+    for i in bad.tolist():
+        out[i] = rig.joint_names[i] == paths[i].rsplit("/", 1)[-1]
+    return out
 
 
 def escaped(name: str) -> str:

@@ -61,7 +61,8 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     reported vertices are those of the triangles that shrank beyond the tolerance themselves.
     Meshes above ``max-triangles`` blended triangles are judged on a fixed, evenly strided
     subset. Without a clip there is no pose to judge (the rest pose is the same in both
-    methods); rigid meshes (one influence per vertex) cannot collapse. Skinning is
+    methods); rigid meshes (one influence per vertex) cannot collapse, and meshes the file says
+    are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Skinning is
     ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
     ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
 
@@ -85,6 +86,8 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     """
     rig = mesh.rig
     tri = mesh.triangles
+    if getattr(mesh, "skinning_method", None) == "dqs":  # the file asks for DQS (USD skel:skinningMethod)
+        return
     if rig is None or tri is None or not len(tri) or mesh.weights.ndim != 2 or mesh.weights.shape[1] < 2:
         return
     poses = _poses(mesh, report.asset.clips if report.asset is not None else [], max(opts.poses, 1), opts.max_poses)

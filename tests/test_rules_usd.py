@@ -1,0 +1,512 @@
+"""The rules on USD data: RIG011-RIG013 and RIG005 on joint paths, the animation-size check, and the RIG/CLP
+rules that read USD skeletons and SkelAnimations — RuleTester-style over small ``.usda`` layers written in
+``tmp_path`` and loaded by the USD loader (sites are SdfPaths: ``site.path``, the joint token in ``site.joint``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pxr")
+
+from rigcheck.api import lint_files  # noqa: E402
+from rigcheck.loaders import load  # noqa: E402
+from rigcheck.model import Asset  # noqa: E402
+from rigcheck.testing.cases import usd as cases  # noqa: E402
+from rigcheck.testing.fixtures import write_case  # noqa: E402
+from rigcheck.testing.objects import make_rig  # noqa: E402
+from rigcheck.testing.ruletester import run_rule  # noqa: E402
+
+
+def skeleton(tokens: list[str], names: list[str] | None = None) -> str:
+    """A bare ``Skeleton "S"`` layer with these joint tokens (and ``jointNames``)."""
+    toks = ", ".join(f'"{t}"' for t in tokens)
+    extra = ""
+    if names is not None:
+        extra = "\n    uniform token[] jointNames = [" + ", ".join(f'"{n}"' for n in names) + "]"
+    return f'#usda 1.0\ndef Skeleton "S" {{\n    uniform token[] joints = [{toks}]{extra}\n}}\n'
+
+
+@dataclass
+class Row:
+    """One table row: a ``.usda`` text, rule options, and the expected diagnostics (in report order).
+
+    ``expect`` holds per diagnostic its ``kind`` and data fields, plus ``site.path``/``site.joint`` and
+    ``message``; floats compare approximately."""
+
+    id: str
+    text: str | Callable[[], str]
+    options: dict[str, Any] = field(default_factory=dict)
+    expect: list[dict[str, Any]] = field(default_factory=list)
+
+
+def load_text(tmp_path: Path, text: str | Callable[[], str], name: str = "a.usda") -> Asset:
+    p = tmp_path / name
+    p.write_text(text() if callable(text) else text, encoding="utf-8")
+    a = load(p, name)
+    assert not any(i.data.get("internal") for i in a.issues), a.issues
+    return a
+
+
+SITE = {
+    "site.path": lambda d: d.site.path,
+    "site.joint": lambda d: d.site.joint,
+    "message": lambda d: d.message,
+}
+
+
+def check(code: str, row: Row, tmp_path: Path) -> None:
+    diags = run_rule(code, load_text(tmp_path, row.text), **row.options)
+    assert [d.code for d in diags] == [code] * len(row.expect), [d.message for d in diags]
+    for d, exp in zip(diags, row.expect, strict=True):
+        for key, want in exp.items():
+            got = SITE[key](d) if key in SITE else d.data[key]
+            if isinstance(want, float):
+                assert got == pytest.approx(want), key
+            else:
+                assert got == want, key
+
+
+def table(t: dict[str, list[Row]]) -> list[Any]:
+    return [pytest.param(code, row, id=f"{code}-{row.id}") for code, rows in t.items() for row in rows]
+
+
+# -- valid: nothing to report ------------------------------------------------------------------------
+VALID: dict[str, list[Row]] = {
+    "RIG005": [
+        Row("distinct-paths", skeleton(["A", "A/B", "A/B/C"])),
+        Row("repeated-leaf-names", skeleton(["L", "L/Hand", "R", "R/Hand"])),  # legal in USD: paths differ
+        Row("repeated-joint-names", skeleton(["A", "A/B"], names=["x", "x"])),  # display names: not compared
+        Row("repeated-ill-formed", skeleton(["A", "", ""])),  # RIG013's, not duplicates
+        Row("skinned-leaf-names", cases.rig005_good_usd),
+    ],
+    "RIG011": [
+        Row("chain", skeleton(["A", "A/B", "A/B/C"])),
+        Row("several-top-level", skeleton(["A", "B", "B/C"])),  # RIG004's, not a missing parent
+        Row("ill-formed-not-counted", skeleton(["A", "/A/B", "A/B.x"])),  # RIG013's
+        Row("empty-skeleton", skeleton([])),
+        Row("fixture", cases.rig011_good),
+    ],
+    "RIG012": [
+        Row("chain", skeleton(["A", "A/B", "A/B/C"])),
+        Row("siblings-any-order", skeleton(["A", "A/C", "A/B", "A/B/D", "A/C/E"])),
+        Row("ancestor-before", skeleton(["A", "A/B/C"])),  # UsdSkel's parent: A, listed first
+        Row("duplicate-listed-before", skeleton(["A", "A", "A/B"])),  # last listing of A (1) before B (2)
+        Row("animation-order-free", cases.rig012_good),
+    ],
+    "RIG013": [
+        Row("paths", skeleton(["Hips", "Hips/Spine_01", "Hips/Kopf", "Hips/Hände"])),  # UTF-8 prim names
+        Row("joint-names-may-hold-colons", skeleton(["A", "A/B"], names=["mixamorig:Hips", "mixamorig:Spine"])),
+        Row("fixture", cases.rig013_good_usd),
+    ],
+}
+
+
+@pytest.mark.parametrize(("code", "row"), table(VALID))
+def test_valid(code: str, row: Row, tmp_path: Path) -> None:
+    check(code, row, tmp_path)
+
+
+# -- invalid: exactly these diagnostics ------------------------------------------------------------------
+INVALID: dict[str, list[Row]] = {
+    "RIG005": [
+        Row(
+            "token-twice",
+            skeleton(["A", "A/B", "A", "A/B/C", "A/B"]),
+            expect=[
+                {
+                    "kind": "path",
+                    "count": 2,
+                    "worst": 2,
+                    "original": 0,
+                    "path": "A",
+                    "joints": [2, 4],
+                    "paths": ["A", "A/B"],
+                    "originals": [0, 1],
+                    "site.path": "/S",
+                    "site.joint": "A",
+                    "message": "2 joint entries repeating a joint path already listed "
+                    "(first: joint 2 repeats joint 0, 'A')",
+                }
+            ],
+        ),
+        Row(
+            "fixture",
+            cases.rig005_bad_usd,
+            expect=[{"kind": "path", "count": 1, "worst": 2, "original": 1, "site.path": "/Character/Skeleton"}],
+        ),
+    ],
+    "RIG011": [
+        Row(
+            "intermediate-missing",
+            skeleton(["A", "A/B/C"]),
+            expect=[
+                {
+                    "kind": "missing",
+                    "count": 1,
+                    "worst": 1,
+                    "path": "A/B/C",
+                    "parent": "A/B",
+                    "joints": [1],
+                    "missing": ["A/B"],
+                    "attached_to": [0],
+                    "site.path": "/S",
+                    "site.joint": "A/B/C",
+                    "message": "1 joint path whose parent path is not a joint of the skeleton (first: joint 1 "
+                    "'A/B/C', no joint 'A/B'; UsdSkel parents it to 'A' (joint 0))",
+                }
+            ],
+        ),
+        Row(
+            "no-ancestor",
+            skeleton(["A", "X/C", "X/D", "A/Y/Z/W"]),
+            expect=[
+                {
+                    "kind": "missing",
+                    "count": 3,
+                    "worst": 1,
+                    "paths": ["X/C", "X/D", "A/Y/Z/W"],
+                    "missing": ["A/Y/Z", "X"],
+                    "attached_to": [-1, -1, 0],
+                    "site.joint": "X/C",
+                    "message": "3 joint paths whose parent path is not a joint of the skeleton (first: joint 1 "
+                    "'X/C', no joint 'X'; UsdSkel makes it a root)",
+                }
+            ],
+        ),
+        Row(
+            "fixture",
+            cases.rig011_bad,
+            expect=[
+                {"kind": "missing", "count": 1, "worst": 2, "attached_to": [1], "site.path": "/Character/Skeleton"}
+            ],
+        ),
+    ],
+    "RIG012": [
+        Row(
+            "child-first",
+            skeleton(["A/B", "A", "A/B/C", "A/D/E", "A/D"]),
+            expect=[
+                {
+                    "kind": "order",
+                    "count": 2,
+                    "worst": 0,
+                    "path": "A/B",
+                    "parent": "A",
+                    "parent_index": 1,
+                    "joints": [0, 3],
+                    "paths": ["A/B", "A/D/E"],
+                    "parent_indices": [1, 4],
+                    "site.path": "/S",
+                    "site.joint": "A/B",
+                    "message": "2 joints listed before their parents (first: joint 0 'A/B', parent 'A' at index 1): "
+                    "UsdSkel rejects the skeleton",
+                }
+            ],
+        ),
+        Row(
+            "duplicate-parent-listed-again-after",  # UsdSkel takes the last listing of 'A' (2): misordered
+            skeleton(["A", "A/B", "A"]),
+            expect=[
+                {
+                    "kind": "order",
+                    "count": 1,
+                    "worst": 1,
+                    "parent_index": 2,
+                    "message": "1 joint listed before its parent (first: joint 1 'A/B', parent 'A' at index 2, "
+                    "also listed at 0: UsdSkel takes the last listing): UsdSkel rejects the skeleton",
+                }
+            ],
+        ),
+        Row(
+            "nearest-ancestor-after",  # 'A/B' is not listed: the parent is 'A', listed after
+            skeleton(["A/B/C", "A"]),
+            expect=[{"kind": "order", "count": 1, "worst": 0, "parent": "A", "parent_index": 1}],
+        ),
+        Row("fixture", cases.rig012_bad, expect=[{"kind": "order", "worst": 1, "site.path": "/Character/Skeleton"}]),
+    ],
+    "RIG013": [
+        Row(
+            "ill-formed-tokens",
+            skeleton(["A", "/A", "A//B", "A/", "A/../B", ".", "Bone.001", "A{v=x}B", "Upper Arm", "L-Hand", "1A"]),
+            expect=[
+                {
+                    "kind": "path",
+                    "count": 10,
+                    "worst": 1,
+                    "path": "/A",
+                    "reason": "absolute; joint paths are relative to the skeleton",
+                    "joints": list(range(1, 11)),
+                    "site.path": "/S",
+                    "site.joint": "/A",
+                    "message": "10 joint paths that are not a well-formed relative prim path (first: joint 1 '/A': "
+                    "absolute; joint paths are relative to the skeleton)",
+                }
+            ],
+        ),
+        Row(
+            "empty-token-is-a-path",  # reported once, as a path (its name, '', comes from the token)
+            skeleton(["A", ""]),
+            expect=[{"kind": "path", "count": 1, "worst": 1, "path": "", "reason": "empty", "verb": "is"}],
+        ),
+        Row(
+            "empty-joint-name",  # a well-formed token whose jointNames entry is empty: a name problem
+            skeleton(["A", "A/B"], names=["root", ""]),
+            expect=[{"kind": "empty", "count": 1, "worst": 1, "site.joint": "A/B"}],
+        ),
+        Row(
+            "control-in-token-once",
+            skeleton(["A", "A/Sp\\x01ine"]),
+            expect=[
+                {
+                    "kind": "path",
+                    "count": 1,
+                    "path": "A/Sp\\x01ine",
+                    "reason": "control characters ('A/Sp\\x01ine', escaped)",
+                }
+            ],
+        ),
+        Row(
+            "name-and-path-both",  # jointNames differ from the token: each problem once
+            skeleton(["A", "A/B.1"], names=["root", "chest "]),
+            expect=[
+                {"kind": "path", "worst": 1, "reason": "'B.1' holds a '.', which USD reads as a property separator"},
+                {"kind": "whitespace", "worst": 1, "name": "chest "},
+            ],
+        ),
+        Row(
+            "fixture",
+            cases.rig013_bad_usd,
+            expect=[{"kind": "path", "worst": 2, "path": "Hips/Spine/Chest.001", "site.path": "/Character/Skeleton"}],
+        ),
+    ],
+}
+
+
+@pytest.mark.parametrize(("code", "row"), table(INVALID))
+def test_invalid(code: str, row: Row, tmp_path: Path) -> None:
+    check(code, row, tmp_path)
+
+
+def test_path_rules_ignore_gltf_rigs() -> None:
+    """glTF rigs have no joint paths: RIG011/RIG012 say nothing (a glTF skin may list children first), RIG005
+    keeps judging names and RIG013 names only."""
+    rig = make_rig([1, -1, 1], names=["child", "root", "child"])
+    assert run_rule("RIG011", rig) == [] and run_rule("RIG012", rig) == []
+    assert [d.data["kind"] for d in run_rule("RIG005", rig)] == ["name"]
+    assert run_rule("RIG013", rig) == []
+
+
+# -- the loader's joint-path reading that the rules rely on -------------------------------------------------
+def test_missing_parent_poses_like_usdskel(tmp_path: Path) -> None:
+    """'A/B/C' without 'A/B': the loader parents C to A as UsdSkel's topology does, so its rest transform (local
+    to that parent) lands where UsdSkel puts it."""
+    from pxr import Usd, UsdSkel
+
+    text = """#usda 1.0
+def Skeleton "S" {
+    uniform token[] joints = ["A", "A/B/C", "X/D"]
+    uniform matrix4d[] restTransforms = [((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 1, 0, 1)),
+        ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 2, 0, 1)),
+        ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (5, 0, 0, 1))]
+}
+"""
+    a = load_text(tmp_path, text)
+    rig = a.rigs[0]
+    assert rig.parents.tolist() == [-1, 0, -1] and rig.missing_parents.tolist() == [False, True, True]
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    q = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/S")))
+    assert list(q.GetTopology().GetParentIndices()) == [-1, 0, -1]
+    usd = np.asarray(q.ComputeJointSkelTransforms(Usd.TimeCode.Default(), True)).transpose(0, 2, 1)
+    np.testing.assert_allclose(rig.rest_world, usd, atol=1e-12)
+    np.testing.assert_allclose(rig.rest_world[:, :3, 3], [[0, 1, 0], [0, 3, 0], [5, 0, 0]])
+
+
+def test_ill_formed_tokens_are_roots_without_parent_paths(tmp_path: Path) -> None:
+    rig = load_text(tmp_path, skeleton(["A", ".", "A{v=x}B", "A/./B", "A/B"])).rigs[0]
+    assert rig.parent_paths == ["", None, None, None, "A"]
+    assert rig.parents.tolist() == [-1, -1, -1, -1, 0] and not rig.missing_parents.any()
+
+
+# -- the animation-size check (the loader's IO001) ---------------------------------------------------------
+def test_animation_array_of_the_wrong_size(tmp_path: Path) -> None:
+    """translations hold 3 values for 4 joints at two of three samples: the attribute is not read (UsdSkel
+    cannot pair the values with the joints), one IO001 at the attribute; the other attributes are read."""
+    anim = """
+        def SkelAnimation "A"
+        {
+            uniform token[] joints = ["Hips", "Hips/Spine", "Hips/Spine/Chest", "Tail"]
+            float3[] translations.timeSamples = {
+                0: [(0, 0, 0), (0, 1, 0), (0, 1, 0), (0, 0, 0)],
+                12: [(0, 0, 0), (0, 1, 0), (0, 1, 0)],
+                24: [(0, 0, 0), (0, 1, 0), (0, 1, 0)],
+            }
+            quatf[] rotations = [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0)]
+            half3[] scales = [(1, 1, 1), (1, 1, 1), (1, 1, 1), (1, 1, 1)]
+        }"""
+    a = load_text(tmp_path, cases.usd_chain(animation=anim.replace('"A"', '"bend"')))
+    assert [(i.code, i.site.path) for i in a.issues] == [("IO001", "/Character/Skeleton/bend.translations")]
+    i = a.issues[0]
+    assert (
+        i.message
+        == "translations at time code 12 has 3 values for 4 joints (2 of 3 samples of the wrong size): not read"
+    )
+    assert i.data == {"count": 3, "joints": 4, "samples": 2}
+    assert {ch.path for ch in a.clips[0].channels} == {"rotation", "scale"}
+
+
+# -- RIG006/RIG007 on USD bind transforms -----------------------------------------------------------------
+CHEST_BIND = (
+    "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0.0, 2.0, 0.0, 1))]\n        uniform matrix4d[] restTransforms"
+)
+
+
+def test_bind_transforms_that_disagree_with_the_rest_pose(tmp_path: Path) -> None:
+    """RIG007 reads USD bindTransforms against the rest pose implied by restTransforms: Chest bound 0.5 higher
+    than it rests is reported at the Skeleton, with the joint token."""
+    text = cases.usd_chain()
+    assert CHEST_BIND in text
+    bad = text.replace(CHEST_BIND, CHEST_BIND.replace("2.0, 0.0, 1", "2.5, 0.0, 1"))
+    diags = run_rule("RIG007", load_text(tmp_path, bad))
+    assert [(d.code, d.site.path, d.site.joint) for d in diags] == [
+        ("RIG007", "/Character/Skeleton", "Hips/Spine/Chest")
+    ]
+    assert diags[0].data["count"] == 1 and diags[0].data["distance"] == pytest.approx(0.5)
+    assert run_rule("RIG007", load_text(tmp_path, text, "ok.usda")) == []
+
+
+def test_a_transform_above_the_skeleton_is_a_common_frame(tmp_path: Path) -> None:
+    """bindTransforms are in the Skeleton's space and the rest pose in the world: an Xform above the SkelRoot is
+    one frame for every joint, not a mismatch."""
+    text = cases.usd_chain().replace("</Character/", "</Up/Character/")
+    head, body = text.split('def SkelRoot "Character"', 1)
+    up = head + 'def Xform "Up"\n{\n    double3 xformOp:translate = (0, 0, 5)\n    uniform token[] xformOpOrder = '
+    up += '["xformOp:translate"]\n\ndef SkelRoot "Character"' + body + "}\n"
+    a = load_text(tmp_path, up)
+    np.testing.assert_allclose(a.rigs[0].rest_world[:, :3, 3], [[0, 0, 5], [0, 1, 5], [0, 2, 5]])
+    res = lint_files([tmp_path / "a.usda"], base=tmp_path, isolated=True)
+    assert res.files[0].diagnostics == [] and not res.internal_errors
+
+
+def test_singular_bind_transform(tmp_path: Path) -> None:
+    text = cases.usd_chain()
+    bad = text.replace(CHEST_BIND, CHEST_BIND.replace("((1, 0, 0, 0)", "((0, 0, 0, 0)"))
+    diags = run_rule("RIG006", load_text(tmp_path, bad))
+    assert [(d.data["kind"], d.data["joints"], d.site.joint) for d in diags] == [
+        ("non-finite", [2], "Hips/Spine/Chest")
+    ]
+
+
+# -- CLP005/CLP008 on USD clips (rest values from the clip's rig, channels by joint) --------------------------
+def anim(rotations: str, scales: str = "[(1, 1, 1), (1, 1, 1)]", translations: str = "[(0, 1, 0), (0, 1, 0)]") -> str:
+    return f"""
+        def SkelAnimation "bend"
+        {{
+            uniform token[] joints = ["Hips/Spine", "Hips/Spine/Chest"]
+            float3[] translations = {translations}
+            quatf[] rotations{rotations}
+            half3[] scales{scales}
+        }}"""
+
+
+def test_constant_channels_at_the_rest_pose(tmp_path: Path) -> None:
+    """Spine's rotation keyed at the rest value over 3 keys, Chest's keyed constant at 90 degrees, Chest's
+    translation twice at its rest value: 3 constant channels, 2 of them at the rest pose."""
+    rot = (
+        ".timeSamples = {0: [(1, 0, 0, 0), (0.7071068, 0, 0, 0.7071068)], 12: [(1, 0, 0, 0), (0.7071068, 0, 0, "
+        "0.7071068)], 24: [(1, 0, 0, 0), (0.7071068, 0, 0, 0.7071068)]}"
+    )
+    tr = "[(0, 1, 0), (0, 1, 0)]"
+    text = cases.usd_chain(animation=anim(rot, scales=" = [(1, 1, 1), (1, 1, 1)]", translations=tr))
+    text = text.replace(
+        "float3[] translations = [(0, 1, 0), (0, 1, 0)]",
+        "float3[] translations.timeSamples = {0: [(0, 1, 0), (0, 1, 0)], 24: [(0, 1.1, 0), (0, 1, 0)]}",
+    )
+    diags = run_rule("CLP008", load_text(tmp_path, text))
+    assert len(diags) == 1
+    d = diags[0].data
+    assert (d["count"], d["rest_count"], d["total"]) == (3, 2, 6)
+    assert d["targets"] == ["Chest", "Spine", "Chest"]  # translation (2 keys) then the two rotations
+    assert diags[0].site.path == "/Character/Skeleton/bend.rotations"
+
+
+def test_animated_scale_on_usd_joints(tmp_path: Path) -> None:
+    """Chest scaled to 1.5: reported at the attribute with the joint token; the rest scale comes from
+    restTransforms."""
+    text = cases.usd_chain(animation=anim(" = [(1, 0, 0, 0), (1, 0, 0, 0)]", " = [(1, 1, 1), (1.5, 1.5, 1.5)]"))
+    diags = run_rule("CLP005", load_text(tmp_path, text))
+    assert [(d.site.path, d.site.joint, d.data["count"], d.data["value"]) for d in diags] == [
+        ("/Character/Skeleton/bend.scales", "Hips/Spine/Chest", 1, [1.5, 1.5, 1.5])
+    ]
+
+
+def test_mirrored_rest_scale_up_to_sign(tmp_path: Path) -> None:
+    """A mirrored joint: restTransforms scale x by -1 (decomposed as (-1, 1, 1)); the animation keys (-1, -1, -1)
+    with a half turn, the same matrix. It is the rest scale (RIG008's), not an animated scale; (-2, -2, -2) is."""
+    mirror = CHEST_BIND.replace("((1, 0, 0, 0)", "((-1, 0, 0, 0)")
+    rest_chest = "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0.0, 1.0, 0.0, 1))]\n        rel"
+    half = " = [(1, 0, 0, 0), (0, 1, 0, 0)]"  # (w, x, y, z): Chest turned 180 degrees about x
+    same = cases.usd_chain(animation=anim(half, " = [(1, 1, 1), (-1, -1, -1)]"))
+    assert CHEST_BIND in same and rest_chest in same
+    same = same.replace(CHEST_BIND, mirror).replace(rest_chest, rest_chest.replace("((1, 0, 0, 0)", "((-1, 0, 0, 0)"))
+    a = load_text(tmp_path, same)
+    np.testing.assert_allclose(a.rigs[0].scale[2], [-1, 1, 1])
+    assert run_rule("CLP005", a) == []
+    twice = same.replace("(-1, -1, -1)]", "(-2, -2, -2)]")
+    diags = run_rule("CLP005", load_text(tmp_path, twice, "b.usda"))
+    assert [d.data["value"] for d in diags] == [[-2.0, -2.0, -2.0]]
+
+
+# -- the fixture cases, end to end ------------------------------------------------------------------------
+EXPECTED_CASES = {
+    ("IO001", "good-usd"): [],
+    ("IO001", "bad-usd-animation"): [("IO001", "/Character/Skeleton/bend.rotations", None)],
+    ("RIG005", "good-usd"): [],
+    ("RIG005", "bad-usd"): [
+        ("RIG005", "/Character/Skeleton", "Hips/Spine"),
+        ("RIG010", "/Character/Skeleton", "Hips/Spine"),  # the second listing drives no vertex
+    ],
+    ("RIG011", "good"): [],
+    ("RIG011", "bad"): [("RIG011", "/Character/Skeleton", "Hips/Spine/Neck/Chest")],
+    ("RIG012", "good"): [],
+    ("RIG012", "bad"): [("RIG012", "/Character/Skeleton", "Hips/Spine/Chest")],
+    ("RIG013", "good-usd"): [],
+    ("RIG013", "bad-usd"): [
+        ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
+        ("RIG013", "/Character/Skeleton", "Hips/Spine/Chest.001"),
+    ],
+}
+
+
+def test_usd_fixture_cases(tmp_path: Path) -> None:
+    """Each USD case written as ``<kind>.usda`` and linted alone: good ones clean under every rule, bad ones with
+    exactly these findings."""
+    got = {}
+    for case in cases.CASES:
+        (path,) = write_case(case, tmp_path / "fixtures")
+        assert path.name == f"{case.kind}.usda"
+        res = lint_files([path], base=tmp_path, isolated=True)
+        assert not res.internal_errors, res.internal_errors
+        got[(case.code, case.kind)] = [(d.code, d.site.path, d.site.joint) for d in res.files[0].diagnostics]
+    assert got == EXPECTED_CASES
+
+
+def test_good_usd_chain_plays_as_usdskel_does(tmp_path: Path) -> None:
+    """The good case is valid UsdSkel data: UsdSkel accepts the skeleton, binds the animation and skins the mesh
+    to the same points as rigcheck's pose evaluation."""
+    from pxr import Usd, UsdGeom, UsdSkel
+
+    from rigcheck.skinning import pose_mesh
+
+    a = load_text(tmp_path, cases.good)
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    baked = np.asarray(UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body")).GetPointsAttr().Get(12), np.float64)
+    ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
+    np.testing.assert_allclose(ours, baked, atol=1e-5)
+    assert np.abs(baked - a.meshes[0].positions).max() > 1.0  # the bend moved the tube
