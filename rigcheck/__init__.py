@@ -19,3 +19,19 @@ def lint(paths: Any, **options: Any) -> LintResult:
     from .api import lint as _lint
 
     return _lint(paths, **options)
+
+
+def _usdvalidation_plugin_hook() -> None:
+    """USD loads rigcheck's UsdValidation plugin (``rigcheck/usdvalidation/plugInfo.json``, a Python
+    plugin named ``rigcheck``) with ``import rigcheck``: register the validators then. Does nothing
+    (and imports no ``pxr``) unless the plugin is on ``PXR_PLUGINPATH_NAME`` or ``pxr.Plug`` is loaded."""
+    from .usdvalidation import plugin_requested, register
+
+    if plugin_requested():
+        try:
+            register()
+        except Exception:  # never break ``import rigcheck``; the validators are then just missing
+            pass
+
+
+_usdvalidation_plugin_hook()
