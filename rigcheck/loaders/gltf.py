@@ -182,15 +182,24 @@ def default_limits() -> SimpleNamespace:
     return SimpleNamespace(**{k.replace("-", "_"): v for k, v in OPTIONS.items()})
 
 
+def resolve_limits(limits: SimpleNamespace | None) -> SimpleNamespace:
+    """``limits`` (the configured IO005 options, possibly partial, or None) with every missing one at its
+    default, as integers: what each loader checks sizes against before it allocates."""
+    out = default_limits()
+    for k, v in vars(limits or SimpleNamespace()).items():
+        if hasattr(out, k):
+            setattr(out, k, v)
+    return SimpleNamespace(**{k: int(v) for k, v in vars(out).items()})
+
+
 class _Loader:
     def __init__(self, path: Path, display: str, limits: SimpleNamespace | None) -> None:
-        defaults = default_limits()
-        lim = limits if limits is not None else defaults
-        self.max_file = int(getattr(lim, "max_file_bytes", defaults.max_file_bytes))
-        self.max_json = int(getattr(lim, "max_json_bytes", defaults.max_json_bytes))
-        self.max_data_uri = int(getattr(lim, "max_data_uri_bytes", defaults.max_data_uri_bytes))
-        self.max_elements = int(getattr(lim, "max_accessor_elements", defaults.max_accessor_elements))
-        self.max_nodes = int(getattr(lim, "max_nodes", defaults.max_nodes))
+        lim = resolve_limits(limits)
+        self.max_file = lim.max_file_bytes
+        self.max_json = lim.max_json_bytes
+        self.max_data_uri = lim.max_data_uri_bytes
+        self.max_elements = lim.max_accessor_elements
+        self.max_nodes = lim.max_nodes
         self.path = path
         self.base_dir = path.parent
         self.asset = Asset(path=display, format="gltf")

@@ -253,13 +253,12 @@ def _exception_text(exc: BaseException) -> str:
 
 class _UsdLoader:
     def __init__(self, path: Path, display: str, limits: SimpleNamespace | None) -> None:
-        from . import default_limits
+        from .gltf import resolve_limits
 
-        defaults = default_limits()
-        lim = limits if limits is not None else defaults
-        self.max_file = int(getattr(lim, "max_file_bytes", defaults.max_file_bytes))
-        self.max_elements = int(getattr(lim, "max_accessor_elements", defaults.max_accessor_elements))
-        self.max_nodes = int(getattr(lim, "max_nodes", defaults.max_nodes))
+        lim = resolve_limits(limits)
+        self.max_file = lim.max_file_bytes
+        self.max_elements = lim.max_accessor_elements
+        self.max_nodes = lim.max_nodes
         self.path = path
         self.abs_path = os.path.normpath(os.path.abspath(str(path)))
         self.base = os.path.dirname(self.abs_path)
