@@ -15,8 +15,8 @@ diagnostic; files not listed are clean):
   lbs.usda 8 constant, 6 at rest). CLP009: keys a line through their neighbours reproduces (as for glTF).
 - CLP014: empty SkelAnimations in Pixar's UsdSkel unit tests (populate.usda, jointInfluences.usda).
 - SKN008/SKN009/SKN013: Maya's and Blender's weights as written (twoBends 406 vertices with weights down to
-  1.7e-6; tinyusdz Blender exports with unsorted influences and a few weights on far bones). SKN010: Pixar's
-  test meshes pad with joints 1 and 2 at weight 0; BrainStem's padding names joint 1 (see the glTF comparison).
+  1.7e-6; tinyusdz Blender exports with unsorted influences and a few weights on far bones). No SKN010: its
+  padding convention is glTF's (Pixar's test meshes pad with joints 1 and 2, BrainStem's with joint 1).
 - VIS001 test_lbs.usda: Pixar's candy-wrapper demo (joint2 twisted: LBS keeps 44% of the DQS area). Not on
   test_dqs.usda, the same scene whose mesh declares ``skinningMethod = "dualQuaternion"`` (UsdSkel skins it with
   DQS, so the collapse never shows; VIS001 skips meshes skinned with DQS).
@@ -50,12 +50,10 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
     "openusd-testenv/testUsdImagingGLSkelSkinning/test_dqs.usda": [
         ("CLP008", 5, "/Root/Skeleton/Animation.rotations"),
         ("RIG010", 1, "/Root/Skeleton"),
-        ("SKN010", 86, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdImagingGLSkelSkinning/test_lbs.usda": [
         ("CLP008", 5, "/Root/Skeleton/Animation.rotations"),
         ("RIG010", 1, "/Root/Skeleton"),
-        ("SKN010", 86, "/Root/Mesh"),
         ("VIS001", 1, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdImagingGLSkeleton/skeleton.usda": [
@@ -73,31 +71,15 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/baseline/dqs.baked.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
-        ("SKN010", 4, "/Root/MeshWithFaceVaryingNormals"),
-        ("SKN010", 4, "/Root/MeshWithNormals"),
-        ("SKN010", 40, "/Root/Curves"),
-        ("SKN010", 40, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/baseline/lbs.baked.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
-        ("SKN010", 4, "/Root/MeshWithFaceVaryingNormals"),
-        ("SKN010", 4, "/Root/MeshWithNormals"),
-        ("SKN010", 40, "/Root/Curves"),
-        ("SKN010", 40, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/dqs.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
-        ("SKN010", 4, "/Root/MeshWithFaceVaryingNormals"),
-        ("SKN010", 4, "/Root/MeshWithNormals"),
-        ("SKN010", 40, "/Root/Curves"),
-        ("SKN010", 40, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/lbs.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
-        ("SKN010", 4, "/Root/MeshWithFaceVaryingNormals"),
-        ("SKN010", 4, "/Root/MeshWithNormals"),
-        ("SKN010", 40, "/Root/Curves"),
-        ("SKN010", 40, "/Root/Mesh"),
     ],
     "openusd-testenv/testUsdSkelCache/populate.usda": [
         ("CLP014", 0, "/Anim1"),
@@ -108,7 +90,6 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
     "openusd-testenv/testUsdSkelRoot/root.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
         ("RIG010", 1, "/Root/Skeleton"),
-        ("SKN010", 40, "/Root/Cube"),
     ],
     "openusd-testenv/testUsdSkelSkinningQuery/jointInfluences.usda": [
         ("CLP014", 0, "/Anim1"),
@@ -172,7 +153,6 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
         ("CLP009", 1, "/RiggedSimple/Animations/skelAnim_0.rotations"),
     ],
 }
-EXPECTED[BRAINSTEM] += [("SKN010", n, BRAINSTEM_PRIM.format(i)) for i, n in enumerate(BRAINSTEM_SKN010)]
 
 
 def usd_files(corpus: Path) -> list[Path]:
@@ -253,8 +233,9 @@ def pair(corpus: Path, name: str) -> tuple[Path, Path]:
 
 @pytest.mark.parametrize("name", PAIRS)
 def test_gltf_and_usd_give_the_same_rig_and_skin_findings(corpus: Path, name: str) -> None:
-    """The same rig in both formats: the same RIG/SKN findings, except BrainStem's SKN010 (explained below);
-    the CLP differences are the converter's (see test_gltf_and_usd_clip_differences)."""
+    """The same rig in both formats: the same RIG/SKN findings (SKN010, glTF's padding convention, is not judged
+    on USD: see the BrainStem test below); the CLP differences are the converter's
+    (see test_gltf_and_usd_clip_differences)."""
     out = []
     for p in pair(corpus, name):
         res = lint_files([p], base=p.parent, isolated=True)
@@ -264,17 +245,14 @@ def test_gltf_and_usd_give_the_same_rig_and_skin_findings(corpus: Path, name: st
     rig_skin = [Counter({k: n for k, n in c.items() if k[0][:3] in ("RIG", "SKN")}) for c in (g, u)]
     extra = rig_skin[1] - rig_skin[0]
     assert sorted(rig_skin[0].elements()) == SAME_RIG_SKIN[name]
-    if name == "BrainStem":
-        assert sorted(extra.elements()) == sorted(("SKN010", n) for n in BRAINSTEM_SKN010)
-        assert rig_skin[0] - rig_skin[1] == Counter()
-    else:
-        assert rig_skin[0] == rig_skin[1]
+    assert extra == Counter() and rig_skin[0] == rig_skin[1]  # SKN010's padding convention is glTF's only
     clip = [sorted(k for k in c.elements() if k[0].startswith("CLP")) for c in (g, u)]
     assert (clip[0], clip[1]) == CLIPS[name]
 
 
 def test_brainstem_padding_names_the_same_joint_in_both_files(corpus: Path) -> None:
-    """BrainStem's SKN010 in USD only: every zero-weight slot names the same joint in both files (node 3), which
+    """Why SKN010 (glTF's padding convention) would fire on USD: every zero-weight slot names the same joint in
+    both files (node 3), which
     is joint 0 of the glTF skin but joint 1 of the USD Skeleton, since the converter put the skin's skeleton root
     node_2 (no joint of the glTF skin) first. glTF's convention (padding = joint 0) is met in glTF only."""
     g_path, u_path = pair(corpus, "BrainStem")

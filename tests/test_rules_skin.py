@@ -34,6 +34,13 @@ def compressed():
     return m
 
 
+def usd_asset(m: Any) -> Any:
+    """``m`` in an asset loaded from USD (the glTF-only conventions do not apply)."""
+    a = make_asset(rigs=[m.rig], meshes=[m], path="memory.usda")
+    a.format = "usda"
+    return a
+
+
 def no_slots(rig: Any = "chain"):
     r = chain(3) if rig == "chain" else rig
     return make_mesh(r, np.zeros((3, 0), np.uint16), np.zeros((3, 0), np.float32))
@@ -206,6 +213,7 @@ VALID: dict[str, list[Case]] = {
         Case("joint-0-weighted-later", lambda: mesh([[2, 0, 0, 0]], [[0.5, 0.5, 0, 0]])),
         Case("out-of-range-left-to-skn004", lambda: mesh([[2, 9, 0, 0]], [[1, 0, 0, 0]])),
         Case("compressed", compressed),
+        Case("usd-convention-differs", lambda: usd_asset(mesh([[2, 1, 0, 0]], [[1, 0, 0, 0]]))),
     ],
     "SKN011": [
         Case("one-pair", lambda: with_sets([iset("JOINTS_0")], [iset("WEIGHTS_0")])),

@@ -28,7 +28,8 @@ def zero_weight_joint(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter
     This is the glTF-Validator's ``ACCESSOR_JOINTS_USED_ZERO_WEIGHT`` (a warning there
     too; the spec: "Unused joint values (i.e., joints with a weight of zero) SHOULD be
     set to zero"). Out-of-range indices in zero-weight slots are SKN004's, as in the
-    validator.
+    validator. It is a glTF convention: USD influences are not judged (UsdSkel documents
+    no such rule, and its own tools pad zero-weight slots with any index).
 
     ## Why is this bad?
     The slot does nothing in linear blend skinning, but the index is still read: tools
@@ -44,6 +45,8 @@ def zero_weight_joint(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter
     ## Options
     None.
     """
+    if report.asset is not None and report.asset.format.startswith("usd"):
+        return
     j = mesh.joints
     w = mesh.weights
     if mesh.compressed or j.ndim != 2 or j.shape != w.shape or j.shape[0] == 0 or j.shape[1] == 0:
