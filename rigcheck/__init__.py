@@ -25,6 +25,11 @@ def _usdvalidation_plugin_hook() -> None:
     """USD loads rigcheck's UsdValidation plugin (``rigcheck/usdvalidation/plugInfo.json``, a Python
     plugin named ``rigcheck``) with ``import rigcheck``: register the validators then. Does nothing
     (and imports no ``pxr``) unless the plugin is on ``PXR_PLUGINPATH_NAME`` or ``pxr.Plug`` is loaded."""
+    import os
+    import sys
+
+    if "pxr.Plug" not in sys.modules and not os.environ.get("PXR_PLUGINPATH_NAME"):
+        return  # the common case: not even the plugin module is imported (start-up time of every run)
     from .usdvalidation import plugin_requested, register
 
     if plugin_requested():
