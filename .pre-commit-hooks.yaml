@@ -1,7 +1,7 @@
 - id: rigcheck
   name: rigcheck
-  description: Lint rigs, skins and clips in glTF assets.
+  description: Lint rigs, skins and clips in glTF and USD assets.
   entry: rigcheck lint
   language: python
-  files: \.(gltf|glb)$
+  files: \.(gltf|glb|usd|usda|usdc|usdz)$
   require_serial: true

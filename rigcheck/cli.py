@@ -21,7 +21,7 @@ def _codes(value: str) -> list[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rigcheck", description="Lint rigs, skins and clips in glTF assets.")
+    p = argparse.ArgumentParser(prog="rigcheck", description="Lint rigs, skins and clips in glTF and USD assets.")
     p.add_argument("--version", action="version", version=f"rigcheck {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
