@@ -9,6 +9,8 @@ import numpy as np
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.model import ERROR, Rig
 
+from ._report import report_joints
+
 
 @rule(
     code="RIG011",
@@ -62,15 +64,15 @@ def missing_parent(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     w = int(bad[0])
     p = int(rig.parents[w])
     attached = f"parents it to '{rig.joint_paths[p]}' (joint {p})" if p >= 0 else "makes it a root"
-    report(
+    report_joints(
+        report,
         "missing",
-        site=rig.joint_site(w),
-        count=int(bad.size),
-        worst=w,
+        rig,
+        bad,
+        w,
         path=rig.joint_paths[w],
         parent=rig.parent_paths[w],
         attached=attached,
-        joints=bad,
         paths=[rig.joint_paths[i] for i in bad[:MAX_INDICES]],
         missing=sorted({str(rig.parent_paths[i]) for i in bad})[:MAX_INDICES],
         attached_to=[int(rig.parents[i]) for i in bad[:MAX_INDICES]],

@@ -9,6 +9,8 @@ import numpy as np
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.model import ERROR, Rig
 
+from ._report import report_joints
+
 
 def usdskel_parents(paths: list[str], parent_paths: list[str | None]) -> np.ndarray:
     """``(J,)`` int64: the parent UsdSkel's topology gives each joint: the *last* listing of the
@@ -78,16 +80,16 @@ def misordered_joints(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None
     p = int(parents[w])
     first = int(rig.parents[w])  # the loader's parent: the first listing
     again = f", also listed at {first}: UsdSkel takes the last listing" if 0 <= first < w and first != p else ""
-    report(
+    report_joints(
+        report,
         "order",
-        site=rig.joint_site(w),
-        count=int(bad.size),
-        worst=w,
+        rig,
+        bad,
+        w,
         path=rig.joint_paths[w],
         parent=rig.joint_paths[p],
         parent_index=p,
         again=again,
-        joints=bad,
         paths=[rig.joint_paths[i] for i in bad[:MAX_INDICES]],
         parent_indices=[int(parents[i]) for i in bad[:MAX_INDICES]],
     )
