@@ -306,12 +306,57 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
         ("SKN008", 10, "/meshes/4/primitives/0"),
         ("SKN008", 11, "/meshes/5/primitives/0"),
     ],
+    # KayKit Rig_Medium (Blender glTF I/O): 6 meshes, 1 skin. CLP004 checked by hand: Running_A keys
+    # upperarm.l translation |t| from 0.2509 (rest) to 0.2214 at 0.4 s; the rig stretches its limbs.
+    "viber3d/KayKit_Adventurers_2.0_FREE/Animations/gltf/Rig_Medium/Rig_Medium_MovementBasic.glb": [
+        ("CLP003", 2, "/animations/0/channels/4"),
+        ("CLP003", 2, "/animations/1/channels/4"),
+        ("CLP003", 2, "/animations/10/channels/25"),
+        ("CLP003", 2, "/animations/3/channels/16"),
+        ("CLP003", 2, "/animations/4/channels/4"),
+        ("CLP003", 2, "/animations/5/channels/61"),
+        ("CLP003", 2, "/animations/6/channels/61"),
+        ("CLP003", 2, "/animations/8/channels/25"),
+        ("CLP003", 2, "/animations/9/channels/61"),
+        ("CLP004", 2, "/animations/10/channels/24"),
+        ("CLP004", 2, "/animations/8/channels/24"),
+        ("CLP004", 2, "/animations/9/channels/24"),
+        ("CLP004", 4, "/animations/5/channels/33"),
+        ("CLP004", 4, "/animations/6/channels/24"),
+        ("CLP008", 44, "/animations/6/channels/7"),
+        ("CLP008", 45, "/animations/5/channels/7"),
+        ("CLP008", 47, "/animations/10/channels/7"),
+        ("CLP008", 49, "/animations/0/channels/7"),
+        ("CLP008", 49, "/animations/9/channels/7"),
+        ("CLP008", 50, "/animations/1/channels/7"),
+        ("CLP008", 50, "/animations/3/channels/7"),
+        ("CLP008", 50, "/animations/8/channels/7"),
+        ("CLP008", 51, "/animations/2/channels/7"),
+        ("CLP008", 52, "/animations/4/channels/7"),
+        ("CLP009", 7, "/animations/6/channels/55"),
+        ("CLP009", 9, "/animations/9/channels/4"),
+        ("CLP009", 10, "/animations/8/channels/24"),
+        ("CLP009", 11, "/animations/2/channels/16"),
+        ("CLP009", 11, "/animations/4/channels/4"),
+        ("CLP009", 12, "/animations/5/channels/21"),
+        ("CLP009", 13, "/animations/1/channels/28"),
+        ("CLP009", 14, "/animations/10/channels/16"),
+        ("CLP009", 14, "/animations/3/channels/4"),
+        ("CLP009", 18, "/animations/0/channels/28"),
+        ("CLP012", 1, "/animations/8/channels/49"),
+        ("RIG010", 2, "/nodes/5"),
+        ("SKN008", 11, "/meshes/0/primitives/0"),
+        ("SKN008", 11, "/meshes/1/primitives/0"),
+        ("SKN008", 21, "/meshes/2/primitives/0"),
+        ("SKN008", 24, "/meshes/4/primitives/0"),
+        ("SKN008", 24, "/meshes/5/primitives/0"),
+    ],
 }
 
 
 def test_every_corpus_gltf_lints_as_checked_by_hand(corpus: Path):
     files = sorted(p for p in (corpus / "gltf").rglob("*") if p.suffix.lower() in (".gltf", ".glb"))
-    assert len(files) == 47
+    assert len(files) == 48
     res = lint_files(files, base=corpus / "gltf", isolated=True)
     assert res.internal_errors == []
     got = {
