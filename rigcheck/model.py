@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -278,12 +279,25 @@ class Clip:
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
 
+@dataclass(frozen=True)
+class Resource:
+    """An external file the asset needs and the loader found: ``path`` (the file as the loader
+    resolved it, not followed through symlinks), ``site`` (where the file names it), ``what``
+    (``"buffer file"``, ``"image"``, ``"layer"``) and the URI or asset path as written."""
+
+    path: Path
+    site: Site
+    what: str
+    uri: str
+
+
 @dataclass
 class Asset:
     """One loaded file: its rigs, skinned meshes, clips and load issues.
 
     ``up_axis``: the world's up axis, ``"Y"`` (glTF, and USD's default) or ``"Z"`` (USD ``upAxis``
-    stage metadata); positions are never rotated by the loader.
+    stage metadata); positions are never rotated by the loader. ``resources``: the external files
+    it references that exist (read by nothing after loading; ``rigcheck.resources`` asks git about them).
     """
 
     path: str
@@ -295,6 +309,7 @@ class Asset:
     graph: NodeGraph | None = None
     vertices: int = 0
     up_axis: str = "Y"
+    resources: list[Resource] = field(default_factory=list)
 
     def info(self) -> dict[str, int]:
         max_infl = 0

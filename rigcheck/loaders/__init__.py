@@ -5,7 +5,8 @@ recognised by its ``glTF`` magic whatever its extension; USD by ``#usda``, ``PXR
 ``.usdz``, the zip magic), then from its extension (``.gltf``/``.glb``; ``.usd``/``.usda``/``.usdc``/
 ``.usdz``, read by usd-core, imported only then). USD content under another extension is IO002:
 USD picks its file format from the extension. Formats without a loader yet (BVH, SMD, FBX) and
-unknown files give an Asset holding one IO002 issue. ``limits`` is the options namespace of rule
+unknown files give an Asset holding one IO002 issue. A Git LFS pointer in place of the file (a clone
+without ``git lfs``) is one IO001 that says so, whatever the extension. ``limits`` is the options namespace of rule
 IO005 (``max_file_bytes``, ...); ``None`` means its defaults. ``load`` never raises on bad input.
 """
 
@@ -15,6 +16,9 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from ..model import Asset, LoadIssue, Site
+from ._lfs import PREFIX as LFS_PREFIX
+from ._lfs import describe as lfs_describe
+from ._lfs import file_pointer_size
 
 GLTF_EXTENSIONS = {".gltf", ".glb"}
 USD_EXTENSIONS = {".usd", ".usda", ".usdc", ".usdz"}
@@ -69,6 +73,23 @@ def load(path: Path, display: str | None = None, limits: SimpleNamespace | None 
             format="unknown",
             issues=[LoadIssue("IO001", f"cannot read the file: {e.strerror or e}", Site())],
         )
+    if head.startswith(LFS_PREFIX):
+        lfs = file_pointer_size(path)
+        if lfs is not None:
+            fmt = (
+                "glb"
+                if suffix == ".glb"
+                else "gltf"
+                if suffix == ".gltf"
+                else "usd"
+                if suffix in USD_EXTENSIONS
+                else "unknown"
+            )
+            return Asset(
+                path=display,
+                format=fmt,
+                issues=[LoadIssue("IO001", f"file {lfs_describe(lfs, 'asset')}", Site(), {"lfs_size": lfs})],
+            )
     is_glb = head[:4] == b"glTF"
     if is_glb or suffix in GLTF_EXTENSIONS:
         for magic, fmt, what in MAGICS:

@@ -39,9 +39,11 @@ from typing import Any
 
 import numpy as np
 
-from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Rig, Site, SkinnedMesh
+from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Resource, Rig, Site, SkinnedMesh
 from ..xform import first_parents, global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
 from ._glb import GLB_MAGIC, parse_glb
+from ._lfs import describe as lfs_describe
+from ._lfs import file_pointer_size
 
 COMPONENT_DTYPES = {
     5120: np.dtype("<i1"),
@@ -488,6 +490,8 @@ class _Loader:
         return self.base_dir.joinpath(*parts)
 
     def _file_size(self, path: Path, pointer: str, uri: str, what: str) -> int | None:
+        """The size of an external file the asset names (recorded in ``Asset.resources``), or None
+        (IO003) when it is missing, not a file, or a Git LFS pointer in place of the data."""
         try:
             st = path.stat()
         except (OSError, ValueError):
@@ -495,6 +499,14 @@ class _Loader:
             return None
         if not path.is_file():
             self.issue("IO003", pointer, f"{what} {_short(uri)!r} is not a file", uri=_short(uri))
+            return None
+        self.asset.resources.append(Resource(path, Site(pointer=pointer), what, uri))
+        lfs = file_pointer_size(path, st.st_size)
+        if lfs is not None:
+            data = "image" if what == "image" else "data"
+            self.issue(
+                "IO003", pointer, f"{what} {_short(uri)!r} {lfs_describe(lfs, data)}", uri=_short(uri), lfs_size=lfs
+            )
             return None
         return st.st_size
 

@@ -49,11 +49,13 @@ name is absolute or climbs out (``..``, IO004), declares more bytes than the arc
 is opened alone and every composition dependency (sublayers, references, payloads, in every layer,
 breadth first with a visited set, so a reference loop ends) is checked *before composition*: remote,
 absolute, expression and folder-escaping asset paths (IO004) and missing or oversized layers
-(IO003/IO005) are removed from the in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``;
-nothing is ever saved), so the stage composes only layers inside the asset's folder. A layer that was
-already open in the process before the load is never edited (the stage is then not composed, IO001).
+(IO003/IO005; a Git LFS pointer in place of a layer is an IO003 that says so) are removed from the
+in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``; nothing is ever saved), so the
+stage composes only layers inside the asset's folder. A layer that was already open in the process
+before the load is never edited (the stage is then not composed, IO001).
 Value clips, which USD opens on the first value read, are checked the same way right after
-composition and refused clip sets are disabled in the stage's own session layer. USD's own errors
+composition and refused clip sets are disabled in the stage's own session layer. The layer and
+value-clip files found are listed in ``Asset.resources`` (for IO008). USD's own errors
 and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
 around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
 UsdSkel's joint-influence and skeleton-definition warnings are dropped because the loader reads the
@@ -80,8 +82,10 @@ from typing import Any
 
 import numpy as np
 
-from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, Rig, Site, SkinnedMesh
+from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, Resource, Rig, Site, SkinnedMesh
 from ..xform import global_transforms, matrix_to_trs, trs_to_matrix
+from ._lfs import describe as lfs_describe
+from ._lfs import file_pointer_size
 
 USD_EXTENSIONS = {".usd", ".usda", ".usdc", ".usdz"}
 ZIP_MAGIC = b"PK\x03\x04"
@@ -571,6 +575,12 @@ class _UsdLoader:
                     limit=self.max_file,
                 )
                 return None
+            if norm != self.abs_path:
+                self.asset.resources.append(Resource(Path(norm), Site(object=obj), "layer", dep))
+            lfs = file_pointer_size(norm, st.st_size)
+            if lfs is not None:
+                self.issue("IO003", f"layer {_short(dep)!r} {lfs_describe(lfs, 'layer')}", obj=obj, asset=_short(dep))
+                return None
         return target
 
     # -- the stage --------------------------------------------------------------------
@@ -735,6 +745,11 @@ class _UsdLoader:
             return False
         if os.path.getsize(norm) > self.max_file:
             self.issue("IO005", f"value clip asset {_short(authored)!r} is larger than max-file-bytes", ppath, obj)
+            return False
+        self.asset.resources.append(Resource(Path(norm), Site(path=ppath, object=obj), "value clip", authored))
+        lfs = file_pointer_size(norm)
+        if lfs is not None:
+            self.issue("IO003", f"value clip asset {_short(authored)!r} {lfs_describe(lfs, 'layer')}", ppath, obj)
             return False
         return True
 

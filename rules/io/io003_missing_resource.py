@@ -7,7 +7,9 @@ from rigcheck.model import ERROR
 
 DOC = """## What it does
 Reports an external buffer or image that does not exist beside the asset, a buffer
-without a ``uri`` in a ``.gltf`` file, or a GLB whose buffer 0 has no ``BIN`` chunk.
+without a ``uri`` in a ``.gltf`` file, or a GLB whose buffer 0 has no ``BIN`` chunk. A Git LFS
+pointer in place of a buffer, image or USD layer (``git lfs pull`` was not run) is missing data
+too, and the message says so.
 Accessors stored in a missing buffer are not read, so the meshes, skins and clips that use
 them are not checked.
 
