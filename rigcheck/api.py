@@ -20,6 +20,7 @@ from . import __version__
 from .config import Compiled, ConfigResolver, Overrides, is_excluded, relative_to_root
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
 from .model import ERROR, INFO, WARNING, Asset, Site
+from .resources import GitIndex, is_resource, referrers, search_bound
 from .xas import CrossAssetPass
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
@@ -66,6 +67,9 @@ class LintResult:
     files: list[FileResult]
     truncated: bool = False
     internal_errors: list[str] = field(default_factory=list)
+    # What the run says about its inputs (a named resource that no asset references): the CLI prints
+    # them as notes on stderr; they never change the exit code.
+    notes: list[str] = field(default_factory=list)
     # Non-fatal problems of the run itself (a thumbnail that could not be rendered): the CLI prints
     # them as warnings on stderr and the HTML report lists them; they never change the exit code.
     warnings: list[str] = field(default_factory=list)
@@ -116,8 +120,12 @@ def display_path(path: Path, base: Path) -> str:
     return PurePosixPath(Path(rel)).as_posix()
 
 
-def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> list[Path]:
-    """Expand files, folders and globs into a sorted, de-duplicated list of files."""
+def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[str] | None = None) -> list[Path]:
+    """Expand files, folders and globs into a sorted, de-duplicated list of files.
+
+    A named resource file (``.bin``, an image) stands for the glTF assets that reference it
+    (``rigcheck.resources``); one that none references adds a line to ``notes``.
+    """
     out: list[Path] = []
     seen: set[Path] = set()
 
@@ -141,6 +149,9 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> list[Path]
                             found.append(fp)
             for fp in sorted(found, key=lambda x: x.as_posix()):
                 add(fp)
+        elif p.is_file() and is_resource(p):
+            for fp in resource_referrers(p, resolver, notes):
+                add(fp)
         elif p.exists():
             add(p)
         elif any(ch in str(raw) for ch in "*?["):
@@ -153,6 +164,21 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> list[Path]
         else:
             raise UsageError(f"{raw}: no such file or folder")
     return out
+
+
+def resource_referrers(path: Path, resolver: ConfigResolver, notes: list[str] | None = None) -> list[Path]:
+    """The glTF assets that reference the resource file ``path``, not excluded by their configuration
+    (searched up to ``resources.search_bound``); none adds ``"<path>: no asset references it"`` to ``notes``."""
+    settings = resolver.settings_for(path)
+    bound = search_bound(path, settings.root if settings.source is not None else None)
+    found = [
+        fp
+        for fp in referrers(path, bound)
+        if not is_excluded(relative_to_root(fp, resolver.settings_for(fp).root), resolver.settings_for(fp).exclude)
+    ]
+    if not found and notes is not None:
+        notes.append(f"{path.as_posix()}: no asset references it")
+    return found
 
 
 def load_asset(path: Path, display: str, compiled: Compiled) -> Asset:
@@ -186,8 +212,9 @@ def lint_files(
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
     base_p = Path(base) if base is not None else Path.cwd()
-    files = collect(paths, resolver)
     result = LintResult(files=[])
+    files = collect(paths, resolver, result.notes)
+    git = GitIndex()  # IO008: which referenced files git tracks, asked once per work tree
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
     thumbs = Thumbnailer(Path(report_dir), len(files), result.warnings) if report_dir is not None else None
@@ -195,6 +222,8 @@ def lint_files(
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
         asset = load_asset(path, display, compiled)
+        if "IO008" in compiled.codes:
+            asset.issues.extend(git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         result.internal_errors.extend(run.internal_errors)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())

@@ -129,6 +129,8 @@ def cmd_lint(args: argparse.Namespace) -> int:
         from .reports import html
 
         html.write(report, args.report_dir, notes=result.warnings)
+    for note in result.notes:
+        print(f"rigcheck: note: {note}", file=sys.stderr)
     for warning in result.warnings:
         print(f"rigcheck: warning: {warning}", file=sys.stderr)
     if args.output_format == "json":

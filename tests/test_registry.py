@@ -21,6 +21,8 @@ REQUIRED += [f"SKN{i:03d}" for i in range(1, 14)]
 REQUIRED += [f"CLP{i:03d}" for i in range(1, 15)] + ["XAS001", "XAS002"]
 # ... and by the pictures milestone (issue 4).
 REQUIRED += ["VIS001"]
+# ... and by issue 9.
+REQUIRED += ["IO008"]
 
 
 def test_required_rules_are_registered():
@@ -52,12 +54,27 @@ def test_rule_module_is_named_after_it(r):
         assert mod.rsplit(".", 1)[-1] == f"{r.code.lower()}_{r.name.replace('-', '_')}"
 
 
-@pytest.mark.parametrize("r", RULES, ids=lambda r: r.code)
+# Rules that no file in fixtures/ can show, and where their good/bad cases are tested instead.
+NO_FIXTURES = {
+    # A bad case is a resource git does not track; fixtures/ is committed, so in a clone every fixture's
+    # resources are tracked (and an ignored .bin would be missing: IO003, not IO008).
+    "IO008": "tests/test_resources.py builds temporary git repositories (tracked, untracked, ignored, no git)",
+}
+
+
+@pytest.mark.parametrize("r", [r for r in RULES if r.code not in NO_FIXTURES], ids=lambda r: r.code)
 def test_rule_has_good_and_bad_fixtures(r):
     kinds = {c.kind.split("-")[0] for c in all_cases() if c.code == r.code}
     assert kinds == {"good", "bad"}, f"{r.code} fixtures: {sorted(kinds)}"
     folder = ROOT / "fixtures" / r.code.lower()
     assert any(folder.glob("good*")) and any(folder.glob("bad*.report.json"))
+
+
+@pytest.mark.parametrize("code", sorted(NO_FIXTURES))
+def test_rules_without_fixtures_are_tested_where_the_exemption_says(code):
+    test_file = ROOT / NO_FIXTURES[code].split()[0]
+    assert code in REGISTRY and not any(c.code == code for c in all_cases())
+    assert code in test_file.read_text(encoding="utf-8"), f"{test_file.name} does not test {code}"
 
 
 def test_readme_catalogue_is_generated_from_registry():

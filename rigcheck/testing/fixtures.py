@@ -115,12 +115,16 @@ def golden_entry(path: Path, root: Path, companions: list[Path] | None = None) -
     up from the case that writes ``path``); the entry is the file's own either way.
     """
     from ..api import display_path, lint_files
+    from ..config import Overrides
 
+    # IO008 (untracked-resource) asks git about the files beside a fixture: whether they are committed
+    # yet is not a property of the fixture, so the goldens never depend on it.
+    ov = Overrides(ignore=["IO008"])
     others = companions_of(path) if companions is None else companions
     if not others:
-        result = lint_files([path], base=root.parent, isolated=True)
+        result = lint_files([path], base=root.parent, isolated=True, overrides=ov)
         return result.to_json()["files"][0]
-    result = lint_files([path, *others], base=root.parent, isolated=True)
+    result = lint_files([path, *others], base=root.parent, isolated=True, overrides=ov)
     want = display_path(path, root.parent)
     return next(f for f in result.to_json()["files"] if f["path"] == want)
 
