@@ -51,8 +51,11 @@ def find_worktree(folder: Path) -> Path | None:
     """The nearest folder at or above ``folder`` (absolute, not resolved) holding a ``.git`` entry."""
     d = Path(os.path.abspath(folder))
     for cand in (d, *d.parents):
-        if (cand / ".git").exists():
-            return cand
+        try:
+            if os.path.lexists(cand / ".git"):
+                return cand
+        except (OSError, ValueError):  # a folder we may not look into: no work tree there for us
+            continue
     return None
 
 
@@ -154,7 +157,10 @@ def referrers(path: Path, bound: Path) -> list[Path]:
             names = []
         for name in names:
             cand = d / name
-            if not cand.is_file():
+            try:
+                if not cand.is_file():
+                    continue
+            except OSError:
                 continue
             if any(t.name.lower() == path.name.lower() and _same(t, path) for t in references(cand)):
                 out.append(Path(os.path.relpath(cand)) if not shown.is_absolute() else cand)
