@@ -259,3 +259,24 @@ def test_loaders_record_the_resources_they_found(tmp_path):
         ("image", "t.png", tmp_path / "t.png", "/images/2/uri"),
     ]
     assert np.all([r.path.is_file() for r in asset.resources])
+
+
+def test_every_corpus_resource_is_linted_through_the_gltf_files_that_load_it(corpus, monkeypatch):
+    """On real exports (Khronos samples, Blender, Godot): each .bin and image resolves to exactly the
+    glTF files whose loader opens it (``Asset.resources``), e.g. Godot's ``hand.png`` to both hands."""
+    from rigcheck.loaders import load
+
+    monkeypatch.chdir(corpus)
+    gltfs = sorted(p for p in Path(".").rglob("*.gltf"))
+    users: dict[Path, set[Path]] = {}
+    for g in gltfs:
+        for r in load(g, g.as_posix()).resources:
+            users.setdefault(r.path.resolve(), set()).add(g)
+    resources = sorted(p for p in Path(".").rglob("*") if p.suffix.lower() in (".bin", ".png", ".jpg", ".jpeg"))
+    assert len(resources) == 57
+    for res in resources:
+        result = lint_files([res], isolated=True)
+        assert result.notes == [], res
+        assert {Path(f.path) for f in result.files} == users[res.resolve()], res
+    hand = Path("gltf/godot-demo-projects/xr/openxr_hand_tracking_demo/assets/gltf/hand.png")
+    assert sorted(p.name for p in users[hand.resolve()]) == ["LeftHandHumanoid.gltf", "RightHandHumanoid.gltf"]
