@@ -65,6 +65,16 @@ def test_uri_target_resolves_as_the_loader_does(tmp_path):
         assert uri_target(tmp_path, outside) is None, outside
 
 
+def test_uri_target_agrees_with_the_gltf_loader(tmp_path):
+    from rigcheck.loaders.gltf import _Loader
+
+    loader = _Loader(tmp_path / "a.gltf", "a.gltf", None)
+    uris = ["a.bin", "b/c%20d.bin", "b\\c.png", "./x/../y.png", "../up.bin", "%2e%2e/up.bin", "/abs.bin", "C:\\a.bin"]
+    uris += ["https://h/a.bin", "data:,x", "file:///a.bin", "", ".", "x/..", "a%00b.bin", "1a:b.bin", "name#frag.bin"]
+    for uri in uris:
+        assert uri_target(tmp_path, uri) == loader._resolve_uri(uri, "/buffers/0/uri"), uri
+
+
 # -- who references a file ----------------------------------------------------------------
 def test_referrers_are_the_gltf_files_in_the_folder_and_above_that_name_it(tmp_path):
     top = tmp_path / "project"
