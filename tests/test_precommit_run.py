@@ -178,3 +178,26 @@ def test_try_repo_installs_this_checkout_as_pre_commit_would(tmp_path):
     out = done.stdout + done.stderr
     assert done.returncode != 0, out
     assert "bad.gltf:/meshes/0/primitives/0: SKN001 [E] 1 vertex with a weight sum off 1" in out
+
+
+def test_io008_sees_the_index_git_commits_from(repo):
+    """Inside ``git commit`` (GIT_INDEX_FILE and friends set by git): a .gltf staged without its .bin
+    gets IO008, which blocks the commit with ``--fail-on warning``; staged together, it passes."""
+    config = repo.path / ".pre-commit-config.yaml"
+    config.write_text(
+        readme_local_config().replace(
+            "        require_serial: true\n", "        require_serial: true\n        args: [--fail-on, warning]\n"
+        )
+    )
+    assert "args: [--fail-on, warning]" in config.read_text()
+    repo.git("add", ".pre-commit-config.yaml")
+    chain_files(repo.path / "chars", "hero")
+    before = repo.commits()
+    done = repo.commit("chars/hero.gltf")
+    out = done.stdout + done.stderr
+    assert done.returncode != 0, out
+    assert "chars/hero.gltf:/buffers/0/uri: IO008 [W] buffer file 'hero.bin' (chars/hero.bin) is not tracked" in out
+    assert repo.commits() == before
+    done = repo.commit("chars/hero.bin")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert repo.commits() == before + 1
