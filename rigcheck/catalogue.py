@@ -56,7 +56,7 @@ CATALOGUE: dict[str, tuple[str, str, str]] = {
     "CLP004": ("bone-length-change", WARNING, "animated translation of a non-root joint changes its bone length"),
     "CLP005": ("animated-scale", WARNING, "a joint's animated scale differs from 1"),
     "CLP006": ("loop-discontinuity", WARNING, "a looping clip's last pose (or velocity) does not meet its first"),
-    "CLP007": ("unknown-target", ERROR, "a channel targets a joint that is not in the rig"),
+    "CLP007": ("unknown-target", WARNING, "a channel targets a joint that is not in the rig"),
     "CLP008": ("constant-channel", INFO, "a channel whose values never change (bytes wasted)"),
     "CLP009": ("redundant-keys", INFO, "keys removable within tolerance (share and bytes saveable)"),
     "CLP010": ("non-finite-key", ERROR, "NaN or infinite time or value"),

@@ -4,6 +4,10 @@ A rule is a plain function ``func(obj, opts, report)`` over one model object
 (``Asset``, ``Rig``, ``SkinnedMesh`` or ``Clip``). It calls
 ``report(key, site=..., **fields)`` once per problem *per object*; the engine formats
 the message template ``messages[key]``, caps index lists and builds the Diagnostic.
+A rule's severity is per code (its default, or the configured ``severity``); a message kind listed in
+the rule's ``kind_severities`` is reported *at most* at that level (a kind that is informative by
+design, such as CLP007's SkelAnimation joints that UsdSkel drops on purpose): configuring the code
+lower lowers it too, configuring it higher does not raise it past the kind's cap.
 ``IO`` rules have ``target=None``: loaders emit them as ``LoadIssue``s. Cross-asset
 (``XAS``) rules have ``target=RigPair``: ``run_rules`` finds none in an asset; ``rigcheck.xas``
 runs them at the end of a lint run on the pairs it builds.
@@ -22,7 +26,20 @@ from typing import Any
 
 import numpy as np
 
-from .model import ERROR, INFO, SEVERITIES, WARNING, Asset, Clip, LoadIssue, Rig, RigPair, Site, SkinnedMesh
+from .model import (
+    ERROR,
+    INFO,
+    SEVERITIES,
+    SEVERITY_RANK,
+    WARNING,
+    Asset,
+    Clip,
+    LoadIssue,
+    Rig,
+    RigPair,
+    Site,
+    SkinnedMesh,
+)
 
 MAX_INDICES = 20  # offending indices kept per diagnostic (the count is always exact)
 
@@ -85,6 +102,7 @@ class Rule:
     func: Callable[..., None] | None
     doc: str
     summary: str
+    kind_severities: dict[str, str] = field(default_factory=dict)
 
     @property
     def family(self) -> str:
@@ -115,11 +133,13 @@ def rule(
     summary: str,
     options: dict[str, Any] | None = None,
     messages: dict[str, str] | None = None,
+    kind_severities: dict[str, str] | None = None,
 ) -> Callable[[Callable[..., None]], Callable[..., None]]:
-    """Register a rule. ``options`` maps kebab-case option names to defaults."""
+    """Register a rule. ``options`` maps kebab-case option names to defaults; ``kind_severities`` maps
+    message kinds to the highest severity they are reported at (below the rule's own)."""
 
     def deco(func: Callable[..., None]) -> Callable[..., None]:
-        register(code, name, target, severity, summary, options, messages, func, func.__doc__ or "")
+        register(code, name, target, severity, summary, options, messages, func, func.__doc__ or "", kind_severities)
         return func
 
     return deco
@@ -135,6 +155,7 @@ def register(
     messages: dict[str, str] | None,
     func: Callable[..., None] | None,
     doc: str,
+    kind_severities: dict[str, str] | None = None,
 ) -> Rule:
     if not CODE_RE.match(code):
         raise RuleError(f"bad rule code {code!r}")
@@ -142,6 +163,9 @@ def register(
         raise RuleError(f"bad rule name {name!r}")
     if severity not in SEVERITIES:
         raise RuleError(f"bad severity {severity!r} for {code}")
+    for kind, level in (kind_severities or {}).items():
+        if kind not in (messages or {}) or level not in SEVERITIES or SEVERITY_RANK[level] >= SEVERITY_RANK[severity]:
+            raise RuleError(f"{code}: kind_severities[{kind!r}] = {level!r} is no message kind below {severity!r}")
     if code in REGISTRY or name in _NAMES:
         raise RuleError(f"rule {code} / {name} registered twice")
     r = Rule(
@@ -154,6 +178,7 @@ def register(
         func=func,
         doc=textwrap.dedent(inspect.cleandoc(doc)) if doc else "",
         summary=summary,
+        kind_severities=dict(kind_severities or {}),
     )
     REGISTRY[code] = r
     _NAMES[name] = code
@@ -253,13 +278,17 @@ class Reporter:
             arr = np.asarray(vertices).ravel()
             fields.setdefault("count", int(arr.size))
             verts = [int(x) for x in arr[:MAX_INDICES]]
+        severity = self.severity
+        cap = self.rule.kind_severities.get(key)
+        if cap is not None and SEVERITY_RANK[cap] < SEVERITY_RANK[severity]:
+            severity = cap
         message = FORMATTER.format(template, **fields)
         data = {"kind": key, **{k: _plain(v) for k, v in fields.items()}}
         self._sink.append(
             Diagnostic(
                 code=self.rule.code,
                 name=self.rule.name,
-                severity=self.severity,
+                severity=severity,
                 message=message,
                 site=site,
                 data=data,

@@ -404,7 +404,7 @@ def test_options_and_defaults() -> None:
     reg = load_builtin_rules()
     assert reg["CLP007"].options == {}
     assert reg["CLP009"].options == {"translation-tolerance": 1e-4, "rotation-tolerance": 0.01, "scale-tolerance": 1e-4}
-    assert (reg["CLP007"].severity, reg["CLP009"].severity) == ("error", "info")
+    assert (reg["CLP007"].severity, reg["CLP009"].severity) == ("warning", "info")
 
 
 def _many(code: str, n: int = 300) -> Any:

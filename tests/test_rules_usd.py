@@ -471,6 +471,7 @@ EXPECTED_CASES = {
         ("RIG005", "/Character/Skeleton", "Hips/Spine"),
         ("RIG010", "/Character/Skeleton", "Hips/Spine"),  # the second listing drives no vertex
     ],
+    ("CLP007", "bad-usd"): [("CLP007", "/Character/Skeleton/bend.translations", "Hips/Spine/Chest/Head")],
     ("RIG011", "good"): [],
     ("RIG011", "bad"): [("RIG011", "/Character/Skeleton", "Hips/Spine/Neck/Chest")],
     ("RIG012", "good"): [],
@@ -510,3 +511,49 @@ def test_good_usd_chain_plays_as_usdskel_does(tmp_path: Path) -> None:
     ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
     np.testing.assert_allclose(ours, baked, atol=1e-5)
     assert np.abs(baked - a.meshes[0].positions).max() > 1.0  # the bend moved the tube
+
+
+def test_clp007_usd_unmapped_joints_are_an_info_whatever_the_rule_severity(tmp_path: Path) -> None:
+    """UsdSkel drops SkelAnimation joints the skeleton lacks by design (its AnimMapper binds by token): CLP007
+    says so at info level, capped there when the rule is configured higher and lowered with it."""
+    from pxr import Usd, UsdSkel
+
+    text = cases.clp007_bad_usd()
+    a = load_text(tmp_path, text)
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Character"))
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    skel_q = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Character/Skeleton")))
+    assert skel_q.GetAnimQuery().GetJointOrder() == [*cases.TOKENS[1:], "Hips/Spine/Chest/Head"]
+    # UsdSkel plays the animation on the skeleton's 3 joints, without the one it does not have.
+    assert len(skel_q.ComputeJointLocalTransforms(Usd.TimeCode(12))) == 3
+    (d,) = run_rule("CLP007", a)
+    assert (d.severity, d.data["kind"], d.data["count"], d.data["tokens"]) == (
+        "info",
+        "usd-unmapped",
+        3,
+        ["Hips/Spine/Chest/Head"],
+    )
+    assert d.message == (
+        "3 channels animate joints that skeleton 'Skeleton' does not list (1 joint token, first: "
+        "'Hips/Spine/Chest/Head' translation): UsdSkel maps animation joints to the skeleton's by token and drops "
+        "these, by design"
+    )
+    f = tmp_path / "a.usda"
+    gltf = tmp_path / "bad.gltf"  # glTF's "unlisted" kind follows the configured severity: the config is read
+    gltf.write_bytes((Path(__file__).parent.parent / "fixtures" / "clp007" / "bad.gltf").read_bytes())
+    for configured in ("error", "warning", "info"):
+        (tmp_path / "rigcheck.toml").write_text(f'[severity]\nCLP007 = "{configured}"\n', encoding="utf-8")
+        res = lint_files([f, gltf], base=tmp_path)
+        got = {r.path: [(x.code, x.severity) for x in r.diagnostics] for r in res.files}
+        assert got == {"a.usda": [("CLP007", "info")], "bad.gltf": [("CLP007", configured)]}, configured
+        assert not res.files[0].fails
+
+
+def test_kind_severities_must_be_a_message_kind_below_the_rule() -> None:
+    from rigcheck.engine import RuleError, register
+
+    for kinds in ({"nope": "info"}, {"a": "error"}, {"a": "loud"}):
+        with pytest.raises(RuleError, match="kind_severities"):
+            register("ZZZ999", "zz-test", None, "warning", "t", None, {"a": "m"}, None, "", kinds)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import ERROR, Asset, Clip
+from rigcheck.model import INFO, WARNING, Asset, Clip
 from rigcheck.xform import first_parents
 
 from ._keys import TRS_WIDTH, channel_fields, rest_trs, target_name, trs_values
@@ -80,7 +80,7 @@ def _moves(ch: Any, rest: dict[str, np.ndarray], known: np.ndarray) -> bool:
     code="CLP007",
     name="unknown-target",
     target=Clip,
-    severity=ERROR,
+    severity=WARNING,
     summary="a channel targets a joint that is not in the rig",
     messages={
         "unlisted": "{count:~channel animates a node|channels animate nodes} inside the skeleton that no skin "
@@ -88,7 +88,11 @@ def _moves(ch: Any, rest: dict[str, np.ndarray], known: np.ndarray) -> bool:
         "below joint '{parent_joint}' of {rig})",
         "unknown": "{count:~channel targets a name|channels target names} that {rig} has no joint of "
         "(first: channel {worst} '{target}' {path})",
+        "usd-unmapped": "{count:~channel animates a joint|channels animate joints} that {rig} does not list "
+        "({joint_count:~joint token|joint tokens}, first: '{token}' {path}): UsdSkel maps animation joints "
+        "to the skeleton's by token and drops these, by design",
     },
+    kind_severities={"usd-unmapped": INFO},
 )
 def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -109,6 +113,11 @@ def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
       reported either.
     - **Formats that match channels to joints by name**: a channel of a clip bound to a rig
       (``clip.rig``) whose target name is none of that rig's joint names.
+    - **USD** (``usd-unmapped``, an info whatever the rule's severity): a ``SkelAnimation`` joint token
+      that the skeleton the animation plays on (``clip.rig``) does not list. UsdSkel maps the
+      animation's ``joints`` onto the skeleton's by token (``UsdSkelAnimMapper``) and drops the others
+      on purpose: one animation may serve several skeletons, each taking the joints it has. Nothing
+      is wrong with the skeleton; the keys only cost memory, so it is said and never fails a gate.
 
     A clip of an animation-only file (no skin at all) is not judged here: XAS001 compares it with
     the models it is meant for. One diagnostic per clip and kind, with the number of channels, their
@@ -116,7 +125,9 @@ def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
 
     ## Why is this bad?
     The animator keyed a bone, and the player drops the keys: the mesh does not follow, and the
-    clip costs memory and sampling time for nothing. glTF-Validator does not report it (the node
+    clip costs memory and sampling time for nothing. Nothing else breaks (the skinned joints play as
+    keyed), so the rule is a warning: dead keys waste memory, they do not corrupt the pose.
+    glTF-Validator does not report it (the node
     exists and any node may be animated); it is the skin that lost a joint, so the usual fix is to
     list the bone in the skin again (re-export with all bones, or without "deform bones only" when
     the bone does deform), or to drop the channels.
@@ -159,7 +170,26 @@ def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
                 **channel_fields(clip, found),
             )
     rig = clip.rig
-    if rig is not None and rig.nodes is None:
+    if rig is not None and rig.nodes is None and rig.joint_paths is not None:
+        # USD: animation joints map to the skeleton's by token; the loader set ch.joint = -1 for the rest.
+        found = [i for i in trs if clip.channels[i].joint < 0]
+        if found:
+            ch = clip.channels[found[0]]
+            tokens = sorted({clip.channels[i].site.joint or clip.channels[i].target for i in found})
+            report(
+                "usd-unmapped",
+                site=ch.site,
+                count=len(found),
+                worst=found[0],
+                token=ch.site.joint or ch.target,
+                target=target_name(ch),
+                path=ch.path,
+                joint_count=len(tokens),
+                tokens=tokens[:20],
+                rig=rig.site.object or rig.name,
+                **channel_fields(clip, found),
+            )
+    elif rig is not None and rig.nodes is None:
         names = {n for n in rig.joint_names if n}
         found = [i for i in trs if clip.channels[i].joint < 0 and clip.channels[i].target not in names]
         if found:

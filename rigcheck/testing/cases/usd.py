@@ -268,6 +268,16 @@ def io001_bad_usd_animation() -> str:
     return usd_chain(animation=bend(rotations=rot))
 
 
+# -- CLP007 unknown-target (USD: joints UsdSkel drops by design) ------------------------------
+
+
+def clp007_bad_usd() -> str:
+    """``bend`` also keys ``Hips/Spine/Chest/Head``, a joint the Skeleton does not list: UsdSkel's
+    AnimMapper drops it (an info)."""
+    rot = [np.concatenate([q, q[1:]]) for q in _bend_rotations()]
+    return usd_chain(animation=bend(joints=(*TOKENS[1:], "Hips/Spine/Chest/Head"), rotations=rot))
+
+
 USDA = ("usda",)
 
 CASES = [
@@ -284,6 +294,13 @@ CASES = [
     ),
     FixtureCase(
         "RIG005", "bad-usd", rig005_bad_usd, "a USD Skeleton listing the joint path Hips/Spine twice", forms=USDA
+    ),
+    FixtureCase(
+        "CLP007",
+        "bad-usd",
+        clp007_bad_usd,
+        "a SkelAnimation keying Hips/Spine/Chest/Head, which the Skeleton does not list (info)",
+        forms=USDA,
     ),
     FixtureCase("RIG011", "good", rig011_good, "every USD joint's parent path is listed", forms=USDA),
     FixtureCase(
