@@ -16,6 +16,11 @@ CATALOGUE: dict[str, tuple[str, str, str]] = {
     "IO005": ("resource-limit", ERROR, "counts or sizes beyond the configured limits, before allocating"),
     "IO006": ("compressed-data-unchecked", WARNING, "compressed geometry not decoded: skin rules skipped"),
     "IO007": ("invalid-reference", ERROR, "an index or path in the document points at nothing"),
+    "IO009": (
+        "library-warning",
+        INFO,
+        "a warning of the format library (usd-core) that does not stop rigs, skins or clips being read",
+    ),
     "RIG001": ("joint-cycle", ERROR, "the joint hierarchy contains a cycle"),
     "RIG002": ("multiple-parents", ERROR, "a node is the child of two parents"),
     "RIG003": ("no-common-root", ERROR, "a skin's joints share no common root / `skeleton` is not an ancestor"),

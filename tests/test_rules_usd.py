@@ -466,6 +466,8 @@ def test_mirrored_rest_scale_up_to_sign(tmp_path: Path) -> None:
 EXPECTED_CASES = {
     ("IO001", "good-usd"): [],
     ("IO001", "bad-usd-animation"): [("IO001", "/Character/Skeleton/bend.rotations", None)],
+    ("IO009", "good"): [],
+    ("IO009", "bad"): [("IO009", "/Character/Body", None)],
     ("RIG005", "good-usd"): [],
     ("RIG005", "bad-usd"): [
         ("RIG005", "/Character/Skeleton", "Hips/Spine"),

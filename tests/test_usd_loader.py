@@ -670,7 +670,7 @@ def test_capture_keeps_fd2_quiet(capfd: pytest.CaptureFixture[str]) -> None:
     os.write(2, b"Warning: in _Read at line 12 of crateFile.cpp -- something odd\n")
     Tf.Warn("a trapped warning")
     got = cap.close()
-    assert ("warning", "something odd", "stderr") in got
+    assert ("warning", "something odd", "stderr _Read") in got
     assert any(kind == "warning" and text == "a trapped warning" for kind, text, _ in got)
     out, err = capfd.readouterr()
     assert out == "" and err == ""
@@ -699,3 +699,94 @@ def test_a_layer_open_elsewhere_is_never_edited(tmp_path: Path) -> None:
     assert "/etc/x.usda" in held.GetCompositionAssetDependencies() and not held.dirty
     del held
     assert codes(load(f, "held.usda")) == ["IO004"]  # nobody holds it now: cut in memory, composed
+
+
+# -- notices are not errors (issue 9, item 18) ----------------------------------------------------------------
+_CRATE_07 = """
+import sys
+from pxr import Sdf, UsdUtils
+src, usdc, usdz = sys.argv[1:]
+assert Sdf.Layer.FindOrOpen(src).Export(usdc)
+assert UsdUtils.CreateNewUsdzPackage(usdc, usdz)
+"""
+
+
+def test_a_deprecated_crate_version_is_an_info_and_the_rig_still_loads(tmp_path: Path) -> None:
+    """A crate 0.7.0 ``.usdc`` (and a ``.usdz`` holding one) makes usd-core warn that the version is deprecated:
+    an IO009 info saying so, never an IO001 error; the skeleton, the skinned mesh and the clip are read as from
+    the ``.usda`` and the file passes the gate."""
+    import os
+
+    from rigcheck.testing.cases import usd as cases
+
+    src = tmp_path / "chain.usda"
+    src.write_text(cases.good(), encoding="utf-8")
+    usdc, usdz = tmp_path / "chain07.usdc", tmp_path / "chain07.usdz"
+    env = {**os.environ, "USD_WRITE_NEW_USDC_FILES_AS_VERSION": "0.7.0"}
+    run = subprocess.run(
+        [sys.executable, "-c", _CRATE_07, str(src), str(usdc), str(usdz)], env=env, capture_output=True, check=False
+    )
+    assert run.returncode == 0, run.stderr
+    assert usdc.read_bytes()[:11] == b"PXR-USDC\x00\x07\x00"  # crate version 0.7.0
+    ref = load(src, "chain.usda")
+    assert ref.issues == []
+    res = lint_files([src, usdc, usdz], base=tmp_path, isolated=True)
+    assert not res.internal_errors and not res.failed
+    by = {f.path: f for f in res.files}
+    assert by["chain.usda"].diagnostics == []
+    for name in ("chain07.usdc", "chain07.usdz"):
+        diags = by[name].diagnostics
+        assert [(d.code, d.severity) for d in diags] == [("IO009", "info")], name
+        assert "has deprecated version 0.7.0" in diags[0].message and "Future versions of USD" in diags[0].message
+        assert str(tmp_path) not in diags[0].message
+        a = load(tmp_path / name, name)
+        assert [i.code for i in a.issues] == ["IO009"]
+        assert [r.joint_names for r in a.rigs] == [r.joint_names for r in ref.rigs]
+        assert [m.vertex_count for m in a.meshes] == [104] and a.meshes[0].usdskel_bound
+        np.testing.assert_array_equal(a.meshes[0].weights, ref.meshes[0].weights)
+        assert [len(c.channels) for c in a.clips] == [len(ref.clips[0].channels)]
+
+
+def test_a_non_rig_usd_warning_is_an_info(tmp_path: Path) -> None:
+    """Indexed normals with an index out of range: usd-core warns and flattens nothing. The normals only shade
+    thumbnails, so the mesh is read without them and USD's warning is an IO009 info, not an IO001."""
+    normals = """normal3f[] primvars:normals = [(0, 0, 1)] (
+            interpolation = "vertex"
+        )
+        int[] primvars:normals:indices = [0, 5, 0, 0]"""
+    a = load(write(tmp_path, "n.usda", skinned_chain(mesh_extra=normals)), "n.usda")
+    assert [(i.code, i.site.path) for i in a.issues] == [("IO009", "/Root/Leg")]
+    assert "Invalid index 5 at position 1" in a.issues[0].message and "on stage with" not in a.issues[0].message
+    assert a.meshes[0].normals is None and a.meshes[0].weights.shape == (4, 2) and len(a.rigs) == 1
+    res = lint_files([tmp_path / "n.usda"], base=tmp_path, isolated=True)
+    assert [(d.code, d.severity) for d in res.files[0].diagnostics] == [("IO009", "info")] and not res.failed
+
+
+def test_usd_diagnostics_become_errors_only_when_they_stop_the_read(tmp_path: Path) -> None:
+    """The classification: USD errors and the composition errors UsdStage posts as warnings stay IO errors;
+    other warnings (a shading-schema remark, a deprecation printed to fd 2) are IO009 infos."""
+    from rigcheck.loaders.usd import _UsdLoader
+
+    loader = _UsdLoader(tmp_path / "x.usda", "x.usda", None)
+    loader.diagnostics(
+        [
+            ("warning", "Found material bindings on prim at path (/M) but MaterialBindingAPI is not applied on the "
+             "prim", "pxrInternal_v0_26_11__pxrReserved__::UsdShadeMaterialBindingAPI::BindingsAtPrim"),
+            ("warning", "In </A>: Could not open asset @gone.usda@ for reference", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </B>: Unresolved reference prim path </Nope>", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </C>: some other composition error", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </D>: printed composition error", "stderr _ReportErrors"),
+            ("error", "a coding error", "p::UsdFoo::Bar"),
+            ("warning", "Asset @a.usdc@ has deprecated version 0.7.0.", "stderr _CheckFileVersion"),
+        ]
+    )  # fmt: skip
+    got = [(i.code, i.data["usd"], i.site.path) for i in loader.asset.issues]
+    assert got == [
+        ("IO009", "warning", "/M"),
+        ("IO003", "warning", None),
+        ("IO007", "warning", None),
+        ("IO001", "warning", None),
+        ("IO001", "warning", None),
+        ("IO001", "error", None),
+        ("IO009", "warning", None),
+    ]

@@ -56,6 +56,9 @@ Value clips, which USD opens on the first value read, are checked the same way r
 composition and refused clip sets are disabled in the stage's own session layer. USD's own errors
 and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
 around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
+Only what can keep rigcheck from reading the rig, skin or clip is an error: USD's errors, and the
+composition errors ``UsdStage`` posts as warnings (IO003/IO007/IO001); any other USD warning (a
+deprecated crate version, a shading-schema remark) is an ``IO009`` info saying what USD said.
 UsdSkel's joint-influence and skeleton-definition warnings are dropped because the loader reads the
 same data itself (IO001 when it cannot be read; SKN011 through ``joint_sets``/``weight_sets`` when
 influences disagree; ``joint_paths``/``parent_paths``/``missing_parents`` for RIG011-RIG013).
@@ -91,7 +94,11 @@ _LOCAL_HEADER = struct.Struct("<IHHHHHIIIHH")  # zip local file header, 30 bytes
 _SCHEME_RE = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*):")
 _ERROR_RE = re.compile(r"Error in '[^']*' at line \d+ in file \S+ : '(.*?)'(?=\n\tError in |\s*$)", re.S)
 _LINE_RE = re.compile(r":(\d+):(\d+): ")
-_STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Error): in \S+ at line \d+ of \S+ -- ")
+_STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Error): in (\S+) at line \d+ of \S+ -- ")
+# UsdStage reports composition errors (PcpErrors: unresolved arcs, cycles, unreadable layers) as
+# warnings: they drop opinions, so they stay IO errors; other USD warnings are notices (IO009).
+_COMPOSITION = ("_ReportErrors", "_ReportPcpErrors")
+_PRIM_RE = re.compile(r"(?:<|\bpath \()(/[^>)\s]*)[>)]")
 # UsdSkel's checks of data the loader reads and the rules judge themselves (influence primvars:
 # IO001/SKN011; joint paths, order and pose array sizes: IO001/RIG011-RIG013), and the path-parse
 # warnings UsdSkel's topology raises for bad joint tokens.
@@ -236,7 +243,8 @@ class _Capture:
                     kind = (
                         "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
                     )
-                    out.append((kind, _STDERR_RE.sub("", line), "stderr"))
+                    m = _STDERR_RE.match(line)
+                    out.append((kind, line[m.end() :] if m else line, f"stderr {m.group(1)}" if m else "stderr"))
         return out
 
 
@@ -287,12 +295,19 @@ class _UsdLoader:
         text = re.sub(r"\s*\(instantiating stage on stage @[^@]*@ <0x[0-9a-fA-F]+>\)", "", text)
         text = re.sub(r"\s*<0x[0-9a-fA-F]+>", "", text)
         text = re.sub(r"anon:0x[0-9a-fA-F]+:", "anon:", text)
+        text = re.sub(r" on stage with rootLayer @[^@]*@, sessionLayer @[^@]*@", "", text)
         text = text.replace(self.base + os.sep, "")
         return " ".join(text.split())
 
     def diagnostics(self, items: list[tuple[str, str, str]], obj: str | None = None, skel: bool = False) -> None:
         """USD's trapped diagnostics -> IO issues (never printed). ``skel``: raised while UsdSkel
-        reads the composed stage, where path-parse warnings come from joint tokens."""
+        reads the composed stage, where path-parse warnings come from joint tokens.
+
+        Only what can keep rigcheck from reading the rig, skin or clip is an error: every USD error, and
+        the composition errors that ``UsdStage`` reports as warnings (IO003 for a layer it cannot open,
+        IO007 for an unresolved arc or a cycle, else IO001). Any other USD warning (a deprecated crate
+        version, a shading-schema remark, indexed normals out of range) is a notice: an IO009 info
+        that says what USD said."""
         for kind, text, func in items:
             if any(s in func for s in _SUPERSEDED) or (skel and any(func.endswith(s) for s in _SKEL_PHASE_SUPERSEDED)):
                 continue  # problems the loader reads and reports itself
@@ -300,10 +315,20 @@ class _UsdLoader:
                 code = "IO003"
             elif "Cycle detected" in text or "Unresolved" in text or "invalid target" in text.lower():
                 code = "IO007"
-            else:
+            elif kind == "error" or func.endswith(_COMPOSITION):
                 code = "IO001"
+            else:
+                code = "IO009"
             m = _LINE_RE.search(text)
-            self.issue(code, f"USD {kind}: {text}", obj=obj, line=int(m.group(1)) if m else None, usd=kind)
+            where = _PRIM_RE.search(text) if code == "IO009" else None  # the prim a notice is about
+            self.issue(
+                code,
+                f"USD {kind}: {text}",
+                path=where.group(1) if where else None,
+                obj=obj,
+                line=int(m.group(1)) if m else None,
+                usd=kind,
+            )
 
     # -- entry ----------------------------------------------------------------------
     def run(self, head: bytes) -> None:

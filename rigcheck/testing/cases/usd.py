@@ -278,6 +278,22 @@ def clp007_bad_usd() -> str:
     return usd_chain(animation=bend(joints=(*TOKENS[1:], "Hips/Spine/Chest/Head"), rotations=rot))
 
 
+# -- IO009 library-warning: a USD warning that does not stop the read ------------------------------
+
+
+def io009_bad() -> str:
+    """The good chain whose mesh has indexed normals with the index 104 (out of range for its one normal):
+    usd-core warns and flattens none; the rig, skin and clip are read (the normals only shade pictures)."""
+    text = good()
+    at = text.index("        int[] faceVertexCounts")
+    idx = ", ".join("104" if i == 1 else "0" for i in range(104))
+    normals = (
+        '        normal3f[] primvars:normals = [(0, 0, 1)] (\n            interpolation = "vertex"\n        )\n'
+        f"        int[] primvars:normals:indices = [{idx}]\n"
+    )
+    return text[:at] + normals + text[at:]
+
+
 USDA = ("usda",)
 
 CASES = [
@@ -289,6 +305,8 @@ CASES = [
         "a SkelAnimation's rotations hold 1 value for 2 joints at one time sample",
         forms=USDA,
     ),
+    FixtureCase("IO009", "good", good, "a skinned, animated USD chain USD reads without a warning", forms=USDA),
+    FixtureCase("IO009", "bad", io009_bad, "indexed normals with an index out of range: usd-core warns", forms=USDA),
     FixtureCase(
         "RIG005", "good-usd", rig005_good_usd, "USD joints repeating a leaf name on distinct paths", forms=USDA
     ),
