@@ -189,6 +189,12 @@ class SkinnedMesh:
       ``SkelRoot`` binding whose influences UsdSkel accepts). False for prims the loader binds from
       authored ``skel:skeleton``/``primvars:skel:*`` that UsdSkel ignores (no ``SkelBindingAPI``, no
       ``SkelRoot``, influences UsdSkel rejects); None for other formats.
+    - ``usdskel_unbound``: USD only: why UsdSkel does not skin a prim that has authored joint
+      influences (``SkelBindingAPI is not applied``, ``no SkelRoot ancestor``, no skeleton). Such a
+      mesh has no rig and no influences (``(V, 0)``, no sets): SKN012 reports it and no other rule
+      judges influences that nothing plays. ``usdskel_skeleton``: the ``skel:skeleton`` it names;
+      ``usdskel_baked``: ``"points"`` (or ``"transform"``, a rigid prim's) when they are time-sampled, as
+      ``UsdSkelBakeSkinning`` writes them: the mesh moves without UsdSkel, the influences are leftovers.
     """
 
     name: str
@@ -208,6 +214,9 @@ class SkinnedMesh:
     skinning_method: str | None = None
     rigid: bool = False
     usdskel_bound: bool | None = None
+    usdskel_unbound: str | None = None
+    usdskel_skeleton: str | None = None
+    usdskel_baked: str | None = None
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property

@@ -21,6 +21,15 @@ diagnostic; files not listed are clean):
   test_dqs.usda, the same scene whose mesh declares ``skinningMethod = "dualQuaternion"`` (UsdSkel skins it with
   DQS, so the collapse never shows; VIS001 skips meshes skinned with DQS).
 - jointInfluences.usda (Pixar's deliberately malformed influences): see test_malformed_joint_influences.
+- SKN012 (meshes bound as UsdSkel binds them, issue 9 item 19): usdskel-001.usda (Pixar's schema example)
+  gives its Arm skel:skeleton and influences but no SkelBindingAPI, so UsdSkel does not skin it (an error).
+  The two baked baselines (UsdSkel.BakeSkinning output: the SkelRoot became an Xform, points or transforms
+  time-sampled, the primvars kept) have 7 such prims each: infos ("usdskel-baked"), the influences are
+  leftovers. populate.usda's binding template /InstancedModelSkelBindings/Override (outside any SkelRoot)
+  authors empty influence arrays: no influences, nothing said. testUsdChecker's badSkelBindingAPIApplied /
+  badSkelBindingNoSkelRoot hold a typeless prim with only ``skel:animationSource = None``: no gprim, no
+  influences, nothing to skin, so rigcheck is silent (UsdValidation's SkelBindingAPI validators judge the
+  schema application itself; rigcheck judges influences that nothing would play).
 """
 
 from __future__ import annotations
@@ -71,9 +80,23 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/baseline/dqs.baked.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
+        ("SKN012", None, "/Root/Cube"),
+        ("SKN012", None, "/Root/Curves"),
+        ("SKN012", None, "/Root/Cylinder"),
+        ("SKN012", None, "/Root/Mesh"),
+        ("SKN012", None, "/Root/MeshWithFaceVaryingNormals"),
+        ("SKN012", None, "/Root/MeshWithNormals"),
+        ("SKN012", None, "/Root/Sphere"),
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/baseline/lbs.baked.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
+        ("SKN012", None, "/Root/Cube"),
+        ("SKN012", None, "/Root/Curves"),
+        ("SKN012", None, "/Root/Cylinder"),
+        ("SKN012", None, "/Root/Mesh"),
+        ("SKN012", None, "/Root/MeshWithFaceVaryingNormals"),
+        ("SKN012", None, "/Root/MeshWithNormals"),
+        ("SKN012", None, "/Root/Sphere"),
     ],
     "openusd-testenv/testUsdSkelBakeSkinning/dqs.usda": [
         ("CLP008", 8, "/Root/Skeleton/Animation.rotations"),
@@ -114,6 +137,9 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
         ("SKN008", 8, "/root/Armature/Grid/Grid"),
         ("SKN009", 70, "/root/Armature/Grid/Grid"),
         ("SKN013", 2, "/root/Armature/Grid/Grid"),
+    ],
+    "tinyusdz/tests/usda/usdskel-001.usda": [
+        ("SKN012", None, "/Model/Arm"),
     ],
     "tinyusdz/models/simple-skin-test.usda": [
         ("SKN009", 16, "/root/Armature/Grid/Grid"),
@@ -300,3 +326,21 @@ def test_gltf_and_usd_clip_differences(corpus: Path) -> None:
         t.replace("_", " ") for t in data[(".usdz", "CLP009")]["targets"]
     )
     assert sorted(gone.elements()) == ["node 4", "node 8"]
+
+
+def test_meshes_usdskel_does_not_skin(corpus: Path) -> None:
+    """SKN012 on the corpus meshes UsdSkel does not skin: an error where influences go unplayed (usdskel-001's
+    Arm, no SkelBindingAPI), an info on the baked baselines (points/transforms time-sampled by the bake)."""
+    base = corpus / "usd"
+    files = [
+        base / "tinyusdz/tests/usda/usdskel-001.usda",
+        base / "openusd-testenv/testUsdSkelBakeSkinning/baseline/lbs.baked.usda",
+    ]
+    res = lint_files(files, base=base, isolated=True)
+    got = {
+        f.path: sorted((d.severity, d.data["kind"], d.site.path) for d in f.diagnostics if d.code == "SKN012")
+        for f in res.files
+    }
+    assert got["tinyusdz/tests/usda/usdskel-001.usda"] == [("error", "usdskel-unbound", "/Model/Arm")]
+    baked = got["openusd-testenv/testUsdSkelBakeSkinning/baseline/lbs.baked.usda"]
+    assert {(s, k) for s, k, _ in baked} == {("info", "usdskel-baked")} and len(baked) == 7

@@ -474,6 +474,8 @@ EXPECTED_CASES = {
         ("RIG010", "/Character/Skeleton", "Hips/Spine"),  # the second listing drives no vertex
     ],
     ("CLP007", "bad-usd"): [("CLP007", "/Character/Skeleton/bend.translations", "Hips/Spine/Chest/Head")],
+    ("SKN012", "bad-usd-no-api"): [("SKN012", "/Character/Body", None)],
+    ("SKN012", "bad-usd-no-root"): [("SKN012", "/Character/Body", None)],
     ("RIG011", "good"): [],
     ("RIG011", "bad"): [("RIG011", "/Character/Skeleton", "Hips/Spine/Neck/Chest")],
     ("RIG012", "good"): [],
@@ -559,3 +561,77 @@ def test_kind_severities_must_be_a_message_kind_below_the_rule() -> None:
     for kinds in ({"nope": "info"}, {"a": "error"}, {"a": "loud"}):
         with pytest.raises(RuleError, match="kind_severities"):
             register("ZZZ999", "zz-test", None, "warning", "t", None, {"a": "m"}, None, "", kinds)
+
+
+@pytest.mark.parametrize(
+    ("build", "reason"),
+    [
+        (cases.skn012_bad_usd_no_api, "SkelBindingAPI is not applied"),
+        (cases.skn012_bad_usd_no_root, "no SkelRoot ancestor"),
+        (lambda: cases.skn012_bad_usd_no_api().replace('def SkelRoot "Character"', 'def Xform "Character"', 1),
+         "SkelBindingAPI is not applied; no SkelRoot ancestor"),
+        (lambda: cases.good().replace("        rel skel:skeleton = </Character/Skeleton>\n", ""),
+         "no skel:skeleton binds it to a Skeleton"),
+    ],
+)  # fmt: skip
+def test_meshes_are_skinned_only_where_usdskel_skins_them(
+    tmp_path: Path, build: Callable[[], str], reason: str
+) -> None:
+    """UsdSkel (``UsdSkel.Cache`` bindings under each SkelRoot) is the oracle: where it skins no prim, rigcheck's
+    mesh has no rig and no influences, SKN012 says why in UsdSkel's terms, and no other SKN/VIS rule judges the
+    influences (the good case, skinned by UsdSkel, for contrast)."""
+    from pxr import Usd, UsdSkel
+
+    from rigcheck.engine import load_builtin_rules
+
+    def usdskel_targets(path: Path) -> list[str]:
+        stage = Usd.Stage.Open(str(path))
+        cache, out = UsdSkel.Cache(), []
+        for p in stage.Traverse():
+            if p.IsA(UsdSkel.Root):
+                cache.Populate(UsdSkel.Root(p), Usd.PrimDefaultPredicate)
+                for b in cache.ComputeSkelBindings(UsdSkel.Root(p), Usd.PrimDefaultPredicate):
+                    out += [str(q.GetPrim().GetPath()) for q in b.GetSkinningTargets()]
+        return out
+
+    good = load_text(tmp_path, cases.good, "good.usda")
+    assert usdskel_targets(tmp_path / "good.usda") == ["/Character/Body"]
+    assert good.meshes[0].usdskel_unbound is None and good.meshes[0].rig is good.rigs[0]
+    a = load_text(tmp_path, build)
+    assert usdskel_targets(tmp_path / "a.usda") == []
+    (m,) = a.meshes
+    assert (m.rig, m.weights.shape, m.joint_sets, m.usdskel_unbound) == (None, (104, 0), [], reason)
+    assert a.issues == [] and a.vertices == 0
+    (d,) = run_rule("SKN012", a)
+    assert (d.data["kind"], d.site.path, d.message) == (
+        "usdskel-unbound",
+        "/Character/Body",
+        f"UsdSkel will not skin this mesh: {reason}; its joint influences deform nothing",
+    )
+    others = [c for c in load_builtin_rules() if c[:3] in ("SKN", "VIS", "RIG", "CLP") and c != "SKN012"]
+    assert [x.code for c in others for x in run_rule(c, a)] == []
+
+
+def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path) -> None:
+    """``UsdSkel.BakeSkinning`` turns the SkelRoot into an Xform and writes the skinned points per frame, keeping
+    the skinning primvars: UsdSkel skins nothing any more, the mesh moves by its points. SKN012 says so as an
+    info (the leftover influences deform nothing), never an error, and no other rule judges them."""
+    from pxr import Usd, UsdSkel
+
+    src = tmp_path / "good.usda"
+    src.write_text(cases.good(), encoding="utf-8")
+    stage = Usd.Stage.Open(str(src))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    baked = tmp_path / "baked.usda"
+    stage.GetRootLayer().Export(str(baked))
+    assert stage.GetPrimAtPath("/Character").GetTypeName() == "Xform"
+    a = load(baked, "baked.usda")
+    (m,) = a.meshes
+    assert (m.rig, m.usdskel_unbound, m.usdskel_baked) == (None, "no SkelRoot ancestor", "points")
+    res = lint_files([baked], base=tmp_path, isolated=True)
+    got = [(d.code, d.severity, d.data.get("kind"), d.site.path) for d in res.files[0].diagnostics]
+    assert got == [("SKN012", "info", "usdskel-baked", "/Character/Body")]
+    assert res.files[0].diagnostics[0].message == (
+        "UsdSkel does not skin this mesh (no SkelRoot ancestor); its points are time-sampled (a skinning bake): "
+        "the joint influences are leftovers that deform nothing"
+    )

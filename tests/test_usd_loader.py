@@ -120,10 +120,10 @@ CORPUS_COUNTS = {
     "tinyusdz/tests/usda/usdskel-001.usda": {
         "skeletons": 1,
         "joints": [3],
-        "skinned": 1,
-        "influences": [1],
+        "skinned": 1,  # UsdSkel does not skin it (no SkelBindingAPI): no influences, no skinned vertices
+        "influences": [0],
         "clips": [("Anim", 3)],  # one joint (Shoulder/Elbow) x translations, rotations, scales
-        "vertices": 12,
+        "vertices": 0,
     },
     "openusd-testenv/testUsdSkelBakeSkinning/lbs.usda": {
         "skeletons": 1,
@@ -175,8 +175,8 @@ def test_corpus_counts(corpus: Path, rel: str) -> None:
 
 
 def test_corpus_usdskel_001_details(corpus: Path) -> None:
-    """Pixar's schema example: the mesh lacks SkelBindingAPI, so UsdSkel ignores its binding; rigcheck
-    still reads it (usdskel_bound False) and the animation binds through skel:animationSource."""
+    """Pixar's schema example: the mesh lacks SkelBindingAPI, so UsdSkel ignores its binding; rigcheck binds as
+    UsdSkel does (no rig, no influences: SKN012 says why) and the animation binds through skel:animationSource."""
     a = load(corpus / "usd/tinyusdz/tests/usda/usdskel-001.usda", "x")
     rig = a.rigs[0]
     assert rig.joint_names == ["Shoulder", "Elbow", "Hand"]
@@ -184,8 +184,13 @@ def test_corpus_usdskel_001_details(corpus: Path) -> None:
     assert rig.parents.tolist() == [-1, 0, 1]
     np.testing.assert_allclose(rig.rest_world[:, :3, 3], [[0, 0, 0], [0, 0, 2], [0, 0, 4]])
     m = a.meshes[0]
-    assert m.rig is rig and m.usdskel_bound is False and m.triangles.shape == (20, 3)
-    assert m.joints[:, 0].tolist() == [2, 2, 2, 2, 0, 0, 0, 0, 1, 1, 1, 1]
+    assert (m.rig, m.usdskel_bound, m.usdskel_unbound, m.usdskel_skeleton) == (
+        None,
+        False,
+        "SkelBindingAPI is not applied",
+        "/Model/Skel",
+    )
+    assert m.weights.shape == (12, 0) and m.joint_sets == [] and a.vertices == 0
     clip = a.clips[0]
     assert clip.rig is rig and {ch.joint for ch in clip.channels} == {1}
     rot = next(ch for ch in clip.channels if ch.path == "rotation")

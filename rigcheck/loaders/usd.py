@@ -18,10 +18,13 @@ model's column-vector convention):
   ``bind_global`` = ``bindTransforms`` as authored (UsdSkel's "world-space" bind pose, the frame
   skeleton-space joint transforms are skinned against), ``inverse_bind`` its inverse.
 - every skinned prim -> a ``SkinnedMesh``: the skinning targets of ``UsdSkel.Cache`` bindings under
-  each ``SkelRoot`` (``usdskel_bound`` True when UsdSkel finds joint influences), plus gprims with
-  authored (or inherited) ``primvars:skel:jointIndices``/``jointWeights`` that UsdSkel ignores
-  (no ``SkelBindingAPI``, no ``SkelRoot``; ``usdskel_bound`` False), bound to the skeleton of the
-  nearest authored ``skel:skeleton``. Influences ``(V, elementSize)``; ``constant`` interpolation
+  each ``SkelRoot`` (``usdskel_bound`` True when UsdSkel finds joint influences): meshes are bound as
+  UsdSkel binds them. A gprim with authored (or inherited), non-empty
+  ``primvars:skel:jointIndices``/``jointWeights`` that UsdSkel does not skin (no ``SkelBindingAPI``, no
+  ``SkelRoot`` ancestor, no skeleton) is a ``SkinnedMesh`` without rig or influences whose
+  ``usdskel_unbound`` says why (and ``usdskel_baked`` whether its points or transform are
+  time-sampled, as a skinning bake leaves them): SKN012 reports it, no other rule judges the
+  influences. Influences ``(V, elementSize)``; ``constant`` interpolation
   (rigid binding) is broadcast to every vertex; ``skel:joints`` (the prim's own joint order) is
   remapped to the skeleton's by token (an index past ``skel:joints`` stays past the rig's joints, a
   token the skeleton lacks gives -1 and an IO007). ``geomBindTransform`` -> ``bind_shape``;
@@ -642,7 +645,7 @@ class _UsdLoader:
             mesh = self._guard(p, self._skinned, p, query, skel_path)
             if mesh is not None:
                 self.asset.meshes.append(mesh)
-                vertices += mesh.vertex_count
+                vertices += mesh.vertex_count if mesh.usdskel_unbound is None else 0
         self.asset.vertices = vertices
         self.diagnostics(self.capture.drain(), skel=True)
         # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource.
@@ -912,11 +915,21 @@ class _UsdLoader:
         obj = f"{tname[:1].lower()}{tname[1:]} '{name}'"
         if skel_path is None:
             skel_path = self._inherited_target(prim, "skel:skeleton")
+        point_based = prim.IsA(UsdGeom.PointBased)
+        if query is None:
+            # Joint influences UsdSkel does not skin (no SkelBindingAPI, no SkelRoot, no skeleton): not a
+            # skin. The mesh carries only why (SKN012), not its influences: no other rule judges them.
+            # Empty arrays (a binding template's ``jointIndices = []``) are no influences at all.
+            sizes = [
+                len(v) if hasattr(v, "__len__") else 1 for v in (pv.Get(self._earliest()) for pv in (ji, jw) if pv)
+            ]
+            if not any(sizes):
+                return None
+            return self._unbound(prim, skel_path, point_based, ppath, name, obj)
         rig = self.rig_of.get(skel_path) if skel_path else None
         if skel_path and rig is None:
             self.issue("IO007", f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton", ppath, obj)
         # Points.
-        point_based = prim.IsA(UsdGeom.PointBased)
         if point_based:
             pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
             try:
@@ -978,6 +991,64 @@ class _UsdLoader:
             skinning_method=method,
             rigid=rigid,
             usdskel_bound=bool(query is not None and query.HasJointInfluences()),
+        )
+
+    def _unbound(
+        self, prim: Any, skel_path: str | None, point_based: bool, ppath: str, name: str, obj: str
+    ) -> SkinnedMesh | None:
+        """A gprim with authored joint influences that UsdSkel does not skin: a ``SkinnedMesh`` without a
+        rig or influences whose ``usdskel_unbound`` says why, in UsdSkel's terms (what UsdValidation calls
+        MissingSkelBindingAPI / a SkelBindingAPI applied outside a SkelRoot)."""
+        from pxr import UsdGeom, UsdSkel
+
+        reasons = []
+        if not prim.HasAPI(UsdSkel.BindingAPI):
+            reasons.append("SkelBindingAPI is not applied")
+        p, under_root = prim.GetParent(), False
+        while p and p.IsValid() and not p.IsPseudoRoot():
+            if p.IsA(UsdSkel.Root):
+                under_root = True
+                break
+            p = p.GetParent()
+        if not under_root:
+            reasons.append("no SkelRoot ancestor")
+        if not reasons:
+            if not skel_path:
+                reasons.append("no skel:skeleton binds it to a Skeleton")
+            elif skel_path not in self.rig_of:
+                reasons.append(f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton")
+            else:
+                reasons.append("UsdSkel finds no skeleton binding for it")
+        # Baked (UsdSkelBakeSkinning turns the SkelRoot into an Xform and writes the skinned points, or a
+        # rigid prim's transform, as time samples): the geometry moves without UsdSkel.
+        baked = None
+        if point_based and UsdGeom.PointBased(prim).GetPointsAttr().GetNumTimeSamples() > 1:
+            baked = "points"
+        elif prim.IsA(UsdGeom.Xformable) and UsdGeom.Xformable(prim).TransformMightBeTimeVarying():
+            baked = "transform"
+        if point_based:
+            pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
+            try:
+                positions = np.asarray(pts if pts is not None else [], dtype=np.float32).reshape(-1, 3)
+            except ValueError:
+                positions = np.zeros((0, 3), np.float32)
+        else:
+            positions = np.zeros((1, 3), np.float32)
+        nv = len(positions)
+        if nv > self.max_elements:
+            self.issue("IO005", f"{nv} points, more than max-accessor-elements ({self.max_elements})", ppath, obj)
+            return None
+        return SkinnedMesh(
+            name=name,
+            rig=None,
+            positions=_readonly(positions),
+            joints=_readonly(np.zeros((nv, 0), np.int32)),
+            weights=_readonly(np.zeros((nv, 0), np.float32)),
+            site=Site(path=ppath, object=obj),
+            usdskel_bound=False,
+            usdskel_unbound="; ".join(reasons),
+            usdskel_skeleton=skel_path or None,
+            usdskel_baked=baked,
         )
 
     @staticmethod

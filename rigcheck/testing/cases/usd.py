@@ -294,6 +294,27 @@ def io009_bad() -> str:
     return text[:at] + normals + text[at:]
 
 
+# -- SKN012 unbound-mesh (USD: influences UsdSkel does not skin) ------------------------------------
+
+_BODY_API = """    def Mesh "Body" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )"""
+
+
+def skn012_bad_usd_no_api() -> str:
+    """The mesh has skel:skeleton and skinning primvars but no ``SkelBindingAPI`` (UsdValidation's
+    MissingSkelBindingAPI): UsdSkel does not skin it, and no SKN rule judges its influences."""
+    text = good()
+    assert _BODY_API in text
+    return text.replace(_BODY_API, '    def Mesh "Body"')
+
+
+def skn012_bad_usd_no_root() -> str:
+    """``SkelBindingAPI`` applied, but the character is an ``Xform``, not a ``SkelRoot``: UsdSkel skins
+    nothing outside a SkelRoot."""
+    return good().replace('def SkelRoot "Character"', 'def Xform "Character"', 1)
+
+
 USDA = ("usda",)
 
 CASES = [
@@ -318,6 +339,20 @@ CASES = [
         "bad-usd",
         clp007_bad_usd,
         "a SkelAnimation keying Hips/Spine/Chest/Head, which the Skeleton does not list (info)",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "SKN012",
+        "bad-usd-no-api",
+        skn012_bad_usd_no_api,
+        "a USD mesh with joint influences but no SkelBindingAPI",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "SKN012",
+        "bad-usd-no-root",
+        skn012_bad_usd_no_root,
+        "a USD mesh with SkelBindingAPI and joint influences outside any SkelRoot",
         forms=USDA,
     ),
     FixtureCase("RIG011", "good", rig011_good, "every USD joint's parent path is listed", forms=USDA),
