@@ -233,19 +233,32 @@ INVALID: dict[str, list[Row]] = {
     "RIG013": [
         Row(
             "ill-formed-tokens",
-            skeleton(["A", "/A", "A//B", "A/", "A/../B", ".", "Bone.001", "A{v=x}B", "Upper Arm", "L-Hand", "1A"]),
+            skeleton(["A", "/", "A//B", "A/", "A/../B", ".", "Bone.001", "A{v=x}B", "Upper Arm", "L-Hand", "1A"]),
             expect=[
                 {
                     "kind": "path",
                     "count": 10,
                     "worst": 1,
-                    "path": "/A",
-                    "reason": "absolute; joint paths are relative to the skeleton",
+                    "path": "/",
+                    "reason": "the absolute root path, which names no joint",
                     "joints": list(range(1, 11)),
                     "site.path": "/S",
-                    "site.joint": "/A",
-                    "message": "10 joint paths that are not a well-formed relative prim path (first: joint 1 '/A': "
-                    "absolute; joint paths are relative to the skeleton)",
+                    "site.joint": "/",
+                    "message": "10 joint paths that are not a well-formed prim path (first: joint 1 '/': "
+                    "the absolute root path, which names no joint)",
+                }
+            ],
+        ),
+        Row(
+            "absolute-ill-formed",  # absolute tokens are judged element by element, like relative ones
+            skeleton(["/A", "/A//B", "/A/B.1"]),
+            expect=[
+                {
+                    "kind": "path",
+                    "count": 2,
+                    "worst": 1,
+                    "reason": "an empty path element ('//' or a '/' at the end)",
+                    "paths": ["/A//B", "/A/B.1"],
                 }
             ],
         ),
@@ -481,6 +494,7 @@ EXPECTED_CASES = {
     ("RIG012", "good"): [],
     ("RIG012", "bad"): [("RIG012", "/Character/Skeleton", "Hips/Spine/Chest")],
     ("RIG013", "good-usd"): [],
+    ("RIG013", "good-usd-absolute"): [],
     ("RIG013", "bad-usd"): [
         ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
         ("RIG013", "/Character/Skeleton", "Hips/Spine/Chest.001"),
@@ -635,3 +649,51 @@ def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path) -> N
         "UsdSkel does not skin this mesh (no SkelRoot ancestor); its points are time-sampled (a skinning bake): "
         "the joint influences are leftovers that deform nothing"
     )
+
+
+@pytest.mark.parametrize(
+    "tokens",
+    [
+        list(cases.ABSOLUTE),
+        ["/Root", "/Root/Hips", "/Root/Hips/Spine"],
+        ["/Root/Hips", "/Root/Hips/Spine/Chest", "/Root/Hips/Spine"],  # Chest's parent listed after it
+        ["/Root/Hips", "/Root/Hips/Spine/Chest"],  # Spine unlisted: Chest hangs below Hips
+        ["/Root/Hips", "/Root/Prop"],  # two trees under the scene path: two roots
+        ["Hips", "/Hips/Spine"],  # relative and absolute are different namespaces
+        ["/A", "A", "A/B", "/A/B"],
+    ],
+)
+def test_absolute_joint_paths_resolve_as_usdskel_topology_does(tmp_path: Path, tokens: list[str]) -> None:
+    """UsdSkel.Topology(joints).GetParentIndices() is the oracle: rigcheck's parents equal it for absolute
+    tokens; RIG013 calls none of them ill-formed, RIG004 counts UsdSkel's roots, and the scene prefix above the
+    first listed joint ('/Root') is no missing parent (RIG011) while a gap below it is."""
+    from pxr import UsdSkel, Vt
+
+    usdskel = list(UsdSkel.Topology(Vt.TokenArray(tokens)).GetParentIndices())
+    rig = load_text(tmp_path, skeleton(tokens)).rigs[0]
+    assert rig.parents.tolist() == usdskel
+    assert rig.joint_names == [t.rsplit("/", 1)[-1] for t in tokens]
+    assert run_rule("RIG013", rig) == []
+    roots = [d.data["count"] for d in run_rule("RIG004", rig)]
+    assert roots == ([usdskel.count(-1)] if usdskel.count(-1) > 1 else [])
+    missing = [d.data["paths"] for d in run_rule("RIG011", rig)]
+    gap = [t for t in tokens if t.startswith("/") and t.count("/") > 2 and t.rsplit("/", 1)[0] not in tokens]
+    gap = [t for t in gap if any(u != t and t.startswith(u + "/") for u in tokens)]
+    relative = [t for t in tokens if not t.startswith("/") and "/" in t and t.rsplit("/", 1)[0] not in tokens]
+    assert missing == ([gap + relative] if gap or relative else [])
+
+
+def test_absolute_joint_paths_fixture_plays_as_usdskel_does(tmp_path: Path) -> None:
+    """The absolute-path fixture binds its animation and skins its mesh as UsdSkel does."""
+    from pxr import Usd, UsdGeom, UsdSkel
+
+    from rigcheck.skinning import pose_mesh
+
+    a = load_text(tmp_path, cases.rig013_good_usd_absolute)
+    assert a.rigs[0].parents.tolist() == [-1, 0, 1] and a.clips[0].rig is a.rigs[0]
+    assert {ch.joint for ch in a.clips[0].channels} == {1, 2}
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    baked = np.asarray(UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body")).GetPointsAttr().Get(12), np.float64)
+    ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
+    np.testing.assert_allclose(ours, baked, atol=1e-5)

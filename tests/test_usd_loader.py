@@ -294,7 +294,7 @@ def test_joint_paths_parents_and_bad_tokens(tmp_path: Path) -> None:
     assert a.issues == []
     rig = a.rigs[0]
     assert rig.joint_paths == tokens
-    assert rig.parent_paths == ["", "A", "X", "A/B", "", None, None, None, "E", "", None, None]
+    assert rig.parent_paths == ["", "A", "X", "A/B", "", "", None, None, "E", "", None, None]  # '/Abs': top
     assert rig.parents.tolist() == [-1, 0, -1, 1, -1, -1, -1, -1, 9, -1, -1, -1]  # E/F keeps parent 9 (RIG012)
     assert rig.missing_parents.tolist() == [i == 2 for i in range(12)]  # X is not listed (RIG011)
     assert rig.joint_names[:4] == ["A", "B", "C", "D"] and rig.joint_names[5] == "Abs"

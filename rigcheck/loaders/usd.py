@@ -142,19 +142,20 @@ def _invert(m: np.ndarray) -> np.ndarray:
 
 
 def _joint_path(tok: str) -> Any:
-    """The ``Sdf.Path`` of a joint token when it is a well-formed relative prim path (``A/B/C``: no
-    ``/`` at either end, no ``.``/``..`` element, no property or variant selection), else None (RIG013)."""
+    """The ``Sdf.Path`` of a joint token when it is a well-formed prim path, relative (``A/B/C``) or
+    absolute (``/Root/A/B``, as UsdSkel's topology accepts it: parents by path prefix): no ``/`` at the
+    end, no empty, ``.`` or ``..`` element, no property or variant selection; else None (RIG013)."""
     from pxr import Sdf
 
-    if not tok:
+    if not tok or tok == "/":
         return None
     valid = Sdf.Path.IsValidPathString(tok)  # True, or (False, reason) in current usd-core
     if not (valid[0] if isinstance(valid, tuple) else valid):
         return None
     p = Sdf.Path(tok)
-    if not p.IsPrimPath() or p.IsAbsolutePath() or p.ContainsPrimVariantSelection():
+    if not p.IsPrimPath() or p.ContainsPrimVariantSelection():
         return None
-    if any(e in ("", ".", "..") for e in tok.split("/")):
+    if any(e in ("", ".", "..") for e in tok.removeprefix("/").split("/")):
         return None
     return p
 
@@ -802,12 +803,15 @@ class _UsdLoader:
                 continue
             names.append(p.name)
             parent = p.GetParentPath()
-            parent_paths.append("" if parent == Sdf.Path.reflexiveRelativePath else str(parent))
+            top = parent in (Sdf.Path.reflexiveRelativePath, Sdf.Path.absoluteRootPath)
+            parent_paths.append("" if top else str(parent))
         index_of: dict[str, int] = {}
         for j, tok in enumerate(tokens):
             index_of.setdefault(tok, j)
         # UsdSkel's topology: the parent is the nearest *listed* ancestor path ('A' for 'A/B/C' when
         # 'A/B' is not listed), a root when none is; rigcheck flags the unlisted direct parent (RIG011).
+        # An absolute token ('/Root/Hips') names the joint by its scene path: the unlisted prefix above
+        # its first listed ancestor ('/Root') is that namespace, not a missing joint.
         parents = np.full(jn, -1, np.int64)
         missing = np.zeros(jn, bool)
         for j, pp in enumerate(parent_paths):
@@ -815,11 +819,11 @@ class _UsdLoader:
                 continue
             k = index_of.get(pp, -1)
             if k < 0:
-                missing[j] = True
                 up = pp
-                while k < 0 and "/" in up:
+                while k < 0 and "/" in up.lstrip("/"):
                     up = up.rsplit("/", 1)[0]
                     k = index_of.get(up, -1)
+                missing[j] = k >= 0 or not pp.startswith("/")
             if k >= 0 and k != j:
                 parents[j] = k
         jnames = skel.GetJointNamesAttr().Get() if skel.GetJointNamesAttr().HasAuthoredValue() else None

@@ -30,6 +30,10 @@ def multiple_roots(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     The glTF specification allows it as long as the joints share a common root node
     (checked by RIG003): several top-level bones under one armature node.
 
+    In USD the roots are those UsdSkel's topology finds from the joint paths: absolute tokens
+    (``/Root/Hips``, ``/Root/Hips/Spine``) form one tree below the first listed joint, as relative
+    ones do.
+
     ## Why is this bad?
     Many engines and tools expect exactly one root bone: Unreal adds (or demands) a
     single root on import, humanoid retargeting and root motion take the skeleton's

@@ -28,8 +28,11 @@ def missing_parent(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
     Finds the joints of a USD ``Skeleton`` whose ``joints`` token names a parent path that is not
     itself listed: ``Hips/Spine/Chest`` without a ``Hips/Spine`` entry. Top-level joints (``Hips``)
-    have no parent path and are fine; several of them are RIG004's. Tokens that are no well-formed
-    relative prim path are RIG013's, a token listed twice RIG005's.
+    have no parent path and are fine; several of them are RIG004's. An absolute token names the
+    joint by its scene path (``/Root/Hips``): the unlisted prefix above its first listed ancestor
+    (``/Root``) is that namespace, not a missing joint (UsdSkel makes ``/Root/Hips`` a root, as
+    rigcheck does), while ``/Root/Hips/Spine/Chest`` without ``/Root/Hips/Spine`` is reported.
+    Tokens that are no well-formed prim path are RIG013's, a token listed twice RIG005's.
 
     UsdSkel's ``Topology.Validate()`` accepts such a skeleton: its topology quietly takes the nearest
     *listed* ancestor as the parent (``Hips`` here), or makes the joint a root when there is none.

@@ -29,7 +29,7 @@ _PRIM_NAME_RE = re.compile(r"[^\W\d]\w*")
         "empty": "{count:~joint} without a name (first: joint {worst})",
         "whitespace": "{count:~joint name} beginning or ending with white space (first: joint {worst} {name!r})",
         "control": "{count:~joint name} with control characters (first: joint {worst} '{name}', escaped)",
-        "path": "{count:~joint path|joint paths} that {verb} not a well-formed relative prim path "
+        "path": "{count:~joint path|joint paths} that {verb} not a well-formed prim path "
         "(first: joint {worst} '{path}': {reason})",
     },
 )
@@ -49,11 +49,13 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
     Separators such as ``:`` (``mixamorig:Hips``), ``.``, ``-`` and ``|`` are common and
     accepted in names.
 
-    USD joints are paths: each token of a ``Skeleton``'s ``joints`` must be a relative prim
-    path (``Hips/Spine``), and UsdSkel's ``Topology.Validate()`` does not check it (an
-    unparsable token silently becomes a root joint). Kind ``path`` reports the tokens that are
-    not: empty, absolute (``/Hips``), with an empty, ``.`` or ``..`` element (``Hips//Spine``,
-    ``Hips/``), naming a property or a variant (``Bone.001``, ``Arm{side=L}``), or holding
+    USD joints are paths: each token of a ``Skeleton``'s ``joints`` must be a prim path, relative
+    (``Hips/Spine``) or absolute (``/Root/Hips/Spine``: UsdSkel's topology builds parents from
+    path prefixes either way, so an absolute token is schema-valid), and UsdSkel's
+    ``Topology.Validate()`` does not check it (an unparsable token silently becomes a root
+    joint). Kind ``path`` reports the tokens that are not: empty, the absolute root ``/``, with an
+    empty, ``.`` or ``..`` element (``Hips//Spine``, ``Hips/``), naming a property or a variant
+    (``Bone.001``, ``Arm{side=L}``), or holding
     characters a prim name cannot (``Upper Arm``, ``mixamorig:Hips``, ``L-Hand``). Such a joint is
     reported once, as a path: the name checks above skip it when its name is the token's last
     element (the name comes from the token). The name checks apply to USD names too (the
@@ -121,12 +123,12 @@ def invalid_joint_name(rig: Rig, opts: SimpleNamespace, report: Reporter) -> Non
 
 
 def path_problem(tok: str) -> str:
-    """Why a USD joint token is no well-formed relative prim path (the loader decided that it is not)."""
+    """Why a USD joint token is no well-formed prim path (the loader decided that it is not)."""
     if tok == "":
         return "empty"
-    if tok.startswith("/"):
-        return "absolute; joint paths are relative to the skeleton"
-    parts = tok.split("/")
+    if tok == "/":
+        return "the absolute root path, which names no joint"
+    parts = tok.removeprefix("/").split("/")  # an absolute prim path is as valid as a relative one
     if "" in parts:
         return "an empty path element ('//' or a '/' at the end)"
     if any(e in (".", "..") for e in parts):

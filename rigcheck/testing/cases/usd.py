@@ -244,6 +244,16 @@ def rig013_good_usd() -> str:
     return usd_chain(joint_names=("mixamorig:Hips", "mixamorig:Spine", "mixamorig:Spine1"))
 
 
+ABSOLUTE = tuple(f"/Root/{t}" for t in TOKENS)
+
+
+def rig013_good_usd_absolute() -> str:
+    """Absolute joint paths (``/Root/Hips``, ...), as some exporters write a joint's scene path: schema-valid,
+    one tree below ``/Root/Hips`` as UsdSkel's topology builds it (no RIG004, RIG011 or RIG013); the
+    animation names its joints the same way."""
+    return usd_chain(tokens=ABSOLUTE, animation=bend(joints=ABSOLUTE[1:]))
+
+
 def rig013_bad_usd() -> str:
     """``Hips/Spine/Chest.001`` (a Blender name): USD reads the ``.`` as a property, so the token is no
     prim path and UsdSkel makes the joint a root (RIG004 too); its rest transform is skeleton-space
@@ -362,5 +372,8 @@ CASES = [
     FixtureCase("RIG012", "good", rig012_good, "parents listed before their children", forms=USDA),
     FixtureCase("RIG012", "bad", rig012_bad, "Hips/Spine/Chest listed before Hips/Spine", forms=USDA),
     FixtureCase("RIG013", "good-usd", rig013_good_usd, "well-formed USD joint paths", forms=USDA),
+    FixtureCase(
+        "RIG013", "good-usd-absolute", rig013_good_usd_absolute, "absolute USD joint paths (/Root/Hips)", forms=USDA
+    ),
     FixtureCase("RIG013", "bad-usd", rig013_bad_usd, "the USD joint token Hips/Spine/Chest.001", forms=USDA),
 ]
