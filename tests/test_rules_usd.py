@@ -697,3 +697,38 @@ def test_absolute_joint_paths_fixture_plays_as_usdskel_does(tmp_path: Path) -> N
     baked = np.asarray(UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body")).GetPointsAttr().Get(12), np.float64)
     ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
     np.testing.assert_allclose(ours, baked, atol=1e-5)
+
+
+def test_clp003_says_nothing_on_usd_clips_which_slerp_the_short_arc(tmp_path: Path) -> None:
+    """A SkelAnimation whose Spine rotation at time code 12 is written as -q (the opposite hemisphere from its
+    neighbours): USD interpolates quatf samples with GfSlerp along the short arc, so the flip changes nothing
+    (the value USD resolves between the samples and UsdSkel's baked points match the unflipped clip) and CLP003
+    reports nothing; the same keys in an in-memory clip of another format are a flip."""
+    from pxr import Usd, UsdGeom, UsdSkel
+
+    from rigcheck.testing.objects import make_asset
+
+    rot = cases._bend_rotations()
+    rot[2] = rot[2].copy()
+    rot[2][0] = -rot[2][0]
+    flipped = cases.usd_chain(animation=cases.bend(rotations=rot))
+    a = load_text(tmp_path, flipped, "flip.usda")
+    load_text(tmp_path, cases.good, "good.usda")
+    spine = next(ch for ch in a.clips[0].channels if ch.path == "rotation" and ch.joint == 1)
+    assert float(np.dot(spine.values[1], spine.values[2])) < -0.5  # the flip is in the data
+    assert run_rule("CLP003", a) == []
+    points = {}
+    for name in ("flip.usda", "good.usda"):
+        stage = Usd.Stage.Open(str(tmp_path / name))
+        attr = stage.GetPrimAtPath("/Character/Skeleton/bend").GetAttribute("rotations")
+        q = attr.Get(9)[0]  # between the samples at 6 and 12
+        points[name] = (np.array([q.GetReal(), *q.GetImaginary()]), None)
+        assert UsdSkel.BakeSkinning(stage.Traverse())
+        body = UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body"))
+        points[name] = (points[name][0], np.asarray(body.GetPointsAttr().Get(9), np.float64))
+    np.testing.assert_allclose(np.abs(points["flip.usda"][0]), np.abs(points["good.usda"][0]), atol=1e-6)
+    np.testing.assert_allclose(points["flip.usda"][1], points["good.usda"][1], atol=1e-5)
+    other = make_asset(rigs=a.rigs, clips=a.clips)
+    other.format = "gltf"
+    (d,) = run_rule("CLP003", other)
+    assert (d.data["count"], d.data["worst"]) == (1, a.clips[0].channels.index(spine))

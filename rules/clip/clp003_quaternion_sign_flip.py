@@ -57,6 +57,11 @@ def quaternion_sign_flip(clip: Clip, opts: SimpleNamespace, report: Reporter) ->
       more than 180 degrees between two keys.
     - A dot product within ``tolerance`` of 0 is a half turn between two keys: both signs
       are as far, there is nothing to fix (Khronos' AnimatedCube turns 180 degrees per key).
+    - **USD clips** (``SkelAnimation`` rotations) are not judged: a USD ``quatf[]`` time sample is
+      interpolated by ``GfSlerp``, which takes the short arc whatever the signs, and UsdSkel
+      poses from those values; a quaternion time-sample array has no per-component
+      interpolation for a consumer to follow (the problem this rule is about), so opposite
+      signs between samples change nothing.
 
     Keys with NaN or infinite components are left to CLP010, channels whose output count
     does not match their key times to CLP011, and morph-target and
@@ -80,6 +85,8 @@ def quaternion_sign_flip(clip: Clip, opts: SimpleNamespace, report: Reporter) ->
     ## Options
     - ``tolerance`` (float, 1e-3): dot products above ``-tolerance`` are not a flip.
     """
+    if report.asset is not None and report.asset.format.lower().startswith("usd"):
+        return  # USD interpolates quaternion samples along the short arc (GfSlerp): signs never matter
     tol = opts.tolerance
     store: dict[Any, Any] = {}
     found: list[tuple[int, int, int, float]] = []  # (channel, flipped pairs, worst key, dot)
