@@ -109,6 +109,9 @@ class Rig:
       takes the nearest listed ancestor as the parent, as UsdSkel does, or makes the joint a root
       (``parents`` -1) when no ancestor is listed. Parents come from the paths, not from the joint order
       (a parent listed after its child keeps its index: RIG012 compares ``parents[j] > j``).
+    - ``rest_known``: False when the file gives no rest pose at all (a USD Skeleton with neither
+      ``restTransforms`` nor ``bindTransforms``): the rest TRS are then identity placeholders, which no
+      rule may measure a clip against (CLP004).
     """
 
     name: str
@@ -129,6 +132,7 @@ class Rig:
     joint_paths: list[str] | None = None
     parent_paths: list[str | None] | None = None
     missing_parents: np.ndarray | None = None
+    rest_known: bool = True
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property

@@ -489,6 +489,7 @@ EXPECTED_CASES = {
     ("CLP007", "bad-usd"): [("CLP007", "/Character/Skeleton/bend.translations", "Hips/Spine/Chest/Head")],
     ("SKN012", "bad-usd-no-api"): [("SKN012", "/Character/Body", None)],
     ("SKN012", "bad-usd-no-root"): [("SKN012", "/Character/Body", None)],
+    ("CLP004", "bad-usd-shared"): [("CLP004", "/Character/Anim.translations", "Hips/Spine/Chest")],
     ("RIG011", "good"): [],
     ("RIG011", "bad"): [("RIG011", "/Character/Skeleton", "Hips/Spine/Neck/Chest")],
     ("RIG012", "good"): [],
@@ -732,3 +733,56 @@ def test_clp003_says_nothing_on_usd_clips_which_slerp_the_short_arc(tmp_path: Pa
     other.format = "gltf"
     (d,) = run_rule("CLP003", other)
     assert (d.data["count"], d.data["worst"]) == (1, a.clips[0].channels.index(spine))
+
+
+@pytest.mark.parametrize("variant", ["as-written", "skinned-first", "unbound"])
+def test_clp004_measures_against_the_skeleton_the_mesh_moves_with(tmp_path: Path, variant: str) -> None:
+    """One SkelAnimation plays on a proxy skeleton (no mesh; Chest rests 1.65 from Spine) and on the skinned one
+    (Chest rests 1.0 away, 64 weighted vertices): UsdSkel binds it to both and skins the mesh with the second.
+    The clip's rig is the skinned skeleton whatever the order, also when nothing binds the animation (the
+    skeletons share its tokens equally), so the 65% stretch is reported against rest 1.0."""
+    from pxr import Usd, UsdSkel
+
+    text = cases.clp004_bad_usd_shared()
+    if variant == "skinned-first":  # move the proxy (and the animation) after the skinned skeleton
+        i, j = text.index('    def Skeleton "Proxy"'), text.index('    def Skeleton "Skeleton"')
+        k = text.index('    def Mesh "Body"')
+        text = text[:i] + text[j:k] + text[i:j] + text[k:]
+    if variant == "unbound":
+        text = text.replace("    rel skel:animationSource = </Character/Anim>\n", "")
+    a = load_text(tmp_path, text)
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Character"))
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    plays = {}
+    for name in ("Proxy", "Skeleton"):
+        aq = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath(f"/Character/{name}"))).GetAnimQuery()
+        plays[name] = str(aq.GetPrim().GetPath()) if aq else None
+    want = None if variant == "unbound" else "/Character/Anim"
+    assert plays == {"Proxy": want, "Skeleton": want}
+    bindings = cache.ComputeSkelBindings(root, Usd.PrimDefaultPredicate)
+    assert [str(b.GetSkeleton().GetPrim().GetPath()) for b in bindings] == ["/Character/Skeleton"]
+    (clip,) = a.clips
+    assert clip.rig is not None and clip.rig.site.path == "/Character/Skeleton"
+    (d,) = run_rule("CLP004", a)
+    assert (d.data["joint"], d.data["rest"], round(d.data["length"], 6)) == ("Chest", 1.0, 1.65)
+    assert d.site.path == "/Character/Anim.translations"
+
+
+def test_clp004_has_no_rest_to_measure_when_the_skeleton_has_none(tmp_path: Path) -> None:
+    """A Skeleton with neither restTransforms nor bindTransforms has no rest pose (identity placeholders,
+    ``rest_known`` False): CLP004 does not measure a clip against it; with bindTransforms alone the rest comes
+    from them and the stretch is reported."""
+    import re
+
+    stretched = np.asarray([[0.0, 1.0, 0.0], [0.0, 1.65, 0.0]])
+    text = cases.usd_chain(animation=cases.bend(translations=stretched))
+    bind_only = re.sub(r"        uniform matrix4d\[\] restTransforms = \[.*?\]\]?\n", "", text, flags=re.S)
+    nothing = re.sub(r"        uniform matrix4d\[\] bindTransforms = \[.*?\]\]?\n", "", bind_only, flags=re.S)
+    assert "restTransforms" not in bind_only and "bindTransforms" in bind_only and "Transforms" not in nothing
+    a = load_text(tmp_path, bind_only, "bind.usda")
+    assert a.rigs[0].rest_known
+    assert [(d.data["joint"], d.data["rest"]) for d in run_rule("CLP004", a)] == [("Chest", 1.0)]
+    b = load_text(tmp_path, nothing, "nothing.usda")
+    assert not b.rigs[0].rest_known and run_rule("CLP004", b) == []

@@ -42,7 +42,8 @@ model's column-vector convention):
   like wrong-size ``bindTransforms``. It is a load issue rather than CLP011's: CLP011 compares a
   sampler's values with its key times, which a USD attribute (one array per time sample) cannot violate.
   ``clip.rig`` is the skeleton whose (inherited)
-  ``skel:animationSource`` is the animation, else the one sharing most joint tokens; each
+  ``skel:animationSource`` is the animation (of several, the first a skinned mesh binds: the rest and
+  weights the clip's motion is judged against), else the one sharing most joint tokens; each
   channel's ``joint`` is the token's index in that rig (-1 when the rig lacks it).
 
 Safety (DESIGN §3, IO003-IO005): the file's size is checked before it is opened; a ``.usdz`` is
@@ -649,8 +650,11 @@ class _UsdLoader:
                 vertices += mesh.vertex_count if mesh.usdskel_unbound is None else 0
         self.asset.vertices = vertices
         self.diagnostics(self.capture.drain(), skel=True)
-        # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource.
-        bound: dict[str, Rig] = {}
+        # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource. An
+        # animation may play on several skeletons (bound on a SkelRoot, inherited by each): its clip is
+        # judged on the one a skinned mesh moves with (CLP004/CLP006 measure against that rest and its
+        # weights), never on a proxy or placeholder skeleton listed before it.
+        bound: dict[str, list[Rig]] = {}
         for p in skels:
             rig = self.rig_of.get(str(p.GetPath()))
             if rig is None:
@@ -666,8 +670,10 @@ class _UsdLoader:
             if anim is None:
                 anim = self._inherited_target(p, "skel:animationSource")
             if anim is not None:
-                bound.setdefault(anim, rig)
+                bound.setdefault(anim, []).append(rig)
         self.diagnostics(self.capture.drain(), skel=True)
+        skinned = {id(m.rig) for m in self.asset.meshes if m.rig is not None and m.usdskel_unbound is None}
+        played = {a: next((r for r in rigs if id(r) in skinned), rigs[0]) for a, rigs in bound.items()}
         tcps = float(stage.GetTimeCodesPerSecond())
         if not np.isfinite(tcps) or tcps <= 0:
             self.issue("IO001", f"timeCodesPerSecond is {tcps!r}: times read at 24 per second")
@@ -678,7 +684,7 @@ class _UsdLoader:
         start = float(stage.GetStartTimeCode()) if stage.HasAuthoredTimeCodeRange() else 0.0
         for p in prims:
             if p.IsA(UsdSkel.Animation):
-                clip = self._guard(p, self._clip, p, bound.get(str(p.GetPath())), tcps, interp, start)
+                clip = self._guard(p, self._clip, p, played.get(str(p.GetPath())), tcps, interp, start)
                 if clip is not None:
                     self.asset.clips.append(clip)
         self.diagnostics(self.capture.drain(), skel=True)
@@ -845,7 +851,8 @@ class _UsdLoader:
                 has = parents >= 0
                 rest[has] = _invert(bind[parents[has]]) @ bind[has]
                 rest[~np.all(np.isfinite(rest), axis=(1, 2))] = np.eye(4)
-        if rest is None:
+        rest_known = rest is not None
+        if rest is None:  # no rest pose in the file: identity placeholders (Rig.rest_known False)
             rest = np.tile(np.eye(4), (jn, 1, 1))
         with np.errstate(all="ignore"):
             translation, rotation, scale = matrix_to_trs(rest)
@@ -870,6 +877,7 @@ class _UsdLoader:
             joint_paths=tokens,
             parent_paths=parent_paths,
             missing_parents=missing,
+            rest_known=rest_known,
         )
         self.index_of[id(rig)] = index_of
         return rig
@@ -1274,12 +1282,14 @@ class _UsdLoader:
             self.issue("IO005", f"{ja} joints, more than max-nodes ({self.max_nodes})", apath, obj)
             return None
         if rig is None:
-            best = 0
+            # Bound to no skeleton: the one sharing most joint tokens, a skinned one on a tie.
+            best = (0, False)
             wanted = set(tokens)
+            skinned = {id(m.rig) for m in self.asset.meshes if m.rig is not None and m.usdskel_unbound is None}
             for r in self.asset.rigs:
-                hits = len(wanted & set(self.index_of.get(id(r), {})))
-                if hits > best:
-                    rig, best = r, hits
+                score = (len(wanted & set(self.index_of.get(id(r), {}))), id(r) in skinned)
+                if score[0] and score > best:
+                    rig, best = r, score
         index_of = self.index_of.get(id(rig), {}) if rig is not None else {}
         data: list[tuple[str, str, np.ndarray, np.ndarray]] = []
         sampled_times: list[float] = []

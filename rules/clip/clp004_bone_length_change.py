@@ -65,7 +65,9 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     - helper joints that deform nothing (IK and pole targets, controls): neither the joint
       nor any descendant carries a weight in a mesh bound to the rig. When no mesh binds
       the rig (an animation-only file), every non-basis joint is judged;
-    - nodes that are no joint of the clip's rig (props, cameras), and clips without a rig.
+    - nodes that are no joint of the clip's rig (props, cameras), and clips without a rig
+      or whose rig has no rest pose in the file (a USD Skeleton with neither ``restTransforms``
+      nor ``bindTransforms``: there is no length to compare with).
 
     For CUBICSPLINE the key values are judged, not the tangents. Keys with a NaN or
     infinite value or time are left to CLP010, channels whose output count does not match
@@ -93,7 +95,7 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     - ``size-tolerance`` (float, 0.001): allowed change relative to the rig size; the larger of the two applies.
     """
     rig = clip.rig
-    if rig is None or not rig.joint_count:
+    if rig is None or not rig.joint_count or not rig.rest_known:
         return
     asset = report.asset
     basis = basis_joints(rig, asset)

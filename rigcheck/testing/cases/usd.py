@@ -325,6 +325,33 @@ def skn012_bad_usd_no_root() -> str:
     return good().replace('def SkelRoot "Character"', 'def Xform "Character"', 1)
 
 
+# -- CLP004 bone-length-change (USD: against the rest of the skeleton the mesh moves with) ---------------
+
+
+def clp004_bad_usd_shared() -> str:
+    """One SkelAnimation bound on the SkelRoot (``skel:animationSource``, inherited by both skeletons) plays
+    on a ``Proxy`` skeleton listed first (no mesh; its Chest rests 1.65 from Spine) and on ``Skeleton``, whose
+    mesh moves with it (Chest rests 1.0 away, 64 vertices weighted to it). The clip keys Chest 1.65 from
+    Spine: 65% longer than the rest of the skeleton the mesh follows, exactly the proxy's rest."""
+    stretched = np.asarray([[0.0, 1.0, 0.0], [0.0, 1.65, 0.0]])
+    anim = bend(translations=stretched, name="Anim").replace("\n        ", "\n    ")
+    proxy = f"""
+    def Skeleton "Proxy" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {{
+        uniform token[] joints = [{", ".join(f'"{t}"' for t in TOKENS)}]
+        uniform matrix4d[] bindTransforms = {_matrices([[0, 0, 0], [0, 1, 0], [0, 2.65, 0]])}
+        uniform matrix4d[] restTransforms = {_matrices([[0, 0, 0], [0, 1, 0], [0, 1.65, 0]])}
+    }}
+{anim}
+"""
+    text = usd_chain()
+    head = 'def SkelRoot "Character" (\n    prepend apiSchemas = ["SkelBindingAPI"]\n)\n{\n'
+    assert head in text
+    return text.replace(head, head + "    rel skel:animationSource = </Character/Anim>\n" + proxy, 1)
+
+
 USDA = ("usda",)
 
 CASES = [
@@ -363,6 +390,13 @@ CASES = [
         "bad-usd-no-root",
         skn012_bad_usd_no_root,
         "a USD mesh with SkelBindingAPI and joint influences outside any SkelRoot",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "CLP004",
+        "bad-usd-shared",
+        clp004_bad_usd_shared,
+        "a SkelAnimation shared by a proxy skeleton and the skinned one, stretching a weighted bone x1.65",
         forms=USDA,
     ),
     FixtureCase("RIG011", "good", rig011_good, "every USD joint's parent path is listed", forms=USDA),
