@@ -673,9 +673,11 @@ def test_capture_keeps_fd2_quiet(capfd: pytest.CaptureFixture[str]) -> None:
     cap = _Capture()
     cap.open()
     os.write(2, b"Warning: in _Read at line 12 of crateFile.cpp -- something odd\n")
+    os.write(2, b"#####\n#  PXR_X is overridden to 'false'.  Default is 'true'.  #\n#####\n")  # a TfEnvSetting banner
     Tf.Warn("a trapped warning")
     got = cap.close()
     assert ("warning", "something odd", "stderr _Read") in got
+    assert not any("#" in text for _, text, _ in got)  # the process-wide setting banner is no file's issue
     assert any(kind == "warning" and text == "a trapped warning" for kind, text, _ in got)
     out, err = capfd.readouterr()
     assert out == "" and err == ""
@@ -737,6 +739,15 @@ def test_a_deprecated_crate_version_is_an_info_and_the_rig_still_loads(tmp_path:
     assert ref.issues == []
     res = lint_files([src, usdc, usdz], base=tmp_path, isolated=True)
     assert not res.internal_errors and not res.failed
+    quiet = subprocess.run(  # with USD's own advice to silence it: nothing at all, no banner either
+        [sys.executable, "-m", "rigcheck", "lint", "--isolated", str(usdc), str(usdz)],
+        env={**os.environ, "PXR_USDC_EMIT_DEPRECATION_WARNINGS": "0"},
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    assert (quiet.returncode, quiet.stderr) == (0, "") and quiet.stdout.startswith("All checks passed!"), quiet
     by = {f.path: f for f in res.files}
     assert by["chain.usda"].diagnostics == []
     for name in ("chain07.usdc", "chain07.usdz"):

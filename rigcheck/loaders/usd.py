@@ -102,6 +102,9 @@ _STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Err
 # UsdStage reports composition errors (PcpErrors: unresolved arcs, cycles, unreadable layers) as
 # warnings: they drop opinions, so they stay IO errors; other USD warnings are notices (IO009).
 _COMPOSITION = ("_ReportErrors", "_ReportPcpErrors")
+# The notice USD prints once per process when an environment setting is overridden (say
+# PXR_USDC_EMIT_DEPRECATION_WARNINGS=0, as its own deprecation warning suggests): about the process, no file.
+_BANNER_RE = re.compile(r"^#+$|^#.* is overridden to .*#$")
 _PRIM_RE = re.compile(r"(?:<|\bpath \()(/[^>)\s]*)[>)]")
 # UsdSkel's checks of data the loader reads and the rules judge themselves (influence primvars:
 # IO001/SKN011; joint paths, order and pose array sizes: IO001/RIG011-RIG013), and the path-parse
@@ -244,7 +247,7 @@ class _Capture:
                 self._tmp = None
             for line in text.splitlines():
                 line = line.strip()
-                if line:
+                if line and not _BANNER_RE.match(line):
                     kind = (
                         "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
                     )
