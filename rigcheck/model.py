@@ -110,6 +110,9 @@ class Rig:
       takes the nearest listed ancestor as the parent, as UsdSkel does, or makes the joint a root
       (``parents`` -1) when no ancestor is listed. Parents come from the paths, not from the joint order
       (a parent listed after its child keeps its index: RIG012 compares ``parents[j] > j``).
+    - ``rest_known``: False when the file gives no rest pose at all (a USD Skeleton with neither
+      ``restTransforms`` nor ``bindTransforms``): the rest TRS are then identity placeholders, which no
+      rule may measure a clip against (CLP004).
     """
 
     name: str
@@ -130,6 +133,7 @@ class Rig:
     joint_paths: list[str] | None = None
     parent_paths: list[str | None] | None = None
     missing_parents: np.ndarray | None = None
+    rest_known: bool = True
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -190,6 +194,12 @@ class SkinnedMesh:
       ``SkelRoot`` binding whose influences UsdSkel accepts). False for prims the loader binds from
       authored ``skel:skeleton``/``primvars:skel:*`` that UsdSkel ignores (no ``SkelBindingAPI``, no
       ``SkelRoot``, influences UsdSkel rejects); None for other formats.
+    - ``usdskel_unbound``: USD only: why UsdSkel does not skin a prim that has authored joint
+      influences (``SkelBindingAPI is not applied``, ``no SkelRoot ancestor``, no skeleton). Such a
+      mesh has no rig and no influences (``(V, 0)``, no sets): SKN012 reports it and no other rule
+      judges influences that nothing plays. ``usdskel_skeleton``: the ``skel:skeleton`` it names;
+      ``usdskel_baked``: ``"points"`` (or ``"transform"``, a rigid prim's) when they are time-sampled, as
+      ``UsdSkelBakeSkinning`` writes them: the mesh moves without UsdSkel, the influences are leftovers.
     """
 
     name: str
@@ -209,6 +219,9 @@ class SkinnedMesh:
     skinning_method: str | None = None
     rigid: bool = False
     usdskel_bound: bool | None = None
+    usdskel_unbound: str | None = None
+    usdskel_skeleton: str | None = None
+    usdskel_baked: str | None = None
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property

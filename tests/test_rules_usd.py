@@ -233,19 +233,32 @@ INVALID: dict[str, list[Row]] = {
     "RIG013": [
         Row(
             "ill-formed-tokens",
-            skeleton(["A", "/A", "A//B", "A/", "A/../B", ".", "Bone.001", "A{v=x}B", "Upper Arm", "L-Hand", "1A"]),
+            skeleton(["A", "/", "A//B", "A/", "A/../B", ".", "Bone.001", "A{v=x}B", "Upper Arm", "L-Hand", "1A"]),
             expect=[
                 {
                     "kind": "path",
                     "count": 10,
                     "worst": 1,
-                    "path": "/A",
-                    "reason": "absolute; joint paths are relative to the skeleton",
+                    "path": "/",
+                    "reason": "the absolute root path, which names no joint",
                     "joints": list(range(1, 11)),
                     "site.path": "/S",
-                    "site.joint": "/A",
-                    "message": "10 joint paths that are not a well-formed relative prim path (first: joint 1 '/A': "
-                    "absolute; joint paths are relative to the skeleton)",
+                    "site.joint": "/",
+                    "message": "10 joint paths that are not a well-formed prim path (first: joint 1 '/': "
+                    "the absolute root path, which names no joint)",
+                }
+            ],
+        ),
+        Row(
+            "absolute-ill-formed",  # absolute tokens are judged element by element, like relative ones
+            skeleton(["/A", "/A//B", "/A/B.1"]),
+            expect=[
+                {
+                    "kind": "path",
+                    "count": 2,
+                    "worst": 1,
+                    "reason": "an empty path element ('//' or a '/' at the end)",
+                    "paths": ["/A//B", "/A/B.1"],
                 }
             ],
         ),
@@ -466,16 +479,23 @@ def test_mirrored_rest_scale_up_to_sign(tmp_path: Path) -> None:
 EXPECTED_CASES = {
     ("IO001", "good-usd"): [],
     ("IO001", "bad-usd-animation"): [("IO001", "/Character/Skeleton/bend.rotations", None)],
+    ("IO009", "good"): [],
+    ("IO009", "bad"): [("IO009", "/Character/Body", None)],
     ("RIG005", "good-usd"): [],
     ("RIG005", "bad-usd"): [
         ("RIG005", "/Character/Skeleton", "Hips/Spine"),
         ("RIG010", "/Character/Skeleton", "Hips/Spine"),  # the second listing drives no vertex
     ],
+    ("CLP007", "bad-usd"): [("CLP007", "/Character/Skeleton/bend.translations", "Hips/Spine/Chest/Head")],
+    ("SKN012", "bad-usd-no-api"): [("SKN012", "/Character/Body", None)],
+    ("SKN012", "bad-usd-no-root"): [("SKN012", "/Character/Body", None)],
+    ("CLP004", "bad-usd-shared"): [("CLP004", "/Character/Anim.translations", "Hips/Spine/Chest")],
     ("RIG011", "good"): [],
     ("RIG011", "bad"): [("RIG011", "/Character/Skeleton", "Hips/Spine/Neck/Chest")],
     ("RIG012", "good"): [],
     ("RIG012", "bad"): [("RIG012", "/Character/Skeleton", "Hips/Spine/Chest")],
     ("RIG013", "good-usd"): [],
+    ("RIG013", "good-usd-absolute"): [],
     ("RIG013", "bad-usd"): [
         ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
         ("RIG013", "/Character/Skeleton", "Hips/Spine/Chest.001"),
@@ -510,3 +530,259 @@ def test_good_usd_chain_plays_as_usdskel_does(tmp_path: Path) -> None:
     ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
     np.testing.assert_allclose(ours, baked, atol=1e-5)
     assert np.abs(baked - a.meshes[0].positions).max() > 1.0  # the bend moved the tube
+
+
+def test_clp007_usd_unmapped_joints_are_an_info_whatever_the_rule_severity(tmp_path: Path) -> None:
+    """UsdSkel drops SkelAnimation joints the skeleton lacks by design (its AnimMapper binds by token): CLP007
+    says so at info level, capped there when the rule is configured higher and lowered with it."""
+    from pxr import Usd, UsdSkel
+
+    text = cases.clp007_bad_usd()
+    a = load_text(tmp_path, text)
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Character"))
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    skel_q = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Character/Skeleton")))
+    assert skel_q.GetAnimQuery().GetJointOrder() == [*cases.TOKENS[1:], "Hips/Spine/Chest/Head"]
+    # UsdSkel plays the animation on the skeleton's 3 joints, without the one it does not have.
+    assert len(skel_q.ComputeJointLocalTransforms(Usd.TimeCode(12))) == 3
+    (d,) = run_rule("CLP007", a)
+    assert (d.severity, d.data["kind"], d.data["count"], d.data["tokens"]) == (
+        "info",
+        "usd-unmapped",
+        3,
+        ["Hips/Spine/Chest/Head"],
+    )
+    assert d.message == (
+        "3 channels animate joints that skeleton 'Skeleton' does not list (1 joint token, first: "
+        "'Hips/Spine/Chest/Head' translation): UsdSkel maps animation joints to the skeleton's by token and drops "
+        "these, by design"
+    )
+    f = tmp_path / "a.usda"
+    gltf = tmp_path / "bad.gltf"  # glTF's "unlisted" kind follows the configured severity: the config is read
+    gltf.write_bytes((Path(__file__).parent.parent / "fixtures" / "clp007" / "bad.gltf").read_bytes())
+    for configured in ("error", "warning", "info"):
+        (tmp_path / "rigcheck.toml").write_text(f'[severity]\nCLP007 = "{configured}"\n', encoding="utf-8")
+        res = lint_files([f, gltf], base=tmp_path)
+        got = {r.path: [(x.code, x.severity) for x in r.diagnostics] for r in res.files}
+        assert got == {"a.usda": [("CLP007", "info")], "bad.gltf": [("CLP007", configured)]}, configured
+        assert not res.files[0].fails
+
+
+def test_kind_severities_must_be_a_message_kind_below_the_rule() -> None:
+    from rigcheck.engine import RuleError, register
+
+    for kinds in ({"nope": "info"}, {"a": "error"}, {"a": "loud"}):
+        with pytest.raises(RuleError, match="kind_severities"):
+            register("ZZZ999", "zz-test", None, "warning", "t", None, {"a": "m"}, None, "", kinds)
+
+
+@pytest.mark.parametrize(
+    ("build", "reason"),
+    [
+        (cases.skn012_bad_usd_no_api, "SkelBindingAPI is not applied"),
+        (cases.skn012_bad_usd_no_root, "no SkelRoot ancestor"),
+        (lambda: cases.skn012_bad_usd_no_api().replace('def SkelRoot "Character"', 'def Xform "Character"', 1),
+         "SkelBindingAPI is not applied; no SkelRoot ancestor"),
+        (lambda: cases.good().replace("        rel skel:skeleton = </Character/Skeleton>\n", ""),
+         "no skel:skeleton binds it to a Skeleton"),
+    ],
+)  # fmt: skip
+def test_meshes_are_skinned_only_where_usdskel_skins_them(
+    tmp_path: Path, build: Callable[[], str], reason: str
+) -> None:
+    """UsdSkel (``UsdSkel.Cache`` bindings under each SkelRoot) is the oracle: where it skins no prim, rigcheck's
+    mesh has no rig and no influences, SKN012 says why in UsdSkel's terms, and no other SKN/VIS rule judges the
+    influences (the good case, skinned by UsdSkel, for contrast)."""
+    from pxr import Usd, UsdSkel
+
+    from rigcheck.engine import load_builtin_rules
+
+    def usdskel_targets(path: Path) -> list[str]:
+        stage = Usd.Stage.Open(str(path))
+        cache, out = UsdSkel.Cache(), []
+        for p in stage.Traverse():
+            if p.IsA(UsdSkel.Root):
+                cache.Populate(UsdSkel.Root(p), Usd.PrimDefaultPredicate)
+                for b in cache.ComputeSkelBindings(UsdSkel.Root(p), Usd.PrimDefaultPredicate):
+                    out += [str(q.GetPrim().GetPath()) for q in b.GetSkinningTargets()]
+        return out
+
+    good = load_text(tmp_path, cases.good, "good.usda")
+    assert usdskel_targets(tmp_path / "good.usda") == ["/Character/Body"]
+    assert good.meshes[0].usdskel_unbound is None and good.meshes[0].rig is good.rigs[0]
+    a = load_text(tmp_path, build)
+    assert usdskel_targets(tmp_path / "a.usda") == []
+    (m,) = a.meshes
+    assert (m.rig, m.weights.shape, m.joint_sets, m.usdskel_unbound) == (None, (104, 0), [], reason)
+    assert a.issues == [] and a.vertices == 0
+    (d,) = run_rule("SKN012", a)
+    assert (d.data["kind"], d.site.path, d.message) == (
+        "usdskel-unbound",
+        "/Character/Body",
+        f"UsdSkel will not skin this mesh: {reason}; its joint influences deform nothing",
+    )
+    others = [c for c in load_builtin_rules() if c[:3] in ("SKN", "VIS", "RIG", "CLP") and c != "SKN012"]
+    assert [x.code for c in others for x in run_rule(c, a)] == []
+
+
+def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path) -> None:
+    """``UsdSkel.BakeSkinning`` turns the SkelRoot into an Xform and writes the skinned points per frame, keeping
+    the skinning primvars: UsdSkel skins nothing any more, the mesh moves by its points. SKN012 says so as an
+    info (the leftover influences deform nothing), never an error, and no other rule judges them."""
+    from pxr import Usd, UsdSkel
+
+    src = tmp_path / "good.usda"
+    src.write_text(cases.good(), encoding="utf-8")
+    stage = Usd.Stage.Open(str(src))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    baked = tmp_path / "baked.usda"
+    stage.GetRootLayer().Export(str(baked))
+    assert stage.GetPrimAtPath("/Character").GetTypeName() == "Xform"
+    a = load(baked, "baked.usda")
+    (m,) = a.meshes
+    assert (m.rig, m.usdskel_unbound, m.usdskel_baked) == (None, "no SkelRoot ancestor", "points")
+    res = lint_files([baked], base=tmp_path, isolated=True)
+    got = [(d.code, d.severity, d.data.get("kind"), d.site.path) for d in res.files[0].diagnostics]
+    assert got == [("SKN012", "info", "usdskel-baked", "/Character/Body")]
+    assert res.files[0].diagnostics[0].message == (
+        "UsdSkel does not skin this mesh (no SkelRoot ancestor); its points are time-sampled (a skinning bake): "
+        "the joint influences are leftovers that deform nothing"
+    )
+
+
+@pytest.mark.parametrize(
+    "tokens",
+    [
+        list(cases.ABSOLUTE),
+        ["/Root", "/Root/Hips", "/Root/Hips/Spine"],
+        ["/Root/Hips", "/Root/Hips/Spine/Chest", "/Root/Hips/Spine"],  # Chest's parent listed after it
+        ["/Root/Hips", "/Root/Hips/Spine/Chest"],  # Spine unlisted: Chest hangs below Hips
+        ["/Root/Hips", "/Root/Prop"],  # two trees under the scene path: two roots
+        ["Hips", "/Hips/Spine"],  # relative and absolute are different namespaces
+        ["/A", "A", "A/B", "/A/B"],
+    ],
+)
+def test_absolute_joint_paths_resolve_as_usdskel_topology_does(tmp_path: Path, tokens: list[str]) -> None:
+    """UsdSkel.Topology(joints).GetParentIndices() is the oracle: rigcheck's parents equal it for absolute
+    tokens; RIG013 calls none of them ill-formed, RIG004 counts UsdSkel's roots, and the scene prefix above the
+    first listed joint ('/Root') is no missing parent (RIG011) while a gap below it is."""
+    from pxr import UsdSkel, Vt
+
+    usdskel = list(UsdSkel.Topology(Vt.TokenArray(tokens)).GetParentIndices())
+    rig = load_text(tmp_path, skeleton(tokens)).rigs[0]
+    assert rig.parents.tolist() == usdskel
+    assert rig.joint_names == [t.rsplit("/", 1)[-1] for t in tokens]
+    assert run_rule("RIG013", rig) == []
+    roots = [d.data["count"] for d in run_rule("RIG004", rig)]
+    assert roots == ([usdskel.count(-1)] if usdskel.count(-1) > 1 else [])
+    missing = [d.data["paths"] for d in run_rule("RIG011", rig)]
+    gap = [t for t in tokens if t.startswith("/") and t.count("/") > 2 and t.rsplit("/", 1)[0] not in tokens]
+    gap = [t for t in gap if any(u != t and t.startswith(u + "/") for u in tokens)]
+    relative = [t for t in tokens if not t.startswith("/") and "/" in t and t.rsplit("/", 1)[0] not in tokens]
+    assert missing == ([gap + relative] if gap or relative else [])
+
+
+def test_absolute_joint_paths_fixture_plays_as_usdskel_does(tmp_path: Path) -> None:
+    """The absolute-path fixture binds its animation and skins its mesh as UsdSkel does."""
+    from pxr import Usd, UsdGeom, UsdSkel
+
+    from rigcheck.skinning import pose_mesh
+
+    a = load_text(tmp_path, cases.rig013_good_usd_absolute)
+    assert a.rigs[0].parents.tolist() == [-1, 0, 1] and a.clips[0].rig is a.rigs[0]
+    assert {ch.joint for ch in a.clips[0].channels} == {1, 2}
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    baked = np.asarray(UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body")).GetPointsAttr().Get(12), np.float64)
+    ours, _ = pose_mesh(a.meshes[0], a.clips[0], 0.5)
+    np.testing.assert_allclose(ours, baked, atol=1e-5)
+
+
+def test_clp003_says_nothing_on_usd_clips_which_slerp_the_short_arc(tmp_path: Path) -> None:
+    """A SkelAnimation whose Spine rotation at time code 12 is written as -q (the opposite hemisphere from its
+    neighbours): USD interpolates quatf samples with GfSlerp along the short arc, so the flip changes nothing
+    (the value USD resolves between the samples and UsdSkel's baked points match the unflipped clip) and CLP003
+    reports nothing; the same keys in an in-memory clip of another format are a flip."""
+    from pxr import Usd, UsdGeom, UsdSkel
+
+    from rigcheck.testing.objects import make_asset
+
+    rot = cases._bend_rotations()
+    rot[2] = rot[2].copy()
+    rot[2][0] = -rot[2][0]
+    flipped = cases.usd_chain(animation=cases.bend(rotations=rot))
+    a = load_text(tmp_path, flipped, "flip.usda")
+    load_text(tmp_path, cases.good, "good.usda")
+    spine = next(ch for ch in a.clips[0].channels if ch.path == "rotation" and ch.joint == 1)
+    assert float(np.dot(spine.values[1], spine.values[2])) < -0.5  # the flip is in the data
+    assert run_rule("CLP003", a) == []
+    points = {}
+    for name in ("flip.usda", "good.usda"):
+        stage = Usd.Stage.Open(str(tmp_path / name))
+        attr = stage.GetPrimAtPath("/Character/Skeleton/bend").GetAttribute("rotations")
+        q = attr.Get(9)[0]  # between the samples at 6 and 12
+        points[name] = (np.array([q.GetReal(), *q.GetImaginary()]), None)
+        assert UsdSkel.BakeSkinning(stage.Traverse())
+        body = UsdGeom.Mesh(stage.GetPrimAtPath("/Character/Body"))
+        points[name] = (points[name][0], np.asarray(body.GetPointsAttr().Get(9), np.float64))
+    np.testing.assert_allclose(np.abs(points["flip.usda"][0]), np.abs(points["good.usda"][0]), atol=1e-6)
+    np.testing.assert_allclose(points["flip.usda"][1], points["good.usda"][1], atol=1e-5)
+    other = make_asset(rigs=a.rigs, clips=a.clips)
+    other.format = "gltf"
+    (d,) = run_rule("CLP003", other)
+    assert (d.data["count"], d.data["worst"]) == (1, a.clips[0].channels.index(spine))
+
+
+@pytest.mark.parametrize("variant", ["as-written", "skinned-first", "unbound"])
+def test_clp004_measures_against_the_skeleton_the_mesh_moves_with(tmp_path: Path, variant: str) -> None:
+    """One SkelAnimation plays on a proxy skeleton (no mesh; Chest rests 1.65 from Spine) and on the skinned one
+    (Chest rests 1.0 away, 64 weighted vertices): UsdSkel binds it to both and skins the mesh with the second.
+    The clip's rig is the skinned skeleton whatever the order, also when nothing binds the animation (the
+    skeletons share its tokens equally), so the 65% stretch is reported against rest 1.0."""
+    from pxr import Usd, UsdSkel
+
+    text = cases.clp004_bad_usd_shared()
+    if variant == "skinned-first":  # move the proxy (and the animation) after the skinned skeleton
+        i, j = text.index('    def Skeleton "Proxy"'), text.index('    def Skeleton "Skeleton"')
+        k = text.index('    def Mesh "Body"')
+        text = text[:i] + text[j:k] + text[i:j] + text[k:]
+    if variant == "unbound":
+        text = text.replace("    rel skel:animationSource = </Character/Anim>\n", "")
+    a = load_text(tmp_path, text)
+    stage = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Character"))
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    plays = {}
+    for name in ("Proxy", "Skeleton"):
+        aq = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath(f"/Character/{name}"))).GetAnimQuery()
+        plays[name] = str(aq.GetPrim().GetPath()) if aq else None
+    want = None if variant == "unbound" else "/Character/Anim"
+    assert plays == {"Proxy": want, "Skeleton": want}
+    bindings = cache.ComputeSkelBindings(root, Usd.PrimDefaultPredicate)
+    assert [str(b.GetSkeleton().GetPrim().GetPath()) for b in bindings] == ["/Character/Skeleton"]
+    (clip,) = a.clips
+    assert clip.rig is not None and clip.rig.site.path == "/Character/Skeleton"
+    (d,) = run_rule("CLP004", a)
+    assert (d.data["joint"], d.data["rest"], round(d.data["length"], 6)) == ("Chest", 1.0, 1.65)
+    assert d.site.path == "/Character/Anim.translations"
+
+
+def test_clp004_has_no_rest_to_measure_when_the_skeleton_has_none(tmp_path: Path) -> None:
+    """A Skeleton with neither restTransforms nor bindTransforms has no rest pose (identity placeholders,
+    ``rest_known`` False): CLP004 does not measure a clip against it; with bindTransforms alone the rest comes
+    from them and the stretch is reported."""
+    import re
+
+    stretched = np.asarray([[0.0, 1.0, 0.0], [0.0, 1.65, 0.0]])
+    text = cases.usd_chain(animation=cases.bend(translations=stretched))
+    bind_only = re.sub(r"        uniform matrix4d\[\] restTransforms = \[.*?\]\]?\n", "", text, flags=re.S)
+    nothing = re.sub(r"        uniform matrix4d\[\] bindTransforms = \[.*?\]\]?\n", "", bind_only, flags=re.S)
+    assert "restTransforms" not in bind_only and "bindTransforms" in bind_only and "Transforms" not in nothing
+    a = load_text(tmp_path, bind_only, "bind.usda")
+    assert a.rigs[0].rest_known
+    assert [(d.data["joint"], d.data["rest"]) for d in run_rule("CLP004", a)] == [("Chest", 1.0)]
+    b = load_text(tmp_path, nothing, "nothing.usda")
+    assert not b.rigs[0].rest_known and run_rule("CLP004", b) == []

@@ -120,10 +120,10 @@ CORPUS_COUNTS = {
     "tinyusdz/tests/usda/usdskel-001.usda": {
         "skeletons": 1,
         "joints": [3],
-        "skinned": 1,
-        "influences": [1],
+        "skinned": 1,  # UsdSkel does not skin it (no SkelBindingAPI): no influences, no skinned vertices
+        "influences": [0],
         "clips": [("Anim", 3)],  # one joint (Shoulder/Elbow) x translations, rotations, scales
-        "vertices": 12,
+        "vertices": 0,
     },
     "openusd-testenv/testUsdSkelBakeSkinning/lbs.usda": {
         "skeletons": 1,
@@ -175,8 +175,8 @@ def test_corpus_counts(corpus: Path, rel: str) -> None:
 
 
 def test_corpus_usdskel_001_details(corpus: Path) -> None:
-    """Pixar's schema example: the mesh lacks SkelBindingAPI, so UsdSkel ignores its binding; rigcheck
-    still reads it (usdskel_bound False) and the animation binds through skel:animationSource."""
+    """Pixar's schema example: the mesh lacks SkelBindingAPI, so UsdSkel ignores its binding; rigcheck binds as
+    UsdSkel does (no rig, no influences: SKN012 says why) and the animation binds through skel:animationSource."""
     a = load(corpus / "usd/tinyusdz/tests/usda/usdskel-001.usda", "x")
     rig = a.rigs[0]
     assert rig.joint_names == ["Shoulder", "Elbow", "Hand"]
@@ -184,8 +184,13 @@ def test_corpus_usdskel_001_details(corpus: Path) -> None:
     assert rig.parents.tolist() == [-1, 0, 1]
     np.testing.assert_allclose(rig.rest_world[:, :3, 3], [[0, 0, 0], [0, 0, 2], [0, 0, 4]])
     m = a.meshes[0]
-    assert m.rig is rig and m.usdskel_bound is False and m.triangles.shape == (20, 3)
-    assert m.joints[:, 0].tolist() == [2, 2, 2, 2, 0, 0, 0, 0, 1, 1, 1, 1]
+    assert (m.rig, m.usdskel_bound, m.usdskel_unbound, m.usdskel_skeleton) == (
+        None,
+        False,
+        "SkelBindingAPI is not applied",
+        "/Model/Skel",
+    )
+    assert m.weights.shape == (12, 0) and m.joint_sets == [] and a.vertices == 0
     clip = a.clips[0]
     assert clip.rig is rig and {ch.joint for ch in clip.channels} == {1}
     rot = next(ch for ch in clip.channels if ch.path == "rotation")
@@ -289,7 +294,7 @@ def test_joint_paths_parents_and_bad_tokens(tmp_path: Path) -> None:
     assert a.issues == []
     rig = a.rigs[0]
     assert rig.joint_paths == tokens
-    assert rig.parent_paths == ["", "A", "X", "A/B", "", None, None, None, "E", "", None, None]
+    assert rig.parent_paths == ["", "A", "X", "A/B", "", "", None, None, "E", "", None, None]  # '/Abs': top
     assert rig.parents.tolist() == [-1, 0, -1, 1, -1, -1, -1, -1, 9, -1, -1, -1]  # E/F keeps parent 9 (RIG012)
     assert rig.missing_parents.tolist() == [i == 2 for i in range(12)]  # X is not listed (RIG011)
     assert rig.joint_names[:4] == ["A", "B", "C", "D"] and rig.joint_names[5] == "Abs"
@@ -668,9 +673,11 @@ def test_capture_keeps_fd2_quiet(capfd: pytest.CaptureFixture[str]) -> None:
     cap = _Capture()
     cap.open()
     os.write(2, b"Warning: in _Read at line 12 of crateFile.cpp -- something odd\n")
+    os.write(2, b"#####\n#  PXR_X is overridden to 'false'.  Default is 'true'.  #\n#####\n")  # a TfEnvSetting banner
     Tf.Warn("a trapped warning")
     got = cap.close()
-    assert ("warning", "something odd", "stderr") in got
+    assert ("warning", "something odd", "stderr _Read") in got
+    assert not any("#" in text for _, text, _ in got)  # the process-wide setting banner is no file's issue
     assert any(kind == "warning" and text == "a trapped warning" for kind, text, _ in got)
     out, err = capfd.readouterr()
     assert out == "" and err == ""
@@ -699,3 +706,103 @@ def test_a_layer_open_elsewhere_is_never_edited(tmp_path: Path) -> None:
     assert "/etc/x.usda" in held.GetCompositionAssetDependencies() and not held.dirty
     del held
     assert codes(load(f, "held.usda")) == ["IO004"]  # nobody holds it now: cut in memory, composed
+
+
+# -- notices are not errors (issue 9, item 18) ----------------------------------------------------------------
+_CRATE_07 = """
+import sys
+from pxr import Sdf, UsdUtils
+src, usdc, usdz = sys.argv[1:]
+assert Sdf.Layer.FindOrOpen(src).Export(usdc)
+assert UsdUtils.CreateNewUsdzPackage(usdc, usdz)
+"""
+
+
+def test_a_deprecated_crate_version_is_an_info_and_the_rig_still_loads(tmp_path: Path) -> None:
+    """A crate 0.7.0 ``.usdc`` (and a ``.usdz`` holding one) makes usd-core warn that the version is deprecated:
+    an IO009 info saying so, never an IO001 error; the skeleton, the skinned mesh and the clip are read as from
+    the ``.usda`` and the file passes the gate."""
+    import os
+
+    from rigcheck.testing.cases import usd as cases
+
+    src = tmp_path / "chain.usda"
+    src.write_text(cases.good(), encoding="utf-8")
+    usdc, usdz = tmp_path / "chain07.usdc", tmp_path / "chain07.usdz"
+    env = {**os.environ, "USD_WRITE_NEW_USDC_FILES_AS_VERSION": "0.7.0"}
+    run = subprocess.run(
+        [sys.executable, "-c", _CRATE_07, str(src), str(usdc), str(usdz)], env=env, capture_output=True, check=False
+    )
+    assert run.returncode == 0, run.stderr
+    assert usdc.read_bytes()[:11] == b"PXR-USDC\x00\x07\x00"  # crate version 0.7.0
+    ref = load(src, "chain.usda")
+    assert ref.issues == []
+    res = lint_files([src, usdc, usdz], base=tmp_path, isolated=True)
+    assert not res.internal_errors and not res.failed
+    quiet = subprocess.run(  # with USD's own advice to silence it: nothing at all, no banner either
+        [sys.executable, "-m", "rigcheck", "lint", "--isolated", str(usdc), str(usdz)],
+        env={**os.environ, "PXR_USDC_EMIT_DEPRECATION_WARNINGS": "0"},
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    assert (quiet.returncode, quiet.stderr) == (0, "") and quiet.stdout.startswith("All checks passed!"), quiet
+    by = {f.path: f for f in res.files}
+    assert by["chain.usda"].diagnostics == []
+    for name in ("chain07.usdc", "chain07.usdz"):
+        diags = by[name].diagnostics
+        assert [(d.code, d.severity) for d in diags] == [("IO009", "info")], name
+        assert "has deprecated version 0.7.0" in diags[0].message and "Future versions of USD" in diags[0].message
+        assert str(tmp_path) not in diags[0].message
+        a = load(tmp_path / name, name)
+        assert [i.code for i in a.issues] == ["IO009"]
+        assert [r.joint_names for r in a.rigs] == [r.joint_names for r in ref.rigs]
+        assert [m.vertex_count for m in a.meshes] == [104] and a.meshes[0].usdskel_bound
+        np.testing.assert_array_equal(a.meshes[0].weights, ref.meshes[0].weights)
+        assert [len(c.channels) for c in a.clips] == [len(ref.clips[0].channels)]
+
+
+def test_a_non_rig_usd_warning_is_an_info(tmp_path: Path) -> None:
+    """Indexed normals with an index out of range: usd-core warns and flattens nothing. The normals only shade
+    thumbnails, so the mesh is read without them and USD's warning is an IO009 info, not an IO001."""
+    normals = """normal3f[] primvars:normals = [(0, 0, 1)] (
+            interpolation = "vertex"
+        )
+        int[] primvars:normals:indices = [0, 5, 0, 0]"""
+    a = load(write(tmp_path, "n.usda", skinned_chain(mesh_extra=normals)), "n.usda")
+    assert [(i.code, i.site.path) for i in a.issues] == [("IO009", "/Root/Leg")]
+    assert "Invalid index 5 at position 1" in a.issues[0].message and "on stage with" not in a.issues[0].message
+    assert a.meshes[0].normals is None and a.meshes[0].weights.shape == (4, 2) and len(a.rigs) == 1
+    res = lint_files([tmp_path / "n.usda"], base=tmp_path, isolated=True)
+    assert [(d.code, d.severity) for d in res.files[0].diagnostics] == [("IO009", "info")] and not res.failed
+
+
+def test_usd_diagnostics_become_errors_only_when_they_stop_the_read(tmp_path: Path) -> None:
+    """The classification: USD errors and the composition errors UsdStage posts as warnings stay IO errors;
+    other warnings (a shading-schema remark, a deprecation printed to fd 2) are IO009 infos."""
+    from rigcheck.loaders.usd import _UsdLoader
+
+    loader = _UsdLoader(tmp_path / "x.usda", "x.usda", None)
+    loader.diagnostics(
+        [
+            ("warning", "Found material bindings on prim at path (/M) but MaterialBindingAPI is not applied on the "
+             "prim", "pxrInternal_v0_26_11__pxrReserved__::UsdShadeMaterialBindingAPI::BindingsAtPrim"),
+            ("warning", "In </A>: Could not open asset @gone.usda@ for reference", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </B>: Unresolved reference prim path </Nope>", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </C>: some other composition error", "p::UsdStage::_ReportErrors"),
+            ("warning", "In </D>: printed composition error", "stderr _ReportErrors"),
+            ("error", "a coding error", "p::UsdFoo::Bar"),
+            ("warning", "Asset @a.usdc@ has deprecated version 0.7.0.", "stderr _CheckFileVersion"),
+        ]
+    )  # fmt: skip
+    got = [(i.code, i.data["usd"], i.site.path) for i in loader.asset.issues]
+    assert got == [
+        ("IO009", "warning", "/M"),
+        ("IO003", "warning", None),
+        ("IO007", "warning", None),
+        ("IO001", "warning", None),
+        ("IO001", "warning", None),
+        ("IO001", "error", None),
+        ("IO009", "warning", None),
+    ]

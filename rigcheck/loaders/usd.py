@@ -18,10 +18,13 @@ model's column-vector convention):
   ``bind_global`` = ``bindTransforms`` as authored (UsdSkel's "world-space" bind pose, the frame
   skeleton-space joint transforms are skinned against), ``inverse_bind`` its inverse.
 - every skinned prim -> a ``SkinnedMesh``: the skinning targets of ``UsdSkel.Cache`` bindings under
-  each ``SkelRoot`` (``usdskel_bound`` True when UsdSkel finds joint influences), plus gprims with
-  authored (or inherited) ``primvars:skel:jointIndices``/``jointWeights`` that UsdSkel ignores
-  (no ``SkelBindingAPI``, no ``SkelRoot``; ``usdskel_bound`` False), bound to the skeleton of the
-  nearest authored ``skel:skeleton``. Influences ``(V, elementSize)``; ``constant`` interpolation
+  each ``SkelRoot`` (``usdskel_bound`` True when UsdSkel finds joint influences): meshes are bound as
+  UsdSkel binds them. A gprim with authored (or inherited), non-empty
+  ``primvars:skel:jointIndices``/``jointWeights`` that UsdSkel does not skin (no ``SkelBindingAPI``, no
+  ``SkelRoot`` ancestor, no skeleton) is a ``SkinnedMesh`` without rig or influences whose
+  ``usdskel_unbound`` says why (and ``usdskel_baked`` whether its points or transform are
+  time-sampled, as a skinning bake leaves them): SKN012 reports it, no other rule judges the
+  influences. Influences ``(V, elementSize)``; ``constant`` interpolation
   (rigid binding) is broadcast to every vertex; ``skel:joints`` (the prim's own joint order) is
   remapped to the skeleton's by token (an index past ``skel:joints`` stays past the rig's joints, a
   token the skeleton lacks gives -1 and an IO007). ``geomBindTransform`` -> ``bind_shape``;
@@ -39,7 +42,8 @@ model's column-vector convention):
   like wrong-size ``bindTransforms``. It is a load issue rather than CLP011's: CLP011 compares a
   sampler's values with its key times, which a USD attribute (one array per time sample) cannot violate.
   ``clip.rig`` is the skeleton whose (inherited)
-  ``skel:animationSource`` is the animation, else the one sharing most joint tokens; each
+  ``skel:animationSource`` is the animation (of several, the first a skinned mesh binds: the rest and
+  weights the clip's motion is judged against), else the one sharing most joint tokens; each
   channel's ``joint`` is the token's index in that rig (-1 when the rig lacks it).
 
 Safety (DESIGN §3, IO003-IO005): the file's size is checked before it is opened; a ``.usdz`` is
@@ -58,6 +62,9 @@ composition and refused clip sets are disabled in the stage's own session layer.
 value-clip files found are listed in ``Asset.resources`` (for IO008). USD's own errors
 and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
 around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
+Only what can keep rigcheck from reading the rig, skin or clip is an error: USD's errors, and the
+composition errors ``UsdStage`` posts as warnings (IO003/IO007/IO001); any other USD warning (a
+deprecated crate version, a shading-schema remark) is an ``IO009`` info saying what USD said.
 UsdSkel's joint-influence and skeleton-definition warnings are dropped because the loader reads the
 same data itself (IO001 when it cannot be read; SKN011 through ``joint_sets``/``weight_sets`` when
 influences disagree; ``joint_paths``/``parent_paths``/``missing_parents`` for RIG011-RIG013).
@@ -95,7 +102,14 @@ _LOCAL_HEADER = struct.Struct("<IHHHHHIIIHH")  # zip local file header, 30 bytes
 _SCHEME_RE = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*):")
 _ERROR_RE = re.compile(r"Error in '[^']*' at line \d+ in file \S+ : '(.*?)'(?=\n\tError in |\s*$)", re.S)
 _LINE_RE = re.compile(r":(\d+):(\d+): ")
-_STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Error): in \S+ at line \d+ of \S+ -- ")
+_STDERR_RE = re.compile(r"^(?:Warning|Error|Coding Error|Runtime Error|Fatal Error): in (\S+) at line \d+ of \S+ -- ")
+# UsdStage reports composition errors (PcpErrors: unresolved arcs, cycles, unreadable layers) as
+# warnings: they drop opinions, so they stay IO errors; other USD warnings are notices (IO009).
+_COMPOSITION = ("_ReportErrors", "_ReportPcpErrors")
+# The notice USD prints once per process when an environment setting is overridden (say
+# PXR_USDC_EMIT_DEPRECATION_WARNINGS=0, as its own deprecation warning suggests): about the process, no file.
+_BANNER_RE = re.compile(r"^#+$|^#.* is overridden to .*#$")
+_PRIM_RE = re.compile(r"(?:<|\bpath \()(/[^>)\s]*)[>)]")
 # UsdSkel's checks of data the loader reads and the rules judge themselves (influence primvars:
 # IO001/SKN011; joint paths, order and pose array sizes: IO001/RIG011-RIG013), and the path-parse
 # warnings UsdSkel's topology raises for bad joint tokens.
@@ -136,19 +150,20 @@ def _invert(m: np.ndarray) -> np.ndarray:
 
 
 def _joint_path(tok: str) -> Any:
-    """The ``Sdf.Path`` of a joint token when it is a well-formed relative prim path (``A/B/C``: no
-    ``/`` at either end, no ``.``/``..`` element, no property or variant selection), else None (RIG013)."""
+    """The ``Sdf.Path`` of a joint token when it is a well-formed prim path, relative (``A/B/C``) or
+    absolute (``/Root/A/B``, as UsdSkel's topology accepts it: parents by path prefix): no ``/`` at the
+    end, no empty, ``.`` or ``..`` element, no property or variant selection; else None (RIG013)."""
     from pxr import Sdf
 
-    if not tok:
+    if not tok or tok == "/":
         return None
     valid = Sdf.Path.IsValidPathString(tok)  # True, or (False, reason) in current usd-core
     if not (valid[0] if isinstance(valid, tuple) else valid):
         return None
     p = Sdf.Path(tok)
-    if not p.IsPrimPath() or p.IsAbsolutePath() or p.ContainsPrimVariantSelection():
+    if not p.IsPrimPath() or p.ContainsPrimVariantSelection():
         return None
-    if any(e in ("", ".", "..") for e in tok.split("/")):
+    if any(e in ("", ".", "..") for e in tok.removeprefix("/").split("/")):
         return None
     return p
 
@@ -236,11 +251,12 @@ class _Capture:
                 self._tmp = None
             for line in text.splitlines():
                 line = line.strip()
-                if line:
+                if line and not _BANNER_RE.match(line):
                     kind = (
                         "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
                     )
-                    out.append((kind, _STDERR_RE.sub("", line), "stderr"))
+                    m = _STDERR_RE.match(line)
+                    out.append((kind, line[m.end() :] if m else line, f"stderr {m.group(1)}" if m else "stderr"))
         return out
 
 
@@ -291,12 +307,19 @@ class _UsdLoader:
         text = re.sub(r"\s*\(instantiating stage on stage @[^@]*@ <0x[0-9a-fA-F]+>\)", "", text)
         text = re.sub(r"\s*<0x[0-9a-fA-F]+>", "", text)
         text = re.sub(r"anon:0x[0-9a-fA-F]+:", "anon:", text)
+        text = re.sub(r" on stage with rootLayer @[^@]*@, sessionLayer @[^@]*@", "", text)
         text = text.replace(self.base + os.sep, "")
         return " ".join(text.split())
 
     def diagnostics(self, items: list[tuple[str, str, str]], obj: str | None = None, skel: bool = False) -> None:
         """USD's trapped diagnostics -> IO issues (never printed). ``skel``: raised while UsdSkel
-        reads the composed stage, where path-parse warnings come from joint tokens."""
+        reads the composed stage, where path-parse warnings come from joint tokens.
+
+        Only what can keep rigcheck from reading the rig, skin or clip is an error: every USD error, and
+        the composition errors that ``UsdStage`` reports as warnings (IO003 for a layer it cannot open,
+        IO007 for an unresolved arc or a cycle, else IO001). Any other USD warning (a deprecated crate
+        version, a shading-schema remark, indexed normals out of range) is a notice: an IO009 info
+        that says what USD said."""
         for kind, text, func in items:
             if any(s in func for s in _SUPERSEDED) or (skel and any(func.endswith(s) for s in _SKEL_PHASE_SUPERSEDED)):
                 continue  # problems the loader reads and reports itself
@@ -304,10 +327,20 @@ class _UsdLoader:
                 code = "IO003"
             elif "Cycle detected" in text or "Unresolved" in text or "invalid target" in text.lower():
                 code = "IO007"
-            else:
+            elif kind == "error" or func.endswith(_COMPOSITION):
                 code = "IO001"
+            else:
+                code = "IO009"
             m = _LINE_RE.search(text)
-            self.issue(code, f"USD {kind}: {text}", obj=obj, line=int(m.group(1)) if m else None, usd=kind)
+            where = _PRIM_RE.search(text) if code == "IO009" else None  # the prim a notice is about
+            self.issue(
+                code,
+                f"USD {kind}: {text}",
+                path=where.group(1) if where else None,
+                obj=obj,
+                line=int(m.group(1)) if m else None,
+                usd=kind,
+            )
 
     # -- entry ----------------------------------------------------------------------
     def run(self, head: bytes) -> None:
@@ -627,11 +660,14 @@ class _UsdLoader:
             mesh = self._guard(p, self._skinned, p, query, skel_path)
             if mesh is not None:
                 self.asset.meshes.append(mesh)
-                vertices += mesh.vertex_count
+                vertices += mesh.vertex_count if mesh.usdskel_unbound is None else 0
         self.asset.vertices = vertices
         self.diagnostics(self.capture.drain(), skel=True)
-        # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource.
-        bound: dict[str, Rig] = {}
+        # Animation bindings: UsdSkel's (skeleton query) first, then authored skel:animationSource. An
+        # animation may play on several skeletons (bound on a SkelRoot, inherited by each): its clip is
+        # judged on the one a skinned mesh moves with (CLP004/CLP006 measure against that rest and its
+        # weights), never on a proxy or placeholder skeleton listed before it.
+        bound: dict[str, list[Rig]] = {}
         for p in skels:
             rig = self.rig_of.get(str(p.GetPath()))
             if rig is None:
@@ -647,8 +683,10 @@ class _UsdLoader:
             if anim is None:
                 anim = self._inherited_target(p, "skel:animationSource")
             if anim is not None:
-                bound.setdefault(anim, rig)
+                bound.setdefault(anim, []).append(rig)
         self.diagnostics(self.capture.drain(), skel=True)
+        skinned = {id(m.rig) for m in self.asset.meshes if m.rig is not None and m.usdskel_unbound is None}
+        played = {a: next((r for r in rigs if id(r) in skinned), rigs[0]) for a, rigs in bound.items()}
         tcps = float(stage.GetTimeCodesPerSecond())
         if not np.isfinite(tcps) or tcps <= 0:
             self.issue("IO001", f"timeCodesPerSecond is {tcps!r}: times read at 24 per second")
@@ -659,7 +697,7 @@ class _UsdLoader:
         start = float(stage.GetStartTimeCode()) if stage.HasAuthoredTimeCodeRange() else 0.0
         for p in prims:
             if p.IsA(UsdSkel.Animation):
-                clip = self._guard(p, self._clip, p, bound.get(str(p.GetPath())), tcps, interp, start)
+                clip = self._guard(p, self._clip, p, played.get(str(p.GetPath())), tcps, interp, start)
                 if clip is not None:
                     self.asset.clips.append(clip)
         self.diagnostics(self.capture.drain(), skel=True)
@@ -789,12 +827,15 @@ class _UsdLoader:
                 continue
             names.append(p.name)
             parent = p.GetParentPath()
-            parent_paths.append("" if parent == Sdf.Path.reflexiveRelativePath else str(parent))
+            top = parent in (Sdf.Path.reflexiveRelativePath, Sdf.Path.absoluteRootPath)
+            parent_paths.append("" if top else str(parent))
         index_of: dict[str, int] = {}
         for j, tok in enumerate(tokens):
             index_of.setdefault(tok, j)
         # UsdSkel's topology: the parent is the nearest *listed* ancestor path ('A' for 'A/B/C' when
         # 'A/B' is not listed), a root when none is; rigcheck flags the unlisted direct parent (RIG011).
+        # An absolute token ('/Root/Hips') names the joint by its scene path: the unlisted prefix above
+        # its first listed ancestor ('/Root') is that namespace, not a missing joint.
         parents = np.full(jn, -1, np.int64)
         missing = np.zeros(jn, bool)
         for j, pp in enumerate(parent_paths):
@@ -802,11 +843,11 @@ class _UsdLoader:
                 continue
             k = index_of.get(pp, -1)
             if k < 0:
-                missing[j] = True
                 up = pp
-                while k < 0 and "/" in up:
+                while k < 0 and "/" in up.lstrip("/"):
                     up = up.rsplit("/", 1)[0]
                     k = index_of.get(up, -1)
+                missing[j] = k >= 0 or not pp.startswith("/")
             if k >= 0 and k != j:
                 parents[j] = k
         jnames = skel.GetJointNamesAttr().Get() if skel.GetJointNamesAttr().HasAuthoredValue() else None
@@ -828,7 +869,8 @@ class _UsdLoader:
                 has = parents >= 0
                 rest[has] = _invert(bind[parents[has]]) @ bind[has]
                 rest[~np.all(np.isfinite(rest), axis=(1, 2))] = np.eye(4)
-        if rest is None:
+        rest_known = rest is not None
+        if rest is None:  # no rest pose in the file: identity placeholders (Rig.rest_known False)
             rest = np.tile(np.eye(4), (jn, 1, 1))
         with np.errstate(all="ignore"):
             translation, rotation, scale = matrix_to_trs(rest)
@@ -853,6 +895,7 @@ class _UsdLoader:
             joint_paths=tokens,
             parent_paths=parent_paths,
             missing_parents=missing,
+            rest_known=rest_known,
         )
         self.index_of[id(rig)] = index_of
         return rig
@@ -902,11 +945,21 @@ class _UsdLoader:
         obj = f"{tname[:1].lower()}{tname[1:]} '{name}'"
         if skel_path is None:
             skel_path = self._inherited_target(prim, "skel:skeleton")
+        point_based = prim.IsA(UsdGeom.PointBased)
+        if query is None:
+            # Joint influences UsdSkel does not skin (no SkelBindingAPI, no SkelRoot, no skeleton): not a
+            # skin. The mesh carries only why (SKN012), not its influences: no other rule judges them.
+            # Empty arrays (a binding template's ``jointIndices = []``) are no influences at all.
+            sizes = [
+                len(v) if hasattr(v, "__len__") else 1 for v in (pv.Get(self._earliest()) for pv in (ji, jw) if pv)
+            ]
+            if not any(sizes):
+                return None
+            return self._unbound(prim, skel_path, point_based, ppath, name, obj)
         rig = self.rig_of.get(skel_path) if skel_path else None
         if skel_path and rig is None:
             self.issue("IO007", f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton", ppath, obj)
         # Points.
-        point_based = prim.IsA(UsdGeom.PointBased)
         if point_based:
             pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
             try:
@@ -968,6 +1021,64 @@ class _UsdLoader:
             skinning_method=method,
             rigid=rigid,
             usdskel_bound=bool(query is not None and query.HasJointInfluences()),
+        )
+
+    def _unbound(
+        self, prim: Any, skel_path: str | None, point_based: bool, ppath: str, name: str, obj: str
+    ) -> SkinnedMesh | None:
+        """A gprim with authored joint influences that UsdSkel does not skin: a ``SkinnedMesh`` without a
+        rig or influences whose ``usdskel_unbound`` says why, in UsdSkel's terms (what UsdValidation calls
+        MissingSkelBindingAPI / a SkelBindingAPI applied outside a SkelRoot)."""
+        from pxr import UsdGeom, UsdSkel
+
+        reasons = []
+        if not prim.HasAPI(UsdSkel.BindingAPI):
+            reasons.append("SkelBindingAPI is not applied")
+        p, under_root = prim.GetParent(), False
+        while p and p.IsValid() and not p.IsPseudoRoot():
+            if p.IsA(UsdSkel.Root):
+                under_root = True
+                break
+            p = p.GetParent()
+        if not under_root:
+            reasons.append("no SkelRoot ancestor")
+        if not reasons:
+            if not skel_path:
+                reasons.append("no skel:skeleton binds it to a Skeleton")
+            elif skel_path not in self.rig_of:
+                reasons.append(f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton")
+            else:
+                reasons.append("UsdSkel finds no skeleton binding for it")
+        # Baked (UsdSkelBakeSkinning turns the SkelRoot into an Xform and writes the skinned points, or a
+        # rigid prim's transform, as time samples): the geometry moves without UsdSkel.
+        baked = None
+        if point_based and UsdGeom.PointBased(prim).GetPointsAttr().GetNumTimeSamples() > 1:
+            baked = "points"
+        elif prim.IsA(UsdGeom.Xformable) and UsdGeom.Xformable(prim).TransformMightBeTimeVarying():
+            baked = "transform"
+        if point_based:
+            pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
+            try:
+                positions = np.asarray(pts if pts is not None else [], dtype=np.float32).reshape(-1, 3)
+            except ValueError:
+                positions = np.zeros((0, 3), np.float32)
+        else:
+            positions = np.zeros((1, 3), np.float32)
+        nv = len(positions)
+        if nv > self.max_elements:
+            self.issue("IO005", f"{nv} points, more than max-accessor-elements ({self.max_elements})", ppath, obj)
+            return None
+        return SkinnedMesh(
+            name=name,
+            rig=None,
+            positions=_readonly(positions),
+            joints=_readonly(np.zeros((nv, 0), np.int32)),
+            weights=_readonly(np.zeros((nv, 0), np.float32)),
+            site=Site(path=ppath, object=obj),
+            usdskel_bound=False,
+            usdskel_unbound="; ".join(reasons),
+            usdskel_skeleton=skel_path or None,
+            usdskel_baked=baked,
         )
 
     @staticmethod
@@ -1189,12 +1300,14 @@ class _UsdLoader:
             self.issue("IO005", f"{ja} joints, more than max-nodes ({self.max_nodes})", apath, obj)
             return None
         if rig is None:
-            best = 0
+            # Bound to no skeleton: the one sharing most joint tokens, a skinned one on a tie.
+            best = (0, False)
             wanted = set(tokens)
+            skinned = {id(m.rig) for m in self.asset.meshes if m.rig is not None and m.usdskel_unbound is None}
             for r in self.asset.rigs:
-                hits = len(wanted & set(self.index_of.get(id(r), {})))
-                if hits > best:
-                    rig, best = r, hits
+                score = (len(wanted & set(self.index_of.get(id(r), {}))), id(r) in skinned)
+                if score[0] and score > best:
+                    rig, best = r, score
         index_of = self.index_of.get(id(rig), {}) if rig is not None else {}
         data: list[tuple[str, str, np.ndarray, np.ndarray]] = []
         sampled_times: list[float] = []

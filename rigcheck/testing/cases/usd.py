@@ -244,6 +244,16 @@ def rig013_good_usd() -> str:
     return usd_chain(joint_names=("mixamorig:Hips", "mixamorig:Spine", "mixamorig:Spine1"))
 
 
+ABSOLUTE = tuple(f"/Root/{t}" for t in TOKENS)
+
+
+def rig013_good_usd_absolute() -> str:
+    """Absolute joint paths (``/Root/Hips``, ...), as some exporters write a joint's scene path: schema-valid,
+    one tree below ``/Root/Hips`` as UsdSkel's topology builds it (no RIG004, RIG011 or RIG013); the
+    animation names its joints the same way."""
+    return usd_chain(tokens=ABSOLUTE, animation=bend(joints=ABSOLUTE[1:]))
+
+
 def rig013_bad_usd() -> str:
     """``Hips/Spine/Chest.001`` (a Blender name): USD reads the ``.`` as a property, so the token is no
     prim path and UsdSkel makes the joint a root (RIG004 too); its rest transform is skeleton-space
@@ -268,6 +278,80 @@ def io001_bad_usd_animation() -> str:
     return usd_chain(animation=bend(rotations=rot))
 
 
+# -- CLP007 unknown-target (USD: joints UsdSkel drops by design) ------------------------------
+
+
+def clp007_bad_usd() -> str:
+    """``bend`` also keys ``Hips/Spine/Chest/Head``, a joint the Skeleton does not list: UsdSkel's
+    AnimMapper drops it (an info)."""
+    rot = [np.concatenate([q, q[1:]]) for q in _bend_rotations()]
+    return usd_chain(animation=bend(joints=(*TOKENS[1:], "Hips/Spine/Chest/Head"), rotations=rot))
+
+
+# -- IO009 library-warning: a USD warning that does not stop the read ------------------------------
+
+
+def io009_bad() -> str:
+    """The good chain whose mesh has indexed normals with the index 104 (out of range for its one normal):
+    usd-core warns and flattens none; the rig, skin and clip are read (the normals only shade pictures)."""
+    text = good()
+    at = text.index("        int[] faceVertexCounts")
+    idx = ", ".join("104" if i == 1 else "0" for i in range(104))
+    normals = (
+        '        normal3f[] primvars:normals = [(0, 0, 1)] (\n            interpolation = "vertex"\n        )\n'
+        f"        int[] primvars:normals:indices = [{idx}]\n"
+    )
+    return text[:at] + normals + text[at:]
+
+
+# -- SKN012 unbound-mesh (USD: influences UsdSkel does not skin) ------------------------------------
+
+_BODY_API = """    def Mesh "Body" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )"""
+
+
+def skn012_bad_usd_no_api() -> str:
+    """The mesh has skel:skeleton and skinning primvars but no ``SkelBindingAPI`` (UsdValidation's
+    MissingSkelBindingAPI): UsdSkel does not skin it, and no SKN rule judges its influences."""
+    text = good()
+    assert _BODY_API in text
+    return text.replace(_BODY_API, '    def Mesh "Body"')
+
+
+def skn012_bad_usd_no_root() -> str:
+    """``SkelBindingAPI`` applied, but the character is an ``Xform``, not a ``SkelRoot``: UsdSkel skins
+    nothing outside a SkelRoot."""
+    return good().replace('def SkelRoot "Character"', 'def Xform "Character"', 1)
+
+
+# -- CLP004 bone-length-change (USD: against the rest of the skeleton the mesh moves with) ---------------
+
+
+def clp004_bad_usd_shared() -> str:
+    """One SkelAnimation bound on the SkelRoot (``skel:animationSource``, inherited by both skeletons) plays
+    on a ``Proxy`` skeleton listed first (no mesh; its Chest rests 1.65 from Spine) and on ``Skeleton``, whose
+    mesh moves with it (Chest rests 1.0 away, 64 vertices weighted to it). The clip keys Chest 1.65 from
+    Spine: 65% longer than the rest of the skeleton the mesh follows, exactly the proxy's rest."""
+    stretched = np.asarray([[0.0, 1.0, 0.0], [0.0, 1.65, 0.0]])
+    anim = bend(translations=stretched, name="Anim").replace("\n        ", "\n    ")
+    proxy = f"""
+    def Skeleton "Proxy" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {{
+        uniform token[] joints = [{", ".join(f'"{t}"' for t in TOKENS)}]
+        uniform matrix4d[] bindTransforms = {_matrices([[0, 0, 0], [0, 1, 0], [0, 2.65, 0]])}
+        uniform matrix4d[] restTransforms = {_matrices([[0, 0, 0], [0, 1, 0], [0, 1.65, 0]])}
+    }}
+{anim}
+"""
+    text = usd_chain()
+    head = 'def SkelRoot "Character" (\n    prepend apiSchemas = ["SkelBindingAPI"]\n)\n{\n'
+    assert head in text
+    return text.replace(head, head + "    rel skel:animationSource = </Character/Anim>\n" + proxy, 1)
+
+
 USDA = ("usda",)
 
 CASES = [
@@ -279,11 +363,41 @@ CASES = [
         "a SkelAnimation's rotations hold 1 value for 2 joints at one time sample",
         forms=USDA,
     ),
+    FixtureCase("IO009", "good", good, "a skinned, animated USD chain USD reads without a warning", forms=USDA),
+    FixtureCase("IO009", "bad", io009_bad, "indexed normals with an index out of range: usd-core warns", forms=USDA),
     FixtureCase(
         "RIG005", "good-usd", rig005_good_usd, "USD joints repeating a leaf name on distinct paths", forms=USDA
     ),
     FixtureCase(
         "RIG005", "bad-usd", rig005_bad_usd, "a USD Skeleton listing the joint path Hips/Spine twice", forms=USDA
+    ),
+    FixtureCase(
+        "CLP007",
+        "bad-usd",
+        clp007_bad_usd,
+        "a SkelAnimation keying Hips/Spine/Chest/Head, which the Skeleton does not list (info)",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "SKN012",
+        "bad-usd-no-api",
+        skn012_bad_usd_no_api,
+        "a USD mesh with joint influences but no SkelBindingAPI",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "SKN012",
+        "bad-usd-no-root",
+        skn012_bad_usd_no_root,
+        "a USD mesh with SkelBindingAPI and joint influences outside any SkelRoot",
+        forms=USDA,
+    ),
+    FixtureCase(
+        "CLP004",
+        "bad-usd-shared",
+        clp004_bad_usd_shared,
+        "a SkelAnimation shared by a proxy skeleton and the skinned one, stretching a weighted bone x1.65",
+        forms=USDA,
     ),
     FixtureCase("RIG011", "good", rig011_good, "every USD joint's parent path is listed", forms=USDA),
     FixtureCase(
@@ -292,5 +406,8 @@ CASES = [
     FixtureCase("RIG012", "good", rig012_good, "parents listed before their children", forms=USDA),
     FixtureCase("RIG012", "bad", rig012_bad, "Hips/Spine/Chest listed before Hips/Spine", forms=USDA),
     FixtureCase("RIG013", "good-usd", rig013_good_usd, "well-formed USD joint paths", forms=USDA),
+    FixtureCase(
+        "RIG013", "good-usd-absolute", rig013_good_usd_absolute, "absolute USD joint paths (/Root/Hips)", forms=USDA
+    ),
     FixtureCase("RIG013", "bad-usd", rig013_bad_usd, "the USD joint token Hips/Spine/Chest.001", forms=USDA),
 ]
