@@ -83,6 +83,7 @@ MISSING = object()
 UNBACKED_ALLOWANCE = 1 << 20  # bytes of zeros an accessor without bufferView may always declare
 COMPRESSED = object()  # an accessor whose data is in a compressed (undecoded) buffer view
 NUMBER_TYPES = {int, float}  # JSON numbers (not bool: a subclass of int, but not a number here)
+MAX_EXACT_INT = 2**53  # past this a JSON float is not an exact integer (JavaScript's Number.MAX_SAFE_INTEGER + 1)
 
 
 def _esc(token: str) -> str:
@@ -108,8 +109,22 @@ def _jtype(v: Any) -> str:
     return type(v).__name__
 
 
-def _is_int(v: Any) -> bool:
-    return type(v) is int  # noqa: E721 (bool is not an index)
+def _as_int(v: Any) -> int | None:
+    """A JSON value as a glTF integer property, or None when it is not one.
+
+    The one place the loader decides what an integer is: an ``int`` (never a ``bool``,
+    though Python makes it a subclass), or a finite ``float`` with an integral value up
+    to 2^53 (``3.0``, ``1e0``, which Python's ``json`` parses as floats). Writers in
+    JavaScript cannot tell the two apart, and the Khronos glTF-Validator accepts integral
+    numbers for integer properties on purpose (its ``_tryFixInt``). ``3.5``, NaN,
+    infinities and floats too large to be exact stay invalid.
+    """
+    t = type(v)
+    if t is int:
+        return v
+    if t is float and v.is_integer() and -MAX_EXACT_INT <= v <= MAX_EXACT_INT:
+        return int(v)
+    return None
 
 
 def _short(uri: str, n: int = 80) -> str:
@@ -253,10 +268,11 @@ class _Loader:
         v = obj.get(key, MISSING)
         if v is MISSING:
             return default
-        if not _is_int(v) or v < 0:
+        iv = _as_int(v)
+        if iv is None or iv < 0:
             self.issue("IO001", f"{ptr}/{key}", f"expected a non-negative integer, got {_jtype(v)}")
             return default
-        return v
+        return iv
 
     def get_str(self, obj: dict[str, Any], key: str, ptr: str, default: str | None = None) -> str | None:
         v = obj.get(key, MISSING)
@@ -312,14 +328,15 @@ class _Loader:
         return self.check_ref(v, f"{ptr}/{_esc(key)}", coll, what)
 
     def check_ref(self, v: Any, pointer: str, coll: str, what: str) -> int | None:
-        if not _is_int(v):
+        iv = _as_int(v)
+        if iv is None:
             self.issue("IO001", pointer, f"expected the index of a {what}, got {_jtype(v)}")
             return None
         n = len(self.coll(coll))
-        if not 0 <= v < n:
-            self.issue("IO007", pointer, f"{what} {v} does not exist (the file has {n} {coll})", index=v, count=n)
+        if not 0 <= iv < n:
+            self.issue("IO007", pointer, f"{what} {iv} does not exist (the file has {n} {coll})", index=iv, count=n)
             return None
-        return v
+        return iv
 
     # -- entry point ----------------------------------------------------------------
     def run(self, size: int) -> None:
@@ -689,9 +706,10 @@ class _Loader:
 
     def _accessor_meta(self, k: int, a: dict[str, Any]) -> _Acc | None:
         ptr = f"/accessors/{k}"
-        ctype = a.get("componentType")
-        if not _is_int(ctype) or ctype not in COMPONENT_DTYPES:
-            self.issue("IO001", f"{ptr}/componentType", f"unknown component type {_short(repr(ctype))}")
+        raw_ctype = a.get("componentType")
+        ctype = _as_int(raw_ctype)
+        if ctype is None or ctype not in COMPONENT_DTYPES:
+            self.issue("IO001", f"{ptr}/componentType", f"unknown component type {_short(repr(raw_ctype))}")
             return None
         atype = a.get("type")
         if not isinstance(atype, str) or atype not in TYPE_SHAPES:
@@ -790,9 +808,10 @@ class _Loader:
         if scount > acc.count:
             self.issue("IO007", f"{ptr}/count", f"sparse count {scount} exceeds the accessor's count {acc.count}")
             return None
-        ictype = ind.get("componentType")
-        if not _is_int(ictype) or ictype not in SPARSE_INDEX_TYPES:
-            bad = _short(repr(ictype))
+        raw_ictype = ind.get("componentType")
+        ictype = _as_int(raw_ictype)
+        if ictype is None or ictype not in SPARSE_INDEX_TYPES:
+            bad = _short(repr(raw_ictype))
             self.issue("IO001", f"{ptr}/indices/componentType", f"invalid sparse index component type {bad}")
             return None
         out: dict[str, Any] = {"count": scount, "ictype": ictype}
@@ -1385,9 +1404,10 @@ class _Loader:
             if not isinstance(ch, dict):
                 self.issue("IO001", cptr, f"expected an object, got {_jtype(ch)}")
                 continue
-            s = ch.get("sampler")
-            if not _is_int(s):
-                self.issue("IO001", f"{cptr}/sampler", f"expected the index of a sampler, got {_jtype(s)}")
+            raw_s = ch.get("sampler")
+            s = _as_int(raw_s)
+            if s is None:
+                self.issue("IO001", f"{cptr}/sampler", f"expected the index of a sampler, got {_jtype(raw_s)}")
                 continue
             if not 0 <= s < len(samplers):
                 self.issue(

@@ -9,7 +9,11 @@ DOC = """## What it does
 Reports a file that cannot be parsed: an empty or truncated GLB, a GLB whose header or chunk
 lengths do not match the file, JSON with a syntax error, a document that is not a JSON object,
 or properties of the wrong JSON type (a string where an index is expected, a ``translation``
-with two numbers). The message names the byte offset, chunk or JSON pointer.
+with two numbers, an index of ``3.5``). The message names the byte offset, chunk or JSON pointer.
+
+An integer property written as an integral number (``"count": 3.0``, ``"node": 1e0``) is an
+integer, as the Khronos glTF-Validator reads it: JavaScript writers cannot tell ``3`` from ``3.0``.
+Fractions, ``true``/``false``, NaN and numbers beyond 2^53 are not.
 
 Whatever could still be read is loaded and checked by the other rules.
 

@@ -25,6 +25,23 @@ def _bad_json() -> bytes:
     return (text[:cut] + '"accessors": [{"count": 3,,}]}').encode()
 
 
+def _integers_as(value: str | None) -> bytes:
+    """The chain as a .gltf whose integers are all written as integral floats (``3.0``, ``4e0``);
+    with ``value``, the first accessor's ``count`` is written as ``value`` instead."""
+    import json
+    import re
+
+    text = _chain().gltf_bytes().decode()
+    spellings = iter(["{}.0", "{}e0", "{}.00E+0"] * 1000)
+    text = re.sub(r'(?<=": )(\d+)(?=[,\n])', lambda m: next(spellings).format(m.group(1)), text)
+    text = re.sub(r"^( +)(\d+)(?=,?$)", lambda m: m.group(1) + next(spellings).format(m.group(2)), text, flags=re.M)
+    if value is not None:
+        doc = json.loads(text)
+        doc["accessors"][0]["count"] = "@"
+        text = json.dumps(doc, indent=1, sort_keys=True).replace('"@"', value) + "\n"
+    return text.encode()
+
+
 def _gltf_1() -> GltfBuilder:
     b = _chain()
     b.doc["asset"]["version"] = "1.0"
@@ -66,6 +83,20 @@ CASES = [
     FixtureCase("IO001", "good", _chain, "a valid skinned chain"),
     FixtureCase("IO001", "bad", _truncated_glb, "a GLB cut in the middle of its BIN chunk", forms=("glb",)),
     FixtureCase("IO001", "bad-json", _bad_json, "a .gltf whose JSON has a syntax error", forms=("gltf",)),
+    FixtureCase(
+        "IO001",
+        "good-float-integers",
+        lambda: _integers_as(None),
+        'every integer written as an integral float ("count": 104.00E+0, "children": [1e0]), as glTF-Validator does',
+        forms=("gltf",),
+    ),
+    FixtureCase(
+        "IO001",
+        "bad-fractional-count",
+        lambda: _integers_as("3.5"),
+        'an accessor whose "count" is 3.5: not an integer',
+        forms=("gltf",),
+    ),
     FixtureCase("IO002", "good", _chain, "a glTF 2.0 asset"),
     FixtureCase("IO002", "bad", _gltf_1, 'the document declares "version": "1.0" (glTF 1.0)'),
     FixtureCase("IO003", "good", _chain, "a .gltf beside its .bin", forms=("gltf+bin",)),
