@@ -489,6 +489,7 @@ def test_absolute_and_remote_uris_are_not_read(tmp_path: Path, uri: str) -> None
 def test_missing_external_buffer_and_image(tmp_path: Path) -> None:
     b, _ = chain()
     b.doc["images"] = [{"uri": "textures/skin.png"}, {"uri": "data:image/png;base64,AAAA"}]
+    b.doc["textures"] = [{"source": 0}, {"source": 1}]  # an image nothing shows is not required
     path = tmp_path / "x.gltf"
     path.write_bytes(b.gltf_bytes("x.bin"))
     a = load_quick(path)
@@ -506,6 +507,7 @@ def test_buffer_without_uri(tmp_path: Path) -> None:
     assert found(load_quick(path)) == [("IO003", "/buffers/0")]
     glb = GltfBuilder()
     glb.doc["buffers"] = [{"byteLength": 4}]
+    glb.doc["bufferViews"] = [{"buffer": 0, "byteLength": 0}]  # a buffer nothing names is not required
     p2 = tmp_path / "y.glb"
     p2.write_bytes(glb.glb_bytes())
     assert found(load_quick(p2)) == [("IO003", "/buffers/0")]

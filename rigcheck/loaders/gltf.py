@@ -135,7 +135,7 @@ def _short(uri: str, n: int = 80) -> str:
 class _Buffer:
     index: int
     declared: int | None
-    kind: str  # "glb", "data", "file", "fallback", "none"
+    kind: str  # "glb", "data", "file", "fallback", "none", "unreferenced" (no bufferView names it: never read)
     uri: str | None = None
     path: Path | None = None
     usable: bool = True
@@ -515,7 +515,24 @@ class _Loader:
             return None
         return st.st_size
 
+    def _referenced_buffers(self) -> set[int]:
+        """The buffers some bufferView names (``buffer``, or the ``EXT_meshopt_compression`` buffer
+        it decodes from). Malformed views are reported by ``_read_views``; here they name nothing."""
+        out: set[int] = set()
+        for bv in self.coll("bufferViews"):
+            ext = bv.get("extensions")
+            mo = ext.get(MESHOPT) if isinstance(ext, dict) else None
+            for v in (bv.get("buffer"), mo.get("buffer") if isinstance(mo, dict) else None):
+                k = _as_int(v)
+                if k is not None:
+                    out.add(k)
+        return out
+
     def _read_buffers(self) -> None:
+        """Every buffer's storage. A buffer that no bufferView names is never read nor required
+        (no IO003/IO005 for its file: loaders that fetch buffers on demand never open it); only its
+        URI is checked (IO004), as a static property of the document."""
+        referenced = self._referenced_buffers()
         for k, b in enumerate(self.coll("buffers")):
             ptr = f"/buffers/{k}"
             declared = self.get_int(b, "byteLength", ptr)
@@ -525,6 +542,12 @@ class _Loader:
             fallback = isinstance(mo, dict) and bool(mo.get("fallback"))
             buf = _Buffer(k, declared, "none", uri)
             self.buffers.append(buf)
+            if k not in referenced:
+                buf.kind = "unreferenced"
+                buf.usable = False
+                if uri is not None and not uri.startswith("data:"):
+                    self._resolve_uri(uri, f"{ptr}/uri")
+                continue
             if uri is None:
                 if self.is_glb and k == 0:
                     buf.kind = "glb"
@@ -581,13 +604,36 @@ class _Loader:
                     declared=declared,
                 )
 
+    def _referenced_images(self) -> set[int]:
+        """The images a texture shows (``source``, or the ``source`` of a texture extension such as
+        ``KHR_texture_basisu`` or ``EXT_texture_webp``), or an ``EXT_lights_image_based`` light uses."""
+        out: set[int] = set()
+        for tex in self.coll("textures"):
+            ext = tex.get("extensions")
+            sources = [tex.get("source")]
+            if isinstance(ext, dict):
+                sources += [e.get("source") for e in ext.values() if isinstance(e, dict)]
+            out.update(k for k in map(_as_int, sources) if k is not None)
+        ext = self.doc.get("extensions")
+        ibl = ext.get("EXT_lights_image_based") if isinstance(ext, dict) else None
+        lights = ibl.get("lights") if isinstance(ibl, dict) else None
+        for light in lights if isinstance(lights, list) else []:
+            faces = light.get("specularImages") if isinstance(light, dict) else None
+            for level in faces if isinstance(faces, list) else []:
+                if isinstance(level, list):
+                    out.update(k for k in map(_as_int, level) if k is not None)
+        return out
+
     def _check_images(self) -> None:
+        """Every image file a texture uses must exist (IO003); one that nothing uses is not required.
+        Every image URI is checked (IO004)."""
+        referenced = self._referenced_images()
         for i, img in enumerate(self.coll("images")):
             uri = self.get_str(img, "uri", f"/images/{i}")
             if uri is None or uri.startswith("data:"):
                 continue
             path = self._resolve_uri(uri, f"/images/{i}/uri")
-            if path is not None:
+            if path is not None and i in referenced:
                 self._file_size(path, f"/images/{i}/uri", uri, "image")
 
     def _decode_data_uri(self, buf: _Buffer) -> np.ndarray | None:

@@ -11,6 +11,11 @@ without a ``uri`` in a ``.gltf`` file, or a GLB whose buffer 0 has no ``BIN`` ch
 Accessors stored in a missing buffer are not read, so the meshes, skins and clips that use
 them are not checked.
 
+Only what the asset uses is required: a buffer that no bufferView names (directly or as the
+``EXT_meshopt_compression`` buffer it decodes from), or an image that no texture shows, is never
+read and is not reported, whatever its ``uri`` names (loaders that fetch resources on demand never
+open it). Its URI is still checked by IO004.
+
 ## Why is this bad?
 The asset cannot be displayed: an engine fails to load it or shows it without geometry or
 textures. This usually happens when a ``.gltf`` is copied without its ``.bin`` and images.

@@ -55,6 +55,16 @@ def _extra_buffer(uri: str) -> GltfBuilder:
     return b
 
 
+def _missing_buffer() -> GltfBuilder:
+    """The chain whose inverse bind matrices are in a second buffer, ``missing.bin``, not beside it."""
+    b, parts = skinned_chain()
+    ibm = b.doc["accessors"][b.doc["skins"][parts["skin"]]["inverseBindMatrices"]]
+    view = b.doc["bufferViews"][ibm["bufferView"]]
+    b.doc["buffers"] = [{"byteLength": 0}, {"uri": "missing.bin", "byteLength": view["byteLength"]}]
+    view.update(buffer=1, byteOffset=0)
+    return b
+
+
 def _huge_accessor() -> GltfBuilder:
     b, parts = skinned_chain()
     acc = dict(b.doc["accessors"][parts["accessors"]["POSITION"]])
@@ -100,7 +110,13 @@ CASES = [
     FixtureCase("IO002", "good", _chain, "a glTF 2.0 asset"),
     FixtureCase("IO002", "bad", _gltf_1, 'the document declares "version": "1.0" (glTF 1.0)'),
     FixtureCase("IO003", "good", _chain, "a .gltf beside its .bin", forms=("gltf+bin",)),
-    FixtureCase("IO003", "bad", lambda: _extra_buffer("missing.bin"), "a buffer whose file is not beside the asset"),
+    FixtureCase(
+        "IO003",
+        "good-unused-buffer",
+        lambda: _extra_buffer("missing.bin"),
+        "a second buffer that no bufferView uses names a file that is not there: never read, not required",
+    ),
+    FixtureCase("IO003", "bad", _missing_buffer, "the inverse bind matrices are in a buffer file not beside the asset"),
     FixtureCase("IO004", "good", _chain, "a .gltf with a relative buffer uri", forms=("gltf+bin",)),
     FixtureCase(
         "IO004",
