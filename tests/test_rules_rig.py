@@ -112,6 +112,10 @@ VALID: dict[str, list[Case]] = {
         Case("skeleton-is-common-root", lambda: graph_rig([[1, 2], [], []], [1, 2], [-1, -1], skeleton_root=0)),
         Case("cycle-left-to-rig001", lambda: graph_rig([[1], [0], []], [0, 1], [-1, 0])),
         Case("self-loop-left-to-rig001", lambda: graph_rig([[1], [1, 2], []], [0, 1, 2], [-1, 0, 1])),
+        # Node 1's only parent is itself: its way up is a loop, not a tree of its own.
+        Case("self-loop-root-left-to-rig001", lambda: graph_rig([[], [1]], [0, 1], [-1, -1])),
+        Case("below-self-loop-root-left-to-rig001", lambda: graph_rig([[1], [], [2, 3], []], [0, 1, 3], [-1, 0, -1])),
+        Case("self-loop-root-vs-skeleton", lambda: graph_rig([[1], [], [2]], [0, 1, 2], [-1, 0, -1], skeleton_root=0)),
         Case("no-graph", lambda: chain(3)),
     ],
     "RIG004": [
@@ -266,6 +270,11 @@ INVALID: dict[str, list[Case]] = {
             "self-loop-does-not-hide-joint",  # node 1 lists itself and is node 2's child: its parent is 2
             lambda: graph_rig([[], [1], [1]], [0, 1], [-1, -1]),
             expect=[{"kind": "root", "trees": 2, "count": 1, "worst": 1, "roots": [0, 2]}],
+        ),
+        Case(
+            "split-beside-self-loop-root",  # node 1 loops on itself (RIG001); node 2 is a real second tree
+            lambda: graph_rig([[], [1], []], [0, 1, 2], [-1, -1, -1]),
+            expect=[{"kind": "root", "trees": 2, "count": 1, "worst": 2, "joints": [2], "roots": [0, 2]}],
         ),
         Case(
             "three-trees",

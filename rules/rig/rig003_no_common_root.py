@@ -80,7 +80,9 @@ def no_common_root(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     ``SKIN_NO_COMMON_ROOT`` and ``SKIN_SKELETON_INVALID``.
 
     The way up from a node follows its first parent (the one the loader keeps; RIG002
-    reports the others). Joints whose way up runs into a cycle are left to RIG001.
+    reports the others). Joints whose way up runs into a cycle, or ends at a node that
+    lists itself as its child, are left to RIG001: they are neither counted as a tree of
+    their own nor judged against ``skeleton``.
 
     ## Why is this bad?
     The glTF specification requires the joints of a skin to have a common root, and the
@@ -104,6 +106,12 @@ def no_common_root(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     nodes = np.asarray(rig.nodes, np.int64)
     parent = first_parents(graph)
     top = tops(parent)
+    # A node at the top of a way up that lists itself as its child is no root: that way up ends
+    # in a loop (RIG001's), like one that runs into a longer cycle (top -1).
+    par, chi = graph_edges(graph)
+    loops = par[par == chi]
+    if loops.size:
+        top = np.where(np.isin(top, loops), -1, top)
     inside = (nodes >= 0) & (nodes < n)
     jt = np.where(inside, top[np.where(inside, nodes, 0)], -1)
     judged = jt >= 0

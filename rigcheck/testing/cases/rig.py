@@ -114,6 +114,22 @@ def rig003_bad() -> GltfBuilder:
     return b
 
 
+def rig003_bad_with_cycle() -> GltfBuilder:
+    """joint2 lists itself as its only parent (a loop: RIG001's, not a tree of its own) and a fourth
+    joint ``prop`` is a scene root of its own (a real split: RIG003)."""
+    b, parts = skinned_chain()
+    j = parts["joint_nodes"]
+    _detach(b, j[1], j[2])
+    _node(b, j[2])["translation"] = [0.0, 2.0, 0.0]
+    b.add_child(j[2], j[2])
+    prop = b.add_node("prop", translation=[1.0, 0.0, 0.0])
+    _scene(b, [j[0], prop, parts["mesh_node"]])
+    _skin(b, parts)["joints"].append(prop)
+    prop_world = trs_to_matrix([1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [1.0, 1.0, 1.0])
+    _set_ibm(b, parts, np.concatenate([parts["ibm"], np.linalg.inv(prop_world)[None]]))
+    return b
+
+
 def rig003_bad_skeleton() -> GltfBuilder:
     b, parts = skinned_chain()
     _skin(b, parts)["skeleton"] = parts["joint_nodes"][1]  # below joint0
@@ -276,6 +292,12 @@ CASES: list[FixtureCase] = [
     FixtureCase("RIG003", "good", rig003_good, "skin.skeleton is the armature node above the root joint"),
     FixtureCase("RIG003", "bad", rig003_bad, "joint2 is a scene root of its own: the joints have no common root"),
     FixtureCase("RIG003", "bad-skeleton", rig003_bad_skeleton, "skin.skeleton is joint1, below the root joint0"),
+    FixtureCase(
+        "RIG003",
+        "bad-with-cycle",
+        rig003_bad_with_cycle,
+        "joint2 lists itself as its only parent (RIG001, not a tree of its own); joint 'prop' is a scene root",
+    ),
     FixtureCase("RIG004", "good", _plain, "a single root joint"),
     FixtureCase("RIG004", "bad", rig004_bad, "joint0 and joint2 are both root joints below one armature node"),
     FixtureCase("RIG005", "good", rig005_good, "unnamed joints (names are optional in glTF)"),
