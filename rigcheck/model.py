@@ -266,6 +266,10 @@ class Clip:
       (``rigcheck.loops.loops``) when rules run; None before that (rules then use ``auto``).
     - ``rig``: the rig most of its channels animate (the one whose joints its TRS channels target
       most), or None; each channel's ``joint`` indexes that rig (-1 for other targets).
+    - ``unread``: the file's channels that are not in ``channels``, counted by why: ``"load"`` (a
+      load problem, reported as an IO diagnostic: a bad sampler, unreadable keys, a bad target) or
+      ``"extension"`` (glTF: no ``target.node``, a target an extension defines that rigcheck does not
+      read). Empty when every channel was read; ``duration`` covers the channels read.
     """
 
     name: str
@@ -275,6 +279,7 @@ class Clip:
     site: Site = field(default_factory=Site)
     rig: Rig | None = None
     looping: bool | None = None
+    unread: dict[str, int] = field(default_factory=dict)
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
 

@@ -114,9 +114,17 @@ def shared_times(count: int, t: np.ndarray) -> Clip:
 def dropped_empty_clip():
     """A clip whose only channel the loader dropped with an IO007 of its own."""
     c = clip()
+    c.unread = {"load": 1}
     a = make_asset(clips=[c])
     a.issues.append(LoadIssue("IO007", "sampler 9 does not exist", Site(pointer="/animations/0/channels/0/sampler")))
     return a
+
+
+def unread_clip(reason: str, *channels: Channel) -> Clip:
+    """A clip of which the loader read ``channels`` only: one more was not read, for ``reason``."""
+    c = clip(*channels)
+    c.unread = {reason: 1}
+    return c
 
 
 def cubic_rot(values: np.ndarray, tangent: float = 0.0, **kw: Any) -> Channel:
@@ -219,6 +227,13 @@ VALID: dict[str, list[Case]] = {
         Case("single-keys-at-two-times", lambda: clip(rot([IDENT], t=[0.0]), trans([[0, 1, 0]], t=[0.5]))),
         Case("only-nan-times", lambda: clip(rot(swing(2), t=[NAN, NAN]))),
         Case("channels-dropped-by-the-loader", dropped_empty_clip),
+        Case("only-extension-targets", lambda: unread_clip("extension")),  # no target.node: not read
+        Case("collapsed-beside-an-unread-channel", lambda: unread_clip("load", rot(swing(2), t=[0.0, 0.0]))),
+        Case(
+            "pose-beside-an-unread-channel",
+            lambda: unread_clip("extension", rot([IDENT], t=[0.0])),
+            {"allow-poses": False},
+        ),
     ],
 }
 

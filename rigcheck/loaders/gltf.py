@@ -1445,7 +1445,9 @@ class _Loader:
         samplers = self.get_list(anim, "samplers", ptr)
         node_names = self.asset.graph.names if self.asset.graph else []
         channels: list[Channel] = []
-        for c, ch in enumerate(self.get_list(anim, "channels", ptr)):
+        declared = self.get_list(anim, "channels", ptr)
+        untargeted = 0  # channels without target.node: targets an extension defines
+        for c, ch in enumerate(declared):
             cptr = f"{ptr}/channels/{c}"
             if not isinstance(ch, dict):
                 self.issue("IO001", cptr, f"expected an object, got {_jtype(ch)}")
@@ -1466,16 +1468,19 @@ class _Loader:
                 continue
             path = self.get_str(target, "path", f"{cptr}/target")
             if path is None:
+                if "path" not in target:
+                    self.issue("IO001", f"{cptr}/target", "channel target has no path")
                 continue
             node = self.get_ref(target, "node", f"{cptr}/target", "nodes", "node")
-            if node is None and "node" in target:
-                continue
+            if node is None and target.get("node") is not None:
+                continue  # not an index, or no such node: get_ref reported it
             if path == "pointer":
                 ext = target.get("extensions")
                 pe = ext.get("KHR_animation_pointer") if isinstance(ext, dict) else None
                 tname = pe.get("pointer") if isinstance(pe, dict) else None
                 tname = tname if isinstance(tname, str) else ""
             elif node is None:
+                untargeted += 1
                 continue  # targets defined by an extension rigcheck does not read
             else:
                 tname = node_names[node] if node < len(node_names) else ""
@@ -1517,6 +1522,9 @@ class _Loader:
             duration=duration,
             loop=loop if isinstance(loop, bool) else None,
             site=Site(pointer=ptr, object=obj),
+            unread={  # every other channel not read met a load problem, reported as an IO diagnostic
+                k: n for k, n in (("load", len(declared) - len(channels) - untargeted), ("extension", untargeted)) if n
+            },
         )
         self._bind_clip(clip)
         return clip
@@ -1553,7 +1561,7 @@ class _Loader:
         ik = self.get_ref(sampler, "input", sptr, "accessors", "accessor")
         ok = self.get_ref(sampler, "output", sptr, "accessors", "accessor")
         if ik is None or ok is None:
-            if "input" not in sampler or "output" not in sampler:
+            if sampler.get("input") is None or sampler.get("output") is None:
                 self.issue("IO001", sptr, "sampler needs input and output")
             return None
         tin, tout = self.read(ik), self.read(ok)

@@ -30,8 +30,8 @@ def zero_duration_clip(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     """## What it does
     Finds clips that last no time at all:
 
-    - ``empty``: the clip has no channel (not reported when the loader dropped the clip's
-      channels with an IO diagnostic of its own);
+    - ``empty``: the file's clip has no channel at all (glTF requires one; an empty
+      ``channels`` array);
     - ``collapsed``: every key of the clip is at one instant, although some channel has
       several keys there — a frame range collapsed on export (CLP001 also reports the
       repeated times of each such channel);
@@ -40,6 +40,9 @@ def zero_duration_clip(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
       are not reported unless ``allow-poses`` is false.
 
     NaN and infinite times are ignored (CLP010); a clip with no finite time is not judged.
+    Nor is a clip some of whose channels were not read (``Clip.unread``): channels dropped
+    by a load problem (its IO diagnostic says so) or whose target an extension defines (a
+    glTF channel without ``target.node``) may be what gives the clip its duration.
 
     ## Why is this bad?
     A clip of length 0 cannot be played over time: engines that normalize time by the
@@ -55,16 +58,10 @@ def zero_duration_clip(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     ## Options
     - ``allow-poses`` (bool, true): do not report clips whose channels have one key each, at one instant.
     """
+    if clip.unread:
+        return  # the clip's duration is unknown: some channels were not read
     if not clip.channels:
-        ptr = clip.site.pointer
-        asset = report.asset
-        dropped = (
-            ptr is not None
-            and asset is not None
-            and any((i.site.pointer or "").startswith(ptr + "/") for i in asset.issues)
-        )
-        if not dropped:
-            report("empty", site=clip.site, count=0)
+        report("empty", site=clip.site, count=0)
         return
     store: dict[Any, Any] = {}
     ranges = [time_range(ch, store) for ch in clip.channels]

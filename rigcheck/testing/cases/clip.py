@@ -176,6 +176,22 @@ def clp014_bad_empty() -> GltfBuilder:
     return b
 
 
+def clp014_good_extension_target() -> GltfBuilder:
+    """Beside the good clip, a clip whose only channel has no ``target.node`` (a target an extension
+    defines, which glTF allows): rigcheck does not read it, so it cannot say the clip is empty."""
+    b = good()
+    times = b.add_accessor(np.array([0.0, 1.0], np.float32), minmax=True)
+    values = b.add_accessor(np.array([0.0, 1.0], np.float32))
+    b.doc["animations"].append(
+        {
+            "name": "extension",
+            "channels": [{"sampler": 0, "target": {"path": "EXT_example_property"}}],
+            "samplers": [{"input": times, "output": values}],
+        }
+    )
+    return b
+
+
 def clp014_good_pose() -> GltfBuilder:
     """A 'RESET' pose clip next to the good clip: one key per joint rotation, at t = 0."""
     b, parts, j1, j2 = _chain()
@@ -209,4 +225,10 @@ CASES: list[FixtureCase] = [
     FixtureCase("CLP014", "good-pose", clp014_good_pose, "a single-key RESET pose clip beside a 1 s clip"),
     FixtureCase("CLP014", "bad", clp014_bad, "every key of the clip at t = 0"),
     FixtureCase("CLP014", "bad-empty", clp014_bad_empty, "an animation without channels"),
+    FixtureCase(
+        "CLP014",
+        "good-extension-target",
+        clp014_good_extension_target,
+        "a clip whose only channel has no target.node (an extension's target): not read, not 'empty'",
+    ),
 ]

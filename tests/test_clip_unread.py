@@ -1,0 +1,97 @@
+"""CLP014 says "the clip has no channels" only when the file's animation has none.
+
+Channels the loader does not read (a load problem its IO diagnostic reports, wherever in the file; a
+target an extension defines: no ``target.node``) are counted in ``Clip.unread``; a clip with unread
+channels is not judged by CLP014 at all (its duration is unknown).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from rigcheck.api import lint_files
+from rigcheck.loaders import load
+from rigcheck.testing.gltf_builder import GltfBuilder, skinned_chain
+
+
+def _chain_with(animation: dict[str, Any] | None = None, broken_accessor: bool = False) -> GltfBuilder:
+    b, parts = skinned_chain()
+    times = b.add_accessor(np.array([0.0, 1.0], np.float32), minmax=True)
+    values = b.add_accessor(np.array([[0, 0, 0, 1], [0, 0, 0.2588190, 0.9659258]], np.float32))
+    if broken_accessor:
+        b.doc["accessors"][values]["count"] = 1000  # past its bufferView: IO007 at /accessors/N
+    anim = animation or {}
+    anim.setdefault("name", "clip")
+    anim.setdefault("samplers", [{"input": times, "output": values}])
+    anim.setdefault("channels", [{"sampler": 0, "target": {"node": parts["joint_nodes"][1], "path": "rotation"}}])
+    b.doc["animations"] = [anim]
+    return b
+
+
+def _lint(b: GltfBuilder, tmp_path: Path) -> list[tuple[str, str, str]]:
+    path = b.write(tmp_path / "a.gltf")
+    (f,) = lint_files([path], isolated=True).to_json()["files"]
+    return [(d["code"], d["site"].get("pointer", ""), d["message"]) for d in f["diagnostics"]]
+
+
+CASES = {
+    "sampler-out-of-range": (
+        {"channels": [{"sampler": 3, "target": {"node": 1, "path": "rotation"}}]},
+        False,
+        [("IO007", "/animations/0/channels/0/sampler", "sampler 3 does not exist (the animation has 1)")],
+        {"load": 1},
+    ),
+    "keys-in-a-broken-accessor": (  # the IO diagnostic is on the accessor, not below /animations/0
+        None,
+        True,
+        [
+            (
+                "IO007",
+                "/accessors/6",
+                "1000 elements of 16 bytes (byteOffset 0, stride 16) need 16000 bytes but bufferView 6 has 32",
+            )
+        ],
+        {"load": 1},
+    ),
+    "no-target-node": ({"channels": [{"sampler": 0, "target": {"path": "EXT_x"}}]}, False, [], {"extension": 1}),
+    "target-without-path": (
+        {"channels": [{"sampler": 0, "target": {"node": 1}}]},
+        False,
+        [("IO001", "/animations/0/channels/0/target", "channel target has no path")],
+        {"load": 1},
+    ),
+    "no-channels": (
+        {"channels": [], "samplers": []},
+        False,
+        [("CLP014", "/animations/0", "the clip has no channels: it animates nothing")],
+        {},
+    ),
+}
+
+
+@pytest.mark.parametrize("case", CASES, ids=list(CASES))
+def test_clp014_says_no_channels_only_when_the_file_has_none(tmp_path: Path, case: str) -> None:
+    anim, broken, expected, unread = CASES[case]
+    b = _chain_with(anim, broken)
+    assert _lint(b, tmp_path) == expected
+    (c,) = load(tmp_path / "a.gltf", "a.gltf").clips
+    assert c.channels == [] and c.unread == unread
+
+
+def test_a_clip_with_unread_channels_is_not_judged_as_collapsed(tmp_path: Path) -> None:
+    """Its only read channel has both keys at t = 0; the unread one may give the clip its duration."""
+    b = _chain_with()
+    times0 = b.add_accessor(np.array([0.0, 0.0], np.float32), minmax=True)
+    samplers = b.doc["animations"][0]["samplers"]
+    samplers.append({"input": times0, "output": samplers[0]["output"]})
+    chans = b.doc["animations"][0]["channels"]
+    chans[0]["sampler"] = 1
+    assert [c for c, _, _ in _lint(b, tmp_path)] == ["CLP001", "CLP014"]  # repeated time; collapsed
+    chans.append({"sampler": 0, "target": {"path": "EXT_x"}})
+    assert [c for c, _, _ in _lint(b, tmp_path)] == ["CLP001"]
+    (c,) = load(tmp_path / "a.gltf", "a.gltf").clips
+    assert len(c.channels) == 1 and c.unread == {"extension": 1}
