@@ -10,7 +10,8 @@ SEVERITY_TAG = {"error": "E", "warning": "W", "info": "I"}
 
 def site_label(site: dict[str, Any]) -> str:
     if "pointer" in site:
-        return site["pointer"] or "/"
+        node = site.get("node")  # one of several instances of a mesh: say whose
+        return (site["pointer"] or "/") + (f" (on {node})" if node else "")
     if "path" in site:
         return site["path"]
     if "line" in site:

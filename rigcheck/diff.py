@@ -3,7 +3,8 @@
 Two parts, both in one ``DiffResult``:
 
 - **Diagnostics**: both files are linted with the configuration that applies to each; a diagnostic is
-  identified by ``(code, kind, site)`` — the site's pointer (or SdfPath or line) and joint, not its
+  identified by ``(code, kind, site)`` — the site's pointer (or SdfPath or line), joint and instance node
+  (``site.node``: two nodes instancing one mesh are two diagnostics), not its
   message, whose counts change with the data — and is *new* (only in NEW), *fixed* (only in OLD) or
   *unchanged* (in both; ``changed`` when its message differs, e.g. a different count).
 - **Pictures**: the thumbnails of both versions (``rigcheck.render.thumbnails``) are paired by view and
@@ -25,6 +26,7 @@ from typing import Any
 
 from .config import Overrides
 from .engine import Diagnostic
+from .reports.text import site_label
 
 DEFAULT_PIXEL_THRESHOLD = 0.1
 """A pixel has changed when one of its channels differs by more than this (0..1)."""
@@ -35,7 +37,7 @@ DEFAULT_MAX_CHANGED = 0.01
 def diagnostic_key(d: Diagnostic) -> tuple[Any, ...]:
     """What identifies a diagnostic across versions: code, kind and site, not the message."""
     s = d.site
-    return (d.code, d.data.get("kind"), s.pointer, s.path, s.line, s.joint)
+    return (d.code, d.data.get("kind"), s.pointer, s.path, s.line, s.joint, s.node)
 
 
 @dataclass
@@ -210,11 +212,11 @@ def render_text(result: DiffResult) -> str:
         f"({s['changed']} with a new message)"
     )
     for d in result.new_diagnostics:
-        lines.append(f"  + {d.code} [{d.severity[0].upper()}] {d.site.pointer or d.site.path or ''}: {d.message}")
+        lines.append(f"  + {d.code} [{d.severity[0].upper()}] {site_label(d.site.to_dict())}: {d.message}")
     for d in result.fixed:
-        lines.append(f"  - {d.code} [{d.severity[0].upper()}] {d.site.pointer or d.site.path or ''}: {d.message}")
+        lines.append(f"  - {d.code} [{d.severity[0].upper()}] {site_label(d.site.to_dict())}: {d.message}")
     for a, b in result.changed:
-        lines.append(f"  ~ {b.code} {b.site.pointer or b.site.path or ''}: {a.message} -> {b.message}")
+        lines.append(f"  ~ {b.code} {site_label(b.site.to_dict())}: {a.message} -> {b.message}")
     for i in result.images:
         verdict = "DIFFERS" if i.differs else "same"
         lines.append(

@@ -38,7 +38,9 @@ class Site:
 
     ``pointer`` is a JSON pointer for glTF (``/skins/0/joints/3``), ``path`` an SdfPath
     for USD, ``line`` a 1-based line for text formats. ``object`` is a human name
-    ("skin 'Armature'"), ``joint`` a joint name.
+    ("skin 'Armature'"), ``joint`` a joint name. ``node`` tells apart the instances of data
+    that several nodes use, which ``pointer`` alone does not: for a glTF mesh instanced by
+    more than one skinned node, the JSON pointer of this instance's node (``/nodes/3``).
     """
 
     pointer: str | None = None
@@ -46,11 +48,12 @@ class Site:
     line: int | None = None
     object: str | None = None
     joint: str | None = None
+    node: str | None = None
 
     def child(self, suffix: str | int, obj: str | None = None, joint: str | None = None) -> Site:
         """A site below this one: ``Site('/skins/0').child('joints').child(3)``."""
         pointer = None if self.pointer is None else f"{self.pointer}/{suffix}"
-        return Site(pointer, self.path, self.line, obj or self.object, joint or self.joint)
+        return Site(pointer, self.path, self.line, obj or self.object, joint or self.joint, self.node)
 
     def to_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if v is not None}

@@ -32,7 +32,7 @@ import json
 import math
 import mmap
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -1240,9 +1240,14 @@ class _Loader:
         mname = self.get_str(self.coll("meshes")[m], "name", f"/meshes/{m}")
         name = mname if mname else f"mesh {m}"
         obj = f"mesh '{mname}' primitive {p}" if mname else f"mesh {m} primitive {p}"
-        if node is not None:
+        joint_sets, weight_sets = prim.joint_sets, prim.weight_sets
+        instance = None
+        if node is not None:  # one of several instances: each names its node (pointers are the mesh's)
             nname = self.asset.graph.names[node] if self.asset.graph else ""
             obj += f" on node '{nname}'" if nname else f" on node {node}"
+            instance = f"/nodes/{node}"
+            joint_sets = [replace(s, site=replace(s.site, node=instance)) for s in joint_sets]
+            weight_sets = [replace(s, site=replace(s.site, node=instance)) for s in weight_sets]
         ptr = f"/meshes/{m}/primitives/{p}"
         return SkinnedMesh(
             name=name,
@@ -1254,9 +1259,9 @@ class _Loader:
             weights_raw=prim.raw,
             normals=prim.normals,
             triangles=prim.triangles,
-            joint_sets=prim.joint_sets,
-            weight_sets=prim.weight_sets,
-            site=Site(pointer=ptr, object=obj),
+            joint_sets=joint_sets,
+            weight_sets=weight_sets,
+            site=Site(pointer=ptr, object=obj, node=instance),
             compressed=prim.compressed is not None,
         )
 

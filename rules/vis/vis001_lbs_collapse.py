@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import WARNING, Clip, Site, SkinnedMesh
+from rigcheck.model import WARNING, Clip, SkinnedMesh
 from rigcheck.xform import joint_depths
 
 _EPS_AREA = 1e-12  # relative to the squared mesh size: triangles below it (slivers) are not judged
@@ -160,7 +161,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     bad_verts = np.unique(np.concatenate([verts[local[best[x][4]]].ravel() for x in sorted(best)]))
     report(
         "collapse",
-        site=Site(mesh.site.pointer, mesh.site.path, mesh.site.line, mesh.site.object, rig.joint_names[j] or None),
+        site=replace(mesh.site, joint=rig.joint_names[j] or None),
         vertices=bad_verts,
         time=t,
         count=len(best),
