@@ -95,3 +95,32 @@ def test_a_clip_with_unread_channels_is_not_judged_as_collapsed(tmp_path: Path) 
     assert [c for c, _, _ in _lint(b, tmp_path)] == ["CLP001"]
     (c,) = load(tmp_path / "a.gltf", "a.gltf").clips
     assert len(c.channels) == 1 and c.unread == {"extension": 1}
+
+
+def test_usd_animation_whose_attribute_is_not_read_is_not_called_empty(tmp_path: Path) -> None:
+    from rigcheck.testing.cases.usd import TOKENS, usd_chain
+
+    anim = f"""
+        def SkelAnimation "bend"
+        {{
+            uniform token[] joints = ["{TOKENS[1]}", "{TOKENS[2]}"]
+            quatf[] rotations = [(1, 0, 0, 0)]
+        }}"""
+    path = tmp_path / "a.usda"
+    path.write_text(usd_chain(animation=anim))
+    (f,) = lint_files([path], isolated=True).to_json()["files"]
+    assert [(d["code"], d["site"]["path"]) for d in f["diagnostics"]] == [
+        ("IO001", "/Character/Skeleton/bend.rotations")
+    ]
+    (c,) = load(path, path.name).clips
+    assert c.channels == [] and c.unread == {"load": 2}
+    empty = f"""
+        def SkelAnimation "bend"
+        {{
+            uniform token[] joints = ["{TOKENS[1]}", "{TOKENS[2]}"]
+        }}"""
+    path.write_text(usd_chain(animation=empty))
+    (f,) = lint_files([path], isolated=True).to_json()["files"]
+    assert [(d["code"], d["message"]) for d in f["diagnostics"]] == [
+        ("CLP014", "the clip has no channels: it animates nothing")
+    ]

@@ -1183,6 +1183,7 @@ class _UsdLoader:
         index_of = self.index_of.get(id(rig), {}) if rig is not None else {}
         data: list[tuple[str, str, np.ndarray, np.ndarray]] = []
         sampled_times: list[float] = []
+        unread = 0  # channels (one per joint and attribute) not read, each attribute with an IO diagnostic
         for path, attr_name, width in _ANIM_ATTRS:
             attr = prim.GetAttribute(attr_name)
             if not attr or not attr.HasAuthoredValue():
@@ -1196,6 +1197,7 @@ class _UsdLoader:
                     f"{apath}.{attr_name}",
                     obj,
                 )
+                unread += max(ja, 1)
                 continue
             values = [attr.Get(t) for t in times] if times else [attr.Get()]
             arrays = []
@@ -1235,13 +1237,17 @@ class _UsdLoader:
                     arrays = []
                     break
                 arrays.append(a)
-            if not arrays:
+            if not arrays:  # an IO001 above says why
+                unread += max(ja, 1)
                 continue
             stacked = np.stack(arrays)  # (T, Ja, width)
             per_joint = _readonly(np.ascontiguousarray(stacked.transpose(1, 0, 2)))  # (Ja, T, width)
             data.append((path, attr_name, np.asarray(times, np.float64), per_joint))
             sampled_times.extend(times[:1])
+        reported = len(self.asset.issues)
         weights = self._blend_weights(prim, apath, obj)
+        if weights is None and len(self.asset.issues) > reported:  # authored, but not read (IO001/IO005)
+            unread += 1
         if weights is not None:
             sampled_times.extend(weights[0][:1].tolist())
         first = min(sampled_times) if sampled_times else start
@@ -1286,7 +1292,13 @@ class _UsdLoader:
                 )
             )
         return Clip(
-            name=name, channels=channels, duration=duration, loop=None, site=Site(path=apath, object=obj), rig=rig
+            name=name,
+            channels=channels,
+            duration=duration,
+            loop=None,
+            site=Site(path=apath, object=obj),
+            rig=rig,
+            unread={"load": unread} if unread else {},
         )
 
     def _blend_weights(self, prim: Any, apath: str, obj: str) -> tuple[np.ndarray, np.ndarray] | None:
