@@ -23,33 +23,42 @@ SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 NORM = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 
 
-def decode(g: pygltflib.GLTF2, blobs: list[bytes], index: int, normalized_to_float: bool) -> np.ndarray:
-    """One accessor, element by element through its bufferView (no sparse: such files are skipped)."""
-    a = g.accessors[index]
+def decode(g: pygltflib.GLTF2, blobs: list[bytes | None], index: int, normalized_to_float: bool) -> np.ndarray:
+    """One accessor, element by element through its bufferView (no sparse: such files are skipped).
+
+    Integer properties go through ``int()``: a document may write them as integral floats (``3.0``)."""
+    a = g.accessors[int(index)]
     assert a.sparse is None
-    dt = np.dtype(DTYPES[a.componentType])
+    dt = np.dtype(DTYPES[int(a.componentType)])
     n = SIZES[a.type]
-    view = g.bufferViews[a.bufferView]
-    stride = view.byteStride or dt.itemsize * n
-    base = (view.byteOffset or 0) + (a.byteOffset or 0)
-    data = blobs[view.buffer]
-    rows = [np.frombuffer(data, dt, n, base + i * stride) for i in range(a.count)]
-    out = np.array(rows).reshape(a.count, n)
+    count = int(a.count)
+    view = g.bufferViews[int(a.bufferView)]
+    stride = int(view.byteStride or dt.itemsize * n)
+    base = int(view.byteOffset or 0) + int(a.byteOffset or 0)
+    data = blobs[int(view.buffer)]
+    assert data is not None
+    rows = [np.frombuffer(data, dt, n, base + i * stride) for i in range(count)]
+    out = np.array(rows).reshape(count, n)
     if normalized_to_float and a.normalized and a.componentType in NORM:
         out = np.maximum(out.astype(np.float32) / np.float32(NORM[a.componentType]), np.float32(-1))
     return out
 
 
-def buffers(g: pygltflib.GLTF2, path: Path) -> list[bytes]:
-    out = []
+def buffers(g: pygltflib.GLTF2, path: Path) -> list[bytes | None]:
+    """Every buffer a bufferView names (None for the others: nothing reads them)."""
+    used = {int(v.buffer) for v in g.bufferViews}
+    out: list[bytes | None] = []
     for k, b in enumerate(g.buffers):
+        if k not in used:
+            out.append(None)
+            continue
         if b.uri is None:
             out.append(g.binary_blob())
         elif b.uri.startswith("data:"):
             out.append(base64.b64decode(b.uri.split(",", 1)[1]))
         else:
             out.append((path.parent / b.uri).read_bytes())
-        assert len(out[k]) >= b.byteLength
+        assert len(out[k]) >= b.byteLength  # type: ignore[arg-type]
     return out
 
 
