@@ -115,3 +115,22 @@ def test_diff_keeps_instances_apart(tmp_path: Path) -> None:
     diags = result.new_diagnostics
     added, fixed, same = compare_diagnostics(diags, diags)
     assert added == [] and fixed == [] and len(same) == 2
+
+
+def test_instance_without_a_skin_is_told_apart_from_the_skinned_one(tmp_path: Path) -> None:
+    """The mesh on its skinned node and on a node without a skin: the rig-less instance (SKN012) and
+    the skinned one are two objects, each named by its node."""
+    b, parts = skinned_chain()
+    w = parts["weights"].copy()
+    w[0] = [0.5, 0.0, 0.0, 0.0]
+    b.doc["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] = b.add_accessor(w)
+    b.doc["scenes"][0]["nodes"].append(b.add_node("static_copy", mesh=parts["mesh"]))
+    report = lint_files([b.write(tmp_path / "a.gltf")], base=tmp_path, isolated=True).to_json()
+    got = [(d["code"], d["site"].get("node"), d["site"]["object"]) for d in report["files"][0]["diagnostics"]]
+    assert got == [
+        ("SKN001", "/nodes/3", "mesh 'chain_mesh' primitive 0 on node 'chain_body'"),
+        ("SKN001", "/nodes/4", "mesh 'chain_mesh' primitive 0 on node 'static_copy'"),
+        ("SKN012", "/nodes/4", "mesh 'chain_mesh' primitive 0 on node 'static_copy'"),
+    ]
+    lines = render(report).splitlines()
+    assert len(set(lines)) == len(lines)

@@ -1176,38 +1176,38 @@ class _Loader:
     # -- meshes ---------------------------------------------------------------------
     def _read_meshes(self) -> None:
         meshes = self.coll("meshes")
-        instances: dict[tuple[int, int], int] = {}
+        users: dict[int, int] = {}  # mesh -> how many nodes instance it (with a skin or not)
+        unskinned: dict[int, int] = {}  # mesh -> the first node that instances it without a skin
         plan: list[tuple[int, int, int, Rig]] = []  # (node, mesh, primitive, rig)
-        used: set[int] = set()
-        used_unskinned: set[int] = set()
         for n, node in enumerate(self.coll("nodes")):
             ptr = f"/nodes/{n}"
             m = self.get_ref(node, "mesh", ptr, "meshes", "mesh")
             s = self.get_ref(node, "skin", ptr, "skins", "skin")
             if m is None:
                 continue
-            used.add(m)
+            users[m] = users.get(m, 0) + 1
             rig = self.rigs[s] if s is not None and s < len(self.rigs) else None
             if rig is None:
-                used_unskinned.add(m)
+                unskinned.setdefault(m, n)
                 continue
             for p in range(len(self._prims(m))):
                 plan.append((n, m, p, rig))
-                instances[(m, p)] = instances.get((m, p), 0) + 1
+        # A mesh several nodes instance gives one SkinnedMesh per skinned node (and one for its
+        # nodes without a skin): each names its node, so that their diagnostics are told apart.
         done: set[tuple[int, int]] = set()
         out: list[SkinnedMesh] = []
         for n, m, p, rig in plan:
-            sm = self._skinned_mesh(m, p, rig, n if instances[(m, p)] > 1 else None)
+            sm = self._skinned_mesh(m, p, rig, n if users[m] > 1 else None)
             if sm is not None:
                 out.append(sm)
                 done.add((m, p))
         # Influences without a skin: meshes instanced by a node without one, or by no node.
-        for m in sorted(used_unskinned | (set(range(len(meshes))) - used)):
+        for m in sorted(set(unskinned) | (set(range(len(meshes))) - set(users))):
             for p, prim in enumerate(self._prims(m)):
                 attrs = prim.get("attributes")
                 if not isinstance(attrs, dict) or not any(INFLUENCE_RE.match(a) for a in attrs):
                     continue
-                sm = self._skinned_mesh(m, p, None, None)
+                sm = self._skinned_mesh(m, p, None, unskinned[m] if users.get(m, 0) > 1 else None)
                 if sm is not None:
                     out.append(sm)
                     done.add((m, p))
