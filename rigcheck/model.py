@@ -39,7 +39,9 @@ class Site:
 
     ``pointer`` is a JSON pointer for glTF (``/skins/0/joints/3``), ``path`` an SdfPath
     for USD, ``line`` a 1-based line for text formats. ``object`` is a human name
-    ("skin 'Armature'"), ``joint`` a joint name.
+    ("skin 'Armature'"), ``joint`` a joint name. ``node`` tells apart the instances of data
+    that several nodes use, which ``pointer`` alone does not: for a glTF mesh instanced by
+    more than one skinned node, the JSON pointer of this instance's node (``/nodes/3``).
     """
 
     pointer: str | None = None
@@ -47,11 +49,12 @@ class Site:
     line: int | None = None
     object: str | None = None
     joint: str | None = None
+    node: str | None = None
 
     def child(self, suffix: str | int, obj: str | None = None, joint: str | None = None) -> Site:
         """A site below this one: ``Site('/skins/0').child('joints').child(3)``."""
         pointer = None if self.pointer is None else f"{self.pointer}/{suffix}"
-        return Site(pointer, self.path, self.line, obj or self.object, joint or self.joint)
+        return Site(pointer, self.path, self.line, obj or self.object, joint or self.joint, self.node)
 
     def to_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if v is not None}
@@ -280,6 +283,10 @@ class Clip:
       (``rigcheck.loops.loops``) when rules run; None before that (rules then use ``auto``).
     - ``rig``: the rig most of its channels animate (the one whose joints its TRS channels target
       most), or None; each channel's ``joint`` indexes that rig (-1 for other targets).
+    - ``unread``: the file's channels that are not in ``channels``, counted by why: ``"load"`` (a
+      load problem, reported as an IO diagnostic: a bad sampler, unreadable keys, a bad target) or
+      ``"extension"`` (glTF: no ``target.node``, a target an extension defines that rigcheck does not
+      read). Empty when every channel was read; ``duration`` covers the channels read.
     """
 
     name: str
@@ -289,6 +296,7 @@ class Clip:
     site: Site = field(default_factory=Site)
     rig: Rig | None = None
     looping: bool | None = None
+    unread: dict[str, int] = field(default_factory=dict)
     cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
 

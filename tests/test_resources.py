@@ -168,6 +168,7 @@ def test_io008_untracked_ignored_and_tracked_resources(tmp_path):
     hero = write_chain(repo / "assets" / "hero.gltf", "bin/hero.bin")
     b = skinned_chain()[0]
     b.doc["images"] = [{"uri": "tex/skin%20a.png"}, {"uri": "tex/skin%20a.png"}]
+    b.doc["textures"] = [{"source": 0}, {"source": 1}]  # images no texture shows are never read
     skin = b.write(repo / "assets" / "skin.gltf")
     (repo / "assets" / "tex").mkdir()
     (repo / "assets" / "tex" / "skin a.png").write_bytes(b"\x89PNG\r\n\x1a\n")
@@ -259,6 +260,7 @@ def test_loaders_record_the_resources_they_found(tmp_path):
 
     b = skinned_chain()[0]
     b.doc["images"] = [{"uri": "missing.png"}, {"uri": "data:image/png;base64,AAAA"}, {"uri": "t.png"}]
+    b.doc["textures"] = [{"source": 0}, {"source": 1}, {"source": 2}]
     (tmp_path / "t.png").write_bytes(b"\x89PNG")
     path = tmp_path / "hero.gltf"
     (tmp_path / "hero.bin").write_bytes(bytes(b.bin))

@@ -32,7 +32,7 @@ import json
 import math
 import mmap
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -85,6 +85,7 @@ MISSING = object()
 UNBACKED_ALLOWANCE = 1 << 20  # bytes of zeros an accessor without bufferView may always declare
 COMPRESSED = object()  # an accessor whose data is in a compressed (undecoded) buffer view
 NUMBER_TYPES = {int, float}  # JSON numbers (not bool: a subclass of int, but not a number here)
+MAX_EXACT_INT = 2**53  # past this a JSON float is not an exact integer (JavaScript's Number.MAX_SAFE_INTEGER + 1)
 
 
 def _esc(token: str) -> str:
@@ -110,8 +111,22 @@ def _jtype(v: Any) -> str:
     return type(v).__name__
 
 
-def _is_int(v: Any) -> bool:
-    return type(v) is int  # noqa: E721 (bool is not an index)
+def _as_int(v: Any) -> int | None:
+    """A JSON value as a glTF integer property, or None when it is not one.
+
+    The one place the loader decides what an integer is: an ``int`` (never a ``bool``,
+    though Python makes it a subclass), or a finite ``float`` with an integral value up
+    to 2^53 (``3.0``, ``1e0``, which Python's ``json`` parses as floats). Writers in
+    JavaScript cannot tell the two apart, and the Khronos glTF-Validator accepts integral
+    numbers for integer properties on purpose (its ``_tryFixInt``). ``3.5``, NaN,
+    infinities and floats too large to be exact stay invalid.
+    """
+    t = type(v)
+    if t is int:
+        return v
+    if t is float and v.is_integer() and -MAX_EXACT_INT <= v <= MAX_EXACT_INT:
+        return int(v)
+    return None
 
 
 def _short(uri: str, n: int = 80) -> str:
@@ -122,7 +137,7 @@ def _short(uri: str, n: int = 80) -> str:
 class _Buffer:
     index: int
     declared: int | None
-    kind: str  # "glb", "data", "file", "fallback", "none"
+    kind: str  # "glb", "data", "file", "fallback", "none", "unreferenced" (no bufferView names it: never read)
     uri: str | None = None
     path: Path | None = None
     usable: bool = True
@@ -255,10 +270,11 @@ class _Loader:
         v = obj.get(key, MISSING)
         if v is MISSING:
             return default
-        if not _is_int(v) or v < 0:
+        iv = _as_int(v)
+        if iv is None or iv < 0:
             self.issue("IO001", f"{ptr}/{key}", f"expected a non-negative integer, got {_jtype(v)}")
             return default
-        return v
+        return iv
 
     def get_str(self, obj: dict[str, Any], key: str, ptr: str, default: str | None = None) -> str | None:
         v = obj.get(key, MISSING)
@@ -314,14 +330,15 @@ class _Loader:
         return self.check_ref(v, f"{ptr}/{_esc(key)}", coll, what)
 
     def check_ref(self, v: Any, pointer: str, coll: str, what: str) -> int | None:
-        if not _is_int(v):
+        iv = _as_int(v)
+        if iv is None:
             self.issue("IO001", pointer, f"expected the index of a {what}, got {_jtype(v)}")
             return None
         n = len(self.coll(coll))
-        if not 0 <= v < n:
-            self.issue("IO007", pointer, f"{what} {v} does not exist (the file has {n} {coll})", index=v, count=n)
+        if not 0 <= iv < n:
+            self.issue("IO007", pointer, f"{what} {iv} does not exist (the file has {n} {coll})", index=iv, count=n)
             return None
-        return v
+        return iv
 
     # -- entry point ----------------------------------------------------------------
     def run(self, size: int) -> None:
@@ -510,7 +527,24 @@ class _Loader:
             return None
         return st.st_size
 
+    def _referenced_buffers(self) -> set[int]:
+        """The buffers some bufferView names (``buffer``, or the ``EXT_meshopt_compression`` buffer
+        it decodes from). Malformed views are reported by ``_read_views``; here they name nothing."""
+        out: set[int] = set()
+        for bv in self.coll("bufferViews"):
+            ext = bv.get("extensions")
+            mo = ext.get(MESHOPT) if isinstance(ext, dict) else None
+            for v in (bv.get("buffer"), mo.get("buffer") if isinstance(mo, dict) else None):
+                k = _as_int(v)
+                if k is not None:
+                    out.add(k)
+        return out
+
     def _read_buffers(self) -> None:
+        """Every buffer's storage. A buffer that no bufferView names is never read nor required
+        (no IO003/IO005 for its file: loaders that fetch buffers on demand never open it); only its
+        URI is checked (IO004), as a static property of the document."""
+        referenced = self._referenced_buffers()
         for k, b in enumerate(self.coll("buffers")):
             ptr = f"/buffers/{k}"
             declared = self.get_int(b, "byteLength", ptr)
@@ -520,6 +554,12 @@ class _Loader:
             fallback = isinstance(mo, dict) and bool(mo.get("fallback"))
             buf = _Buffer(k, declared, "none", uri)
             self.buffers.append(buf)
+            if k not in referenced:
+                buf.kind = "unreferenced"
+                buf.usable = False
+                if uri is not None and not uri.startswith("data:"):
+                    self._resolve_uri(uri, f"{ptr}/uri")
+                continue
             if uri is None:
                 if self.is_glb and k == 0:
                     buf.kind = "glb"
@@ -576,13 +616,36 @@ class _Loader:
                     declared=declared,
                 )
 
+    def _referenced_images(self) -> set[int]:
+        """The images a texture shows (``source``, or the ``source`` of a texture extension such as
+        ``KHR_texture_basisu`` or ``EXT_texture_webp``), or an ``EXT_lights_image_based`` light uses."""
+        out: set[int] = set()
+        for tex in self.coll("textures"):
+            ext = tex.get("extensions")
+            sources = [tex.get("source")]
+            if isinstance(ext, dict):
+                sources += [e.get("source") for e in ext.values() if isinstance(e, dict)]
+            out.update(k for k in map(_as_int, sources) if k is not None)
+        ext = self.doc.get("extensions")
+        ibl = ext.get("EXT_lights_image_based") if isinstance(ext, dict) else None
+        lights = ibl.get("lights") if isinstance(ibl, dict) else None
+        for light in lights if isinstance(lights, list) else []:
+            faces = light.get("specularImages") if isinstance(light, dict) else None
+            for level in faces if isinstance(faces, list) else []:
+                if isinstance(level, list):
+                    out.update(k for k in map(_as_int, level) if k is not None)
+        return out
+
     def _check_images(self) -> None:
+        """Every image file a texture uses must exist (IO003); one that nothing uses is not required.
+        Every image URI is checked (IO004)."""
+        referenced = self._referenced_images()
         for i, img in enumerate(self.coll("images")):
             uri = self.get_str(img, "uri", f"/images/{i}")
             if uri is None or uri.startswith("data:"):
                 continue
             path = self._resolve_uri(uri, f"/images/{i}/uri")
-            if path is not None:
+            if path is not None and i in referenced:
                 self._file_size(path, f"/images/{i}/uri", uri, "image")
 
     def _decode_data_uri(self, buf: _Buffer) -> np.ndarray | None:
@@ -701,9 +764,10 @@ class _Loader:
 
     def _accessor_meta(self, k: int, a: dict[str, Any]) -> _Acc | None:
         ptr = f"/accessors/{k}"
-        ctype = a.get("componentType")
-        if not _is_int(ctype) or ctype not in COMPONENT_DTYPES:
-            self.issue("IO001", f"{ptr}/componentType", f"unknown component type {_short(repr(ctype))}")
+        raw_ctype = a.get("componentType")
+        ctype = _as_int(raw_ctype)
+        if ctype is None or ctype not in COMPONENT_DTYPES:
+            self.issue("IO001", f"{ptr}/componentType", f"unknown component type {_short(repr(raw_ctype))}")
             return None
         atype = a.get("type")
         if not isinstance(atype, str) or atype not in TYPE_SHAPES:
@@ -802,9 +866,10 @@ class _Loader:
         if scount > acc.count:
             self.issue("IO007", f"{ptr}/count", f"sparse count {scount} exceeds the accessor's count {acc.count}")
             return None
-        ictype = ind.get("componentType")
-        if not _is_int(ictype) or ictype not in SPARSE_INDEX_TYPES:
-            bad = _short(repr(ictype))
+        raw_ictype = ind.get("componentType")
+        ictype = _as_int(raw_ictype)
+        if ictype is None or ictype not in SPARSE_INDEX_TYPES:
+            bad = _short(repr(raw_ictype))
             self.issue("IO001", f"{ptr}/indices/componentType", f"invalid sparse index component type {bad}")
             return None
         out: dict[str, Any] = {"count": scount, "ictype": ictype}
@@ -1123,38 +1188,38 @@ class _Loader:
     # -- meshes ---------------------------------------------------------------------
     def _read_meshes(self) -> None:
         meshes = self.coll("meshes")
-        instances: dict[tuple[int, int], int] = {}
+        users: dict[int, int] = {}  # mesh -> how many nodes instance it (with a skin or not)
+        unskinned: dict[int, int] = {}  # mesh -> the first node that instances it without a skin
         plan: list[tuple[int, int, int, Rig]] = []  # (node, mesh, primitive, rig)
-        used: set[int] = set()
-        used_unskinned: set[int] = set()
         for n, node in enumerate(self.coll("nodes")):
             ptr = f"/nodes/{n}"
             m = self.get_ref(node, "mesh", ptr, "meshes", "mesh")
             s = self.get_ref(node, "skin", ptr, "skins", "skin")
             if m is None:
                 continue
-            used.add(m)
+            users[m] = users.get(m, 0) + 1
             rig = self.rigs[s] if s is not None and s < len(self.rigs) else None
             if rig is None:
-                used_unskinned.add(m)
+                unskinned.setdefault(m, n)
                 continue
             for p in range(len(self._prims(m))):
                 plan.append((n, m, p, rig))
-                instances[(m, p)] = instances.get((m, p), 0) + 1
+        # A mesh several nodes instance gives one SkinnedMesh per skinned node (and one for its
+        # nodes without a skin): each names its node, so that their diagnostics are told apart.
         done: set[tuple[int, int]] = set()
         out: list[SkinnedMesh] = []
         for n, m, p, rig in plan:
-            sm = self._skinned_mesh(m, p, rig, n if instances[(m, p)] > 1 else None)
+            sm = self._skinned_mesh(m, p, rig, n if users[m] > 1 else None)
             if sm is not None:
                 out.append(sm)
                 done.add((m, p))
         # Influences without a skin: meshes instanced by a node without one, or by no node.
-        for m in sorted(used_unskinned | (set(range(len(meshes))) - used)):
+        for m in sorted(set(unskinned) | (set(range(len(meshes))) - set(users))):
             for p, prim in enumerate(self._prims(m)):
                 attrs = prim.get("attributes")
                 if not isinstance(attrs, dict) or not any(INFLUENCE_RE.match(a) for a in attrs):
                     continue
-                sm = self._skinned_mesh(m, p, None, None)
+                sm = self._skinned_mesh(m, p, None, unskinned[m] if users.get(m, 0) > 1 else None)
                 if sm is not None:
                     out.append(sm)
                     done.add((m, p))
@@ -1187,9 +1252,14 @@ class _Loader:
         mname = self.get_str(self.coll("meshes")[m], "name", f"/meshes/{m}")
         name = mname if mname else f"mesh {m}"
         obj = f"mesh '{mname}' primitive {p}" if mname else f"mesh {m} primitive {p}"
-        if node is not None:
+        joint_sets, weight_sets = prim.joint_sets, prim.weight_sets
+        instance = None
+        if node is not None:  # one of several instances: each names its node (pointers are the mesh's)
             nname = self.asset.graph.names[node] if self.asset.graph else ""
             obj += f" on node '{nname}'" if nname else f" on node {node}"
+            instance = f"/nodes/{node}"
+            joint_sets = [replace(s, site=replace(s.site, node=instance)) for s in joint_sets]
+            weight_sets = [replace(s, site=replace(s.site, node=instance)) for s in weight_sets]
         ptr = f"/meshes/{m}/primitives/{p}"
         return SkinnedMesh(
             name=name,
@@ -1201,9 +1271,9 @@ class _Loader:
             weights_raw=prim.raw,
             normals=prim.normals,
             triangles=prim.triangles,
-            joint_sets=prim.joint_sets,
-            weight_sets=prim.weight_sets,
-            site=Site(pointer=ptr, object=obj),
+            joint_sets=joint_sets,
+            weight_sets=weight_sets,
+            site=Site(pointer=ptr, object=obj, node=instance),
             compressed=prim.compressed is not None,
         )
 
@@ -1392,14 +1462,17 @@ class _Loader:
         samplers = self.get_list(anim, "samplers", ptr)
         node_names = self.asset.graph.names if self.asset.graph else []
         channels: list[Channel] = []
-        for c, ch in enumerate(self.get_list(anim, "channels", ptr)):
+        declared = self.get_list(anim, "channels", ptr)
+        untargeted = 0  # channels without target.node: targets an extension defines
+        for c, ch in enumerate(declared):
             cptr = f"{ptr}/channels/{c}"
             if not isinstance(ch, dict):
                 self.issue("IO001", cptr, f"expected an object, got {_jtype(ch)}")
                 continue
-            s = ch.get("sampler")
-            if not _is_int(s):
-                self.issue("IO001", f"{cptr}/sampler", f"expected the index of a sampler, got {_jtype(s)}")
+            raw_s = ch.get("sampler")
+            s = _as_int(raw_s)
+            if s is None:
+                self.issue("IO001", f"{cptr}/sampler", f"expected the index of a sampler, got {_jtype(raw_s)}")
                 continue
             if not 0 <= s < len(samplers):
                 self.issue(
@@ -1412,16 +1485,19 @@ class _Loader:
                 continue
             path = self.get_str(target, "path", f"{cptr}/target")
             if path is None:
+                if "path" not in target:
+                    self.issue("IO001", f"{cptr}/target", "channel target has no path")
                 continue
             node = self.get_ref(target, "node", f"{cptr}/target", "nodes", "node")
-            if node is None and "node" in target:
-                continue
+            if node is None and target.get("node") is not None:
+                continue  # not an index, or no such node: get_ref reported it
             if path == "pointer":
                 ext = target.get("extensions")
                 pe = ext.get("KHR_animation_pointer") if isinstance(ext, dict) else None
                 tname = pe.get("pointer") if isinstance(pe, dict) else None
                 tname = tname if isinstance(tname, str) else ""
             elif node is None:
+                untargeted += 1
                 continue  # targets defined by an extension rigcheck does not read
             else:
                 tname = node_names[node] if node < len(node_names) else ""
@@ -1463,6 +1539,9 @@ class _Loader:
             duration=duration,
             loop=loop if isinstance(loop, bool) else None,
             site=Site(pointer=ptr, object=obj),
+            unread={  # every other channel not read met a load problem, reported as an IO diagnostic
+                k: n for k, n in (("load", len(declared) - len(channels) - untargeted), ("extension", untargeted)) if n
+            },
         )
         self._bind_clip(clip)
         return clip
@@ -1499,7 +1578,7 @@ class _Loader:
         ik = self.get_ref(sampler, "input", sptr, "accessors", "accessor")
         ok = self.get_ref(sampler, "output", sptr, "accessors", "accessor")
         if ik is None or ok is None:
-            if "input" not in sampler or "output" not in sampler:
+            if sampler.get("input") is None or sampler.get("output") is None:
                 self.issue("IO001", sptr, "sampler needs input and output")
             return None
         tin, tout = self.read(ik), self.read(ok)
