@@ -23,6 +23,9 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 from urllib.parse import quote
 
+from rigcheck.reports.text import hidden_line
+from rigcheck.words import plural
+
 SEVERITIES = ("error", "warning", "info")
 PLURAL = {"error": "errors", "warning": "warnings", "info": "infos"}
 INFO_KEYS = (("joints", "joints"), ("skins", "skins"), ("clips", "clips"), ("vertices", "vertices"))
@@ -173,10 +176,6 @@ def e(value: Any) -> str:
     return escape(str(value), quote=True)
 
 
-def plural(n: int, word: str) -> str:
-    return f"{n} {word}" + ("" if n == 1 else "s")
-
-
 def safe_src(path: str) -> str | None:
     """A relative URL for a thumbnail path, or None if it would leave the report folder."""
     p = PurePosixPath(path.replace("\\", "/"))
@@ -272,8 +271,11 @@ def file_section(i: int, f: dict[str, Any], thumbnails: bool) -> str:
     if diags:
         out.append(DIAG_HEAD + "</thead><tbody>" + "".join(diag_row(d) for d in diags) + "</tbody></table>")
         out.append('<p class="filtered muted" hidden>All diagnostics of this file are hidden by the filters.</p>')
-    else:
+    elif not f.get("hidden"):
         out.append('<p class="none">No diagnostics.</p>')
+    if f.get("hidden"):
+        not_listed = plural(f["hidden"], "diagnostic")
+        out.append(f'<p class="muted not-listed">{e(not_listed)} not listed (see the summary).</p>')
     if thumbnails:
         figs = []
         titles = f.get("thumbnail_titles") or []
@@ -302,14 +304,26 @@ def note_list(cls: str, heading: str, items: list[str]) -> str:
     )
 
 
-def rule_stats(files: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per rule code: name, severities, diagnostic and file counts, sorted by code."""
+def rule_stats(report: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per rule code: name, severities, diagnostic and file counts, sorted by code.
+
+    Exact counts from ``summary.rules`` (diagnostics listed or not); a report without it is counted
+    from the diagnostics it lists."""
+    rules = (report.get("summary") or {}).get("rules")
+    if rules is not None:
+        return [
+            {"code": r["code"], "name": r.get("name", ""), "files": r.get("files", 0),
+             "sev": {k: r[PLURAL[k]] for k in SEVERITIES if r.get(PLURAL[k])}}
+            for r in sorted(rules, key=lambda r: r["code"])
+        ]  # fmt: skip
     stats: dict[str, dict[str, Any]] = {}
-    for f in files:
+    for f in report.get("files") or []:
         for d in f.get("diagnostics") or []:
             s = stats.setdefault(d["code"], {"code": d["code"], "name": d.get("name", ""), "sev": {}, "files": set()})
             s["sev"][d["severity"]] = s["sev"].get(d["severity"], 0) + 1
             s["files"].add(f["path"])
+    for s in stats.values():
+        s["files"] = len(s["files"])
     return [stats[c] for c in sorted(stats)]
 
 
@@ -324,9 +338,10 @@ def render(
     files = report.get("files") or []
     s = report.get("summary") or {}
     tool = report.get("tool") or {}
-    total = sum(len(f.get("diagnostics") or []) for f in files)
-    clean = sum(1 for f in files if not f.get("diagnostics"))
-    stats = rule_stats(files)
+    listed = sum(len(f.get("diagnostics") or []) for f in files)
+    total = sum(s.get(PLURAL[k], 0) for k in SEVERITIES) if "errors" in s else listed
+    clean = sum(1 for f in files if not any((f.get("counts") or {}).values()) and not f.get("diagnostics"))
+    stats = rule_stats(report)
     head = [
         "<!DOCTYPE html>",
         '<html lang="en">',
@@ -342,7 +357,9 @@ def render(
         "<main>",
         f"<h1>{e(title)}</h1>",
         f'<p class="muted">{e(tool.get("name", "rigcheck"))} {e(tool.get("version", ""))} · '
-        f"{e(plural(s.get('files', len(files)), 'file'))} checked · {e(plural(total, 'diagnostic'))}</p>",
+        f"{e(plural(s.get('files', len(files)), 'file'))} checked · {e(plural(total, 'diagnostic'))}"
+        + (f" · {e(listed)} listed" if listed != total else "")
+        + "</p>",
     ]
     body = list(head)
     cards = [("files", s.get("files", len(files)), "Files")]
@@ -353,10 +370,12 @@ def render(
         + "".join(f'<div class="card {c}"><span class="n">{e(n)}</span>{e(label)}</div>' for c, n, label in cards)
         + "</div>"
     )
-    if s.get("truncated"):
+    hidden = hidden_line(s)
+    if hidden:
+        more = " Raise <code>--max-issues</code> to list them." if s.get("truncated") else ""
         body.append(
-            '<div class="notes"><strong>Truncated:</strong> the report stops at max-issues; raise '
-            "<code>--max-issues</code> to see every finding.</div>"
+            f'<div class="notes" id="hidden"><strong>Not listed:</strong> {e(hidden)} The counts above are exact.'
+            f"{more}</div>"
         )
     if report.get("internal_errors"):
         body.append(note_list("notes internal", "Internal errors", report["internal_errors"]))
@@ -374,7 +393,7 @@ def render(
             rows.append(
                 f'<tr id="rule-{e(r["code"])}"><td class="code"><strong>{e(r["code"])}</strong></td>'
                 f'<td class="mono">{e(r["name"])}</td><td>{sev}</td><td class="num">{n}</td>'
-                f'<td class="num">{len(r["files"])}</td>'
+                f'<td class="num">{e(r["files"])}</td>'
                 f'<td><button type="button" class="pick" data-code="{e(r["code"])}">show only</button></td></tr>'
             )
         body.append(
@@ -416,7 +435,7 @@ def render(
         '<label>Text <input type="search" id="text-filter" placeholder="path, joint, message…"></label>'
         '<label><input type="checkbox" id="hide-empty"> hide files with nothing shown</label>'
         '<button type="reset">reset</button>'
-        f'<output id="shown" data-shown="{total}">{total} of {total} diagnostics shown</output>'
+        f'<output id="shown" data-shown="{listed}">{listed} of {listed} diagnostics shown</output>'
         "</form>"
     )
     body.extend(file_section(i, f, thumbnails) for i, f in enumerate(files, 1))
@@ -427,8 +446,11 @@ def render(
 def write(
     report: dict[str, Any], report_dir: Path, title: str = "rigcheck report", notes: list[str] | None = None
 ) -> Path:
-    """Write ``report_dir/index.html`` (thumbnails are expected in ``report_dir/thumbs``)."""
+    """Write ``report_dir/index.html`` (thumbnails are expected in ``report_dir/thumbs``), atomically:
+    an interrupted run leaves the previous page, never half of a new one."""
+    from rigcheck.reports import write_atomic
+
     report_dir.mkdir(parents=True, exist_ok=True)
     out = report_dir / "index.html"
-    out.write_text(render(report, title=title, notes=notes), encoding="utf-8", errors="backslashreplace")
+    write_atomic(out, render(report, title=title, notes=notes), errors="backslashreplace")
     return out

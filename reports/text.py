@@ -1,11 +1,25 @@
-"""Text report: ruff-like ``path:site: CODE message`` lines and a summary."""
+"""Text report: ruff-like ``path:site: CODE [E] message`` lines and a summary.
+
+``render(report)`` prints the diagnostics the report lists (errors first in each file), then the
+exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``).
+``statistics=True`` prints only the per-rule table (ruff's ``--statistics``). ``color=True`` marks
+severities and codes with ANSI colours (the CLI decides: a terminal, ``--color``, ``NO_COLOR``).
+"""
 
 from __future__ import annotations
 
-from collections import Counter
 from typing import Any
 
+from rigcheck.words import plural
+
 SEVERITY_TAG = {"error": "E", "warning": "W", "info": "I"}
+# ANSI SGR: bold red, yellow, cyan; bold for paths.
+COLORS = {"error": "1;31", "warning": "33", "info": "36"}
+BOLD = "1"
+
+
+def paint(text: str, sgr: str, color: bool) -> str:
+    return f"\x1b[{sgr}m{text}\x1b[0m" if color else text
 
 
 def site_label(site: dict[str, Any]) -> str:
@@ -18,25 +32,46 @@ def site_label(site: dict[str, Any]) -> str:
     return ""
 
 
-def plural(n: int, word: str) -> str:
-    return f"{n} {word}" + ("" if n == 1 else "s")
+def statistics_lines(report: dict[str, Any]) -> list[str]:
+    """``count  CODE  name`` per rule, most frequent first: exact counts, listed or not."""
+    rules = report["summary"].get("rules")
+    if rules is None:  # a report without the exact table: count what it lists
+        seen: dict[str, dict[str, Any]] = {}
+        for f in report["files"]:
+            for d in f["diagnostics"]:
+                seen.setdefault(d["code"], {"code": d["code"], "name": d["name"], "count": 0})["count"] += 1
+        rules = list(seen.values())
+    rows = sorted(rules, key=lambda r: (-r["count"], r["code"]))
+    return [f"{r['count']:>6}  {r['code']:<7} {r['name']}" for r in rows]
 
 
-def render(report: dict[str, Any], statistics: bool = False, quiet: bool = False) -> str:
+def hidden_line(s: dict[str, Any]) -> str | None:
+    """``4 diagnostics not shown (max-issues 3)``, or None when every diagnostic is listed."""
+    hidden = s.get("hidden", 0)
+    if not hidden and not s.get("truncated"):
+        return None
+    why = []
+    if s.get("truncated"):
+        why.append(f"max-issues {s['max_issues']}" if s.get("max_issues") else "max-issues")
+    if s.get("errors_only"):
+        why.append("--quiet: errors only")
+    return f"{plural(hidden, 'diagnostic')} not shown ({', '.join(why)})."
+
+
+def render(report: dict[str, Any], statistics: bool = False, color: bool = False) -> str:
     """Render the JSON report ``report`` (``LintResult.to_json()``) as text."""
     lines: list[str] = []
-    for f in report["files"]:
-        for d in f["diagnostics"]:
-            label = site_label(d["site"])
-            where = f"{f['path']}:{label}" if label else f["path"]
-            lines.append(f"{where}: {d['code']} [{SEVERITY_TAG[d['severity']]}] {d['message']}")
     if statistics:
-        counts = Counter((d["code"], d["name"]) for f in report["files"] for d in f["diagnostics"])
-        if lines:
-            lines.append("")
-        for (code, name), n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
-            lines.append(f"{n:>6}  {code:<7} {name}")
-    if not quiet:
+        lines += statistics_lines(report)
+    else:
+        for f in report["files"]:
+            for d in f["diagnostics"]:
+                label = site_label(d["site"])
+                where = f"{f['path']}:{label}" if label else f["path"]
+                sev = d["severity"]
+                code = paint(d["code"], COLORS[sev], color)
+                tag = paint(f"[{SEVERITY_TAG[sev]}]", COLORS[sev], color)
+                lines.append(f"{paint(where, BOLD, color)}: {code} {tag} {d['message']}")
         s = report["summary"]
         total = s["errors"] + s["warnings"] + s["infos"]
         if lines:
@@ -44,12 +79,14 @@ def render(report: dict[str, Any], statistics: bool = False, quiet: bool = False
         if total == 0:
             lines.append(f"All checks passed! ({plural(s['files'], 'file')} checked)")
         else:
-            lines.append(
-                f"Found {plural(total, 'issue')} in {plural(s['files'], 'file')}: "
-                f"{plural(s['errors'], 'error')}, {plural(s['warnings'], 'warning')}, {plural(s['infos'], 'info')}."
-            )
-        if s["truncated"]:
-            lines.append("Output truncated at max-issues; raise --max-issues to see every finding.")
+            counts = [
+                paint(plural(s[key], sev), COLORS[sev], color and s[key] > 0)
+                for sev, key in (("error", "errors"), ("warning", "warnings"), ("info", "infos"))
+            ]
+            lines.append(f"Found {plural(total, 'issue')} in {plural(s['files'], 'file')}: {', '.join(counts)}.")
+        hidden = hidden_line(s)
+        if hidden:
+            lines.append(hidden)
     for err in report.get("internal_errors", []):
         lines.append(f"rigcheck: {err}")
     return "\n".join(lines) + ("\n" if lines else "")

@@ -17,9 +17,11 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from . import __version__
-from .config import Compiled, ConfigResolver, Overrides, is_excluded, relative_to_root
+from .config import Compiled, ConfigResolver, Overrides, Settings, is_excluded, is_excluded_entry, relative_to_root
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
-from .model import ERROR, INFO, WARNING, Asset, Site
+from .gitignore import GitIgnore
+from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
+from .words import plural
 from .xas import CrossAssetPass
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
@@ -31,8 +33,28 @@ class UsageError(Exception):
     """A bad path or argument (exit code 2)."""
 
 
+def sort_diagnostics(diags: list[Diagnostic]) -> list[Diagnostic]:
+    """A file's diagnostics in report order: errors, then warnings, then infos; by code within a
+    severity; otherwise as the rules reported them (the sort is stable)."""
+    return sorted(diags, key=lambda d: (-SEVERITY_RANK[d.severity], d.code))
+
+
+def severity_counts(diags: Iterable[Diagnostic]) -> dict[str, int]:
+    counts = {"errors": 0, "warnings": 0, "infos": 0}
+    for d in diags:
+        counts[PLURALS[d.severity]] += 1
+    return counts
+
+
+PLURALS = {ERROR: "errors", WARNING: "warnings", INFO: "infos"}
+
+
 @dataclass
 class FileResult:
+    """One file's outcome. ``diagnostics`` holds every finding (they are what ``counts``, ``fails`` and
+    the exit code are made of); ``shown`` the ones the report prints (``max-issues``, ``--quiet``),
+    ``None`` for all of them."""
+
     path: str
     format: str
     diagnostics: list[Diagnostic]
@@ -40,20 +62,29 @@ class FileResult:
     fails: bool = False
     thumbnails: list[str] = field(default_factory=list)
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
+    shown: list[Diagnostic] | None = None
+
+    @property
+    def visible(self) -> list[Diagnostic]:
+        """The diagnostics the report prints."""
+        return self.diagnostics if self.shown is None else self.shown
+
+    @property
+    def hidden(self) -> int:
+        """How many diagnostics the report does not print."""
+        return len(self.diagnostics) - len(self.visible)
 
     def counts(self) -> dict[str, int]:
-        return {
-            "errors": sum(d.severity == ERROR for d in self.diagnostics),
-            "warnings": sum(d.severity == WARNING for d in self.diagnostics),
-            "infos": sum(d.severity == INFO for d in self.diagnostics),
-        }
+        return severity_counts(self.diagnostics)
 
     def to_json(self) -> dict[str, Any]:
         return {
             "path": self.path,
             "format": self.format,
             "counts": self.counts(),
-            "diagnostics": [d.to_dict() for d in self.diagnostics],
+            "diagnostics": [d.to_dict() for d in self.visible],
+            # only when some are not shown, so that a full report keeps its shape
+            **({"hidden": self.hidden} if self.hidden else {}),
             "info": self.info,
             "thumbnails": list(self.thumbnails),
             # only with thumbnails, so that reports without --report-dir keep their shape
@@ -64,25 +95,67 @@ class FileResult:
 @dataclass
 class LintResult:
     files: list[FileResult]
-    truncated: bool = False
+    truncated: bool = False  # max-issues left diagnostics out of the report
     internal_errors: list[str] = field(default_factory=list)
     # Non-fatal problems of the run itself (a thumbnail that could not be rendered): the CLI prints
     # them as warnings on stderr and the HTML report lists them; they never change the exit code.
     warnings: list[str] = field(default_factory=list)
+    max_issues: int | None = None  # the limit that cut the report (the smallest, if files differ)
+    errors_only: bool = False  # --quiet: only errors are shown
 
     @property
     def diagnostics(self) -> list[Diagnostic]:
+        """Every diagnostic of the run, shown or not."""
         return [d for f in self.files for d in f.diagnostics]
 
     def summary(self) -> dict[str, Any]:
-        diags = self.diagnostics
         return {
             "files": len(self.files),
-            "errors": sum(d.severity == ERROR for d in diags),
-            "warnings": sum(d.severity == WARNING for d in diags),
-            "infos": sum(d.severity == INFO for d in diags),
+            **severity_counts(self.diagnostics),
+            "hidden": sum(f.hidden for f in self.files),
             "truncated": self.truncated,
+            "max_issues": self.max_issues,
+            "errors_only": self.errors_only,
+            "rules": self.rule_counts(),
         }
+
+    def rule_counts(self) -> list[dict[str, Any]]:
+        """Per rule code (sorted): name, exact count per severity and number of files, shown or not."""
+        stats: dict[str, dict[str, Any]] = {}
+        files: dict[str, set[str]] = {}
+        for f in self.files:
+            for d in f.diagnostics:
+                s = stats.setdefault(d.code, {"code": d.code, "name": d.name, "count": 0, "files": 0})
+                s["count"] += 1
+                s[PLURALS[d.severity]] = s.get(PLURALS[d.severity], 0) + 1
+                files.setdefault(d.code, set()).add(f.path)
+        for code, s in stats.items():
+            s["files"] = len(files[code])
+        return [stats[c] for c in sorted(stats)]
+
+    def select_shown(self, limits: list[int | None], errors_only: bool = False) -> None:
+        """Choose what the report prints: with ``errors_only`` errors alone; with ``limits`` (each
+        file's max-issues, in file order) at most that many over the run, taking every file's errors
+        first, then warnings, then infos, so that no info or warning hides an error. Counts, ``fails``
+        and the exit code never depend on this."""
+        self.errors_only = errors_only
+        shown: list[set[int]] = [set() for _ in self.files]
+        total = 0
+        for sev in SEVERITIES:
+            if errors_only and sev != ERROR:
+                break
+            for k, (f, limit) in enumerate(zip(self.files, limits, strict=True)):
+                for j, d in enumerate(f.diagnostics):
+                    if d.severity != sev:
+                        continue
+                    if limit is not None and total >= limit:
+                        self.truncated = True
+                        self.max_issues = limit if self.max_issues is None else min(self.max_issues, limit)
+                        continue
+                    shown[k].add(j)
+                    total += 1
+        for f, keep in zip(self.files, shown, strict=True):
+            f.shown = None if len(keep) == len(f.diagnostics) else [d for j, d in enumerate(f.diagnostics) if j in keep]
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -116,43 +189,120 @@ def display_path(path: Path, base: Path) -> str:
     return PurePosixPath(Path(rel)).as_posix()
 
 
-def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> list[Path]:
-    """Expand files, folders and globs into a sorted, de-duplicated list of files."""
-    out: list[Path] = []
-    seen: set[Path] = set()
+@dataclass
+class Collection:
+    """What ``collect`` found: the files to lint, in order, and per named path what it gave."""
 
-    def add(p: Path) -> None:
+    files: list[Path] = field(default_factory=list)
+    empty: list[str] = field(default_factory=list)  # folders / globs that hold no asset to lint
+    skipped: dict[str, int] = field(default_factory=dict)  # per such path: assets left out (exclude, .gitignore)
+    _seen: set[Path] = field(default_factory=set)
+
+    def add(self, p: Path) -> bool:
         key = p.resolve()
-        if key not in seen:
-            seen.add(key)
-            out.append(p)
+        if key in self._seen:
+            return False
+        self._seen.add(key)
+        self.files.append(p)
+        return True
 
+
+def is_asset_name(name: str) -> bool:
+    return name.lower().endswith(SUPPORTED_EXTENSIONS)
+
+
+def walk_folder(top: Path, settings: Settings, out: Collection, raw: str) -> None:
+    """Every asset below ``top``: pruned by ``SKIP_DIRS``, ``exclude`` (each entry's path relative to the
+    configuration's folder, or its name) and, with ``respect-gitignore``, by ``.gitignore``."""
+    ignore = GitIgnore() if settings.respect_gitignore else None
+    if ignore is not None:
+        ignore.start(top)
+    found: list[Path] = []
+    skipped = 0
+
+    def left_out(path: Path, resolved: Path, is_dir: bool) -> bool:
+        if is_excluded_entry(relative_to_root(path, settings.root), path.name, settings.exclude):
+            return True
+        return ignore is not None and ignore.ignored(resolved, is_dir)
+
+    for dirpath, dirnames, filenames in os.walk(top):
+        here = Path(dirpath)
+        real = here.resolve()
+        kept = []
+        for d in sorted(dirnames):
+            if d in SKIP_DIRS or left_out(here / d, real / d, True):
+                continue
+            kept.append(d)
+        dirnames[:] = kept
+        for name in filenames:
+            if not is_asset_name(name):
+                continue
+            if left_out(here / name, real / name, False):
+                skipped += 1
+            else:
+                found.append(here / name)
+    for fp in sorted(found, key=lambda x: x.as_posix()):
+        out.add(fp)
+    if not found:
+        out.empty.append(raw)
+        out.skipped[raw] = skipped
+
+
+def named_excluded(p: Path, settings: Settings) -> bool:
+    """``force-exclude``: a path named on the command line (or matched by a glob) that ``exclude``
+    matches (the path, any folder above it up to the configuration's folder, or its name) is left out."""
+    return settings.force_exclude and is_excluded(relative_to_root(p, settings.root), settings.exclude)
+
+
+def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> Collection:
+    """Expand files, folders and globs into a de-duplicated list of files (each folder's sorted).
+
+    A file named on the command line is linted even when ``exclude`` or ``.gitignore`` match it,
+    unless ``force-exclude`` is set (as ruff). A folder or glob that yields no asset is recorded in
+    ``Collection.empty`` (``check_found`` turns that into exit 2); a path that does not exist is a
+    UsageError at once.
+    """
+    out = Collection()
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
             settings = resolver.settings_for(p / "_")
-            found = []
-            for dirpath, dirnames, filenames in os.walk(p):
-                dirnames[:] = sorted(d for d in dirnames if d not in SKIP_DIRS)
-                for name in filenames:
-                    if name.lower().endswith(SUPPORTED_EXTENSIONS):
-                        fp = Path(dirpath) / name
-                        if not is_excluded(relative_to_root(fp, settings.root), settings.exclude):
-                            found.append(fp)
-            for fp in sorted(found, key=lambda x: x.as_posix()):
-                add(fp)
+            if named_excluded(p, settings):
+                continue
+            walk_folder(p, settings, out, str(raw))
         elif p.exists():
-            add(p)
+            if not named_excluded(p, resolver.settings_for(p)):
+                out.add(p)
         elif any(ch in str(raw) for ch in "*?["):
             matches = sorted(globlib.glob(str(raw), recursive=True))
-            files = [Path(m) for m in matches if Path(m).is_file() and m.lower().endswith(SUPPORTED_EXTENSIONS)]
+            files = [Path(m) for m in matches if Path(m).is_file() and is_asset_name(m)]
             if not files:
                 raise UsageError(f"{raw}: the pattern matches no supported file")
-            for fp in files:
-                add(fp)
+            kept = [fp for fp in files if not named_excluded(fp, resolver.settings_for(fp))]
+            for fp in kept:
+                out.add(fp)
+            if not kept:
+                out.empty.append(str(raw))
+                out.skipped[str(raw)] = len(files)
         else:
             raise UsageError(f"{raw}: no such file or folder")
     return out
+
+
+def check_found(found: Collection, allow_empty: bool = False) -> None:
+    """ESLint's rule: a folder or glob that holds no asset is an error (exit 2), so that a mistyped
+    CI path is not green; ``--allow-empty`` accepts it."""
+    if allow_empty or not found.empty:
+        return
+    kinds = ", ".join(SUPPORTED_EXTENSIONS)
+    parts = []
+    for raw in found.empty:
+        n = found.skipped.get(raw, 0)
+        why = f"; {plural(n, 'asset')} left out by exclude or .gitignore" if n else ""
+        parts.append(f"{raw}{why}")
+    raise UsageError(
+        f"no asset found in {'; '.join(parts)} (looked for {kinds}); pass --allow-empty to accept an empty run"
+    )
 
 
 def load_asset(path: Path, display: str, compiled: Compiled) -> Asset:
@@ -174,8 +324,14 @@ def lint_files(
     overrides: Overrides | None = None,
     isolated: bool = False,
     report_dir: Path | None = None,
+    errors_only: bool = False,
+    allow_empty: bool = False,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
+
+    Every diagnostic is kept and counted; ``max-issues`` and ``errors_only`` (``--quiet``) only
+    choose which ones the report shows (``FileResult.shown``), errors first. A folder or glob with no
+    asset is a UsageError unless ``allow_empty``.
 
     ``isolated`` ignores configuration files (the defaults plus ``overrides`` only). With
     ``report_dir`` each file's thumbnails are rendered into ``report_dir/thumbs`` while its asset
@@ -186,7 +342,9 @@ def lint_files(
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
     base_p = Path(base) if base is not None else Path.cwd()
-    files = collect(paths, resolver)
+    found = collect(paths, resolver)
+    check_found(found, allow_empty)
+    files = found.files
     result = LintResult(files=[])
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
@@ -204,20 +362,17 @@ def lint_files(
         entries.append((entry, compiled))
         del asset, run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
-    # diagnostics join the clip's file (after its own, in code order). max-issues holds over the run.
+    # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
+    # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
     extra, errors = xas.run()
     result.internal_errors.extend(errors)
-    total = 0
+    limits: list[int | None] = []
     for i, (entry, compiled) in enumerate(entries):
-        diags = entry.diagnostics + extra.get(i, [])
-        limit = compiled.settings.max_issues
-        if limit is not None and total + len(diags) > limit:
-            diags = diags[: max(0, limit - total)]
-            result.truncated = True
-        total += len(diags)
-        entry.diagnostics = diags
-        entry.fails = any(compiled.fails(d.severity) for d in diags)
+        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
+        entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
+        limits.append(compiled.settings.max_issues)
         result.files.append(entry)
+    result.select_shown(limits, errors_only=errors_only)
     return result
 
 
@@ -277,6 +432,8 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
+    errors_only = options.pop("errors_only", False)
+    allow_empty = options.pop("allow_empty", False)
     ov = Overrides(
         select=options.pop("select", None),
         extend_select=options.pop("extend_select", []),
@@ -285,12 +442,20 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
         max_issues=options.pop("max_issues", None),
         fail_on=options.pop("fail_on", None),
         config=Path(options["config"]) if options.get("config") else None,
+        respect_gitignore=options.pop("respect_gitignore", None),
+        force_exclude=options.pop("force_exclude", None),
     )
     options.pop("config", None)
     if options:
         raise UsageError(f"unknown option(s): {', '.join(sorted(options))}")
     return lint_files(
-        paths, base=base, overrides=ov, isolated=isolated, report_dir=Path(report_dir) if report_dir else None
+        paths,
+        base=base,
+        overrides=ov,
+        isolated=isolated,
+        report_dir=Path(report_dir) if report_dir else None,
+        errors_only=errors_only,
+        allow_empty=allow_empty,
     )
 
 

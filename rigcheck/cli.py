@@ -36,11 +36,34 @@ def build_parser() -> argparse.ArgumentParser:
     lint.add_argument("--output-format", choices=["text", "json", "html"], default="text")
     lint.add_argument("--output-file", "-o", type=Path, help="write the report to this file instead of stdout")
     lint.add_argument("--report-dir", type=Path, help="also write an HTML report with thumbnails: DIR/index.html")
-    lint.add_argument("--max-issues", type=int, help="stop reporting after this many diagnostics")
+    lint.add_argument(
+        "--max-issues", type=int, help="list at most this many diagnostics, errors first (counts stay exact)"
+    )
     lint.add_argument("--fail-on", choices=["error", "warning", "info", "never"], help="lowest failing severity")
     lint.add_argument("--exit-zero", action="store_true", help="exit 0 even when diagnostics fail")
-    lint.add_argument("--quiet", "-q", action="store_true", help="print diagnostics only, no summary")
-    lint.add_argument("--statistics", action="store_true", help="also count diagnostics per rule")
+    lint.add_argument(
+        "--quiet", "-q", action="store_true", help="list errors only (warnings and infos still count for --fail-on)"
+    )
+    lint.add_argument("--statistics", action="store_true", help="print only the count of diagnostics per rule")
+    lint.add_argument("--allow-empty", action="store_true", help="exit 0 when the paths hold no asset (default: 2)")
+    lint.add_argument(
+        "--respect-gitignore",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="skip files .gitignore ignores in folder walks (default: on; config respect-gitignore)",
+    )
+    lint.add_argument(
+        "--force-exclude",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="apply exclude to paths named on the command line too (config force-exclude)",
+    )
+    lint.add_argument(
+        "--color",
+        choices=["auto", "always", "never"],
+        default="auto",
+        help="colour severities in text output (auto: on a terminal, unless NO_COLOR is set)",
+    )
 
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
@@ -97,8 +120,27 @@ def _emit(text: str, output_file: Path | None) -> None:
     if output_file is None:
         sys.stdout.write(text)
     else:
-        output_file.parent.mkdir(parents=True, exist_ok=True)
-        output_file.write_text(text, encoding="utf-8")
+        from .reports import write_atomic
+
+        try:
+            write_atomic(output_file, text)
+        except OSError as exc:
+            from .api import UsageError
+
+            raise UsageError(f"--output-file {output_file}: {exc.strerror or exc}") from exc
+
+
+def use_color(choice: str, stream: Any) -> bool:
+    """``--color``: ``always`` / ``never``; ``auto`` colours a terminal unless ``NO_COLOR`` is set to
+    anything non-empty (https://no-color.org); ``FORCE_COLOR`` (non-empty) colours even a pipe."""
+    if choice == "always":
+        return True
+    if choice == "never" or os.environ.get("NO_COLOR"):
+        return False
+    if os.environ.get("FORCE_COLOR"):
+        return True
+    isatty = getattr(stream, "isatty", None)
+    return bool(isatty and isatty()) and os.environ.get("TERM") != "dumb"
 
 
 def cmd_lint(args: argparse.Namespace) -> int:
@@ -115,6 +157,8 @@ def cmd_lint(args: argparse.Namespace) -> int:
         max_issues=args.max_issues,
         fail_on=args.fail_on,
         config=args.config,
+        respect_gitignore=args.respect_gitignore,
+        force_exclude=args.force_exclude,
     )
     if args.config is not None and not args.config.is_file():
         raise UsageError(f"--config {args.config}: no such file")
@@ -123,7 +167,14 @@ def cmd_lint(args: argparse.Namespace) -> int:
             args.report_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
-    result = lint_files(args.paths, overrides=ov, isolated=args.isolated, report_dir=args.report_dir)
+    result = lint_files(
+        args.paths,
+        overrides=ov,
+        isolated=args.isolated,
+        report_dir=args.report_dir,
+        errors_only=args.quiet,
+        allow_empty=args.allow_empty,
+    )
     report = result.to_json()
     if args.report_dir is not None:
         from .reports import html
@@ -145,7 +196,10 @@ def cmd_lint(args: argparse.Namespace) -> int:
     else:
         from .reports import text
 
-        _emit(text.render(report, statistics=args.statistics, quiet=args.quiet), args.output_file)
+        color = args.output_file is None and use_color(args.color, sys.stdout)
+        if args.output_file is not None and args.color == "always":
+            color = True
+        _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
     for err in result.internal_errors:
         print(f"rigcheck: {err}", file=sys.stderr)
     return result.exit_code(args.exit_zero)
@@ -294,35 +348,58 @@ def cmd_diff(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .api import UsageError
-    from .engine import RuleError
-
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    handlers = {
-        "lint": cmd_lint,
-        "rules": cmd_rules,
-        "rule": cmd_rule,
-        "inspect": cmd_inspect,
-        "render": cmd_render,
-        "diff": cmd_diff,
-    }
+    """Run one command; returns the exit code. Ctrl-C anywhere (parsing, loading, linting, writing)
+    prints one line and returns 130, never a traceback."""
     try:
-        return handlers[args.command](args)
-    except (UsageError, RuleError) as exc:
-        print(f"rigcheck: error: {exc}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:
-        return 2
-    except KeyboardInterrupt:
-        return 130
-    except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
-        if os.environ.get("RIGCHECK_DEBUG"):
+        from .api import UsageError
+        from .engine import RuleError
+
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        handlers = {
+            "lint": cmd_lint,
+            "rules": cmd_rules,
+            "rule": cmd_rule,
+            "inspect": cmd_inspect,
+            "render": cmd_render,
+            "diff": cmd_diff,
+        }
+        try:
+            return handlers[args.command](args)
+        except (UsageError, RuleError) as exc:
+            print(f"rigcheck: error: {exc}", file=sys.stderr)
+            return 2
+        except BrokenPipeError:
+            return 2
+        except KeyboardInterrupt:
             raise
-        print(
-            f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)", file=sys.stderr
-        )
-        return 2
+        except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
+            if os.environ.get("RIGCHECK_DEBUG"):
+                raise
+            print(
+                f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)",
+                file=sys.stderr,
+            )
+            return 2
+    except KeyboardInterrupt:
+        return interrupted()
+
+
+def interrupted() -> int:
+    """The one line of a Ctrl-C; a second Ctrl-C while it is printed changes nothing."""
+    import signal
+
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        print("rigcheck: interrupted", file=sys.stderr, flush=True)
+    except Exception:
+        pass
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)
+    return 130
 
 
 if __name__ == "__main__":

@@ -44,6 +44,8 @@ KEYS = {
     "max-issues",
     "fail-on",
     "exclude",
+    "respect-gitignore",
+    "force-exclude",
     "rigs",
 }
 FAIL_LEVELS = ("error", "warning", "info", "never")
@@ -68,23 +70,37 @@ class Settings:
     max_issues: int | None = None
     fail_on: str = "error"
     exclude: list[str] = field(default_factory=list)
+    respect_gitignore: bool = True  # folder walks skip what .gitignore ignores
+    force_exclude: bool = False  # exclude applies to paths named on the command line too
     rigs: dict[str, list[str]] = field(default_factory=dict)
     root: Path = field(default_factory=Path.cwd)
     source: Path | None = None
 
 
 def _check_prefixes(prefixes: list[str], where: str) -> list[str]:
+    """Rule codes, code prefixes (``SKN``, ``SKN00``), ``ALL`` or rule names (``non-normalized-weights``),
+    as codes and prefixes; anything else is a ConfigError."""
     load_builtin_rules()
     out = []
     for p in prefixes:
         if not isinstance(p, str):
-            raise ConfigError(f"{where}: expected rule codes or prefixes, got {p!r}")
+            raise ConfigError(f"{where}: expected rule codes, prefixes or names, got {p!r}")
         up = p.strip().upper()
         if up == "ALL" or up in FAMILIES or any(code.startswith(up) for code in REGISTRY):
             out.append(up)
             continue
-        raise ConfigError(f"{where}: unknown rule code or prefix {p!r} (see `rigcheck rules`)")
+        r = resolve(p.strip())
+        if r is not None:  # a rule name, as [tool.rigcheck.severity] and [tool.rigcheck.rules] take
+            out.append(r.code)
+            continue
+        raise ConfigError(f"{where}: unknown rule code, prefix or name {p!r} (see `rigcheck rules`)")
     return out
+
+
+def _bool(value: Any, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{where}: expected true or false, got {value!r}")
+    return value
 
 
 def _str_list(value: Any, where: str) -> list[str]:
@@ -113,6 +129,10 @@ def parse_table(table: dict[str, Any], where: str, root: Path) -> Settings:
         s.ignore = _check_prefixes(_str_list(table["ignore"], f"{where}: ignore"), f"{where}: ignore")
     if "exclude" in table:
         s.exclude = _str_list(table["exclude"], f"{where}: exclude")
+    if "respect-gitignore" in table:
+        s.respect_gitignore = _bool(table["respect-gitignore"], f"{where}: respect-gitignore")
+    if "force-exclude" in table:
+        s.force_exclude = _bool(table["force-exclude"], f"{where}: force-exclude")
     pfi = table.get("per-file-ignores", {})
     if not isinstance(pfi, dict):
         raise ConfigError(f"{where}: per-file-ignores must be a table of glob = [codes]")
@@ -234,7 +254,11 @@ def read_config_file(path: Path) -> Settings:
 
 
 def find_config(start: Path) -> Path | None:
-    """The nearest ``rigcheck.toml`` or ``pyproject.toml`` with ``[tool.rigcheck]`` at or above ``start``."""
+    """The nearest ``rigcheck.toml`` or ``pyproject.toml`` with ``[tool.rigcheck]`` at or above ``start``.
+
+    A ``pyproject.toml`` that cannot be read or parsed is returned too (reading it then raises the
+    ConfigError that names it): whether it holds ``[tool.rigcheck]`` cannot be known, and skipping
+    it would silently lose its ``fail-on``."""
     d = start if start.is_dir() else start.parent
     d = d.resolve()
     for folder in (d, *d.parents):
@@ -246,7 +270,7 @@ def find_config(start: Path) -> Path | None:
             try:
                 data = tomllib.loads(py.read_text(encoding="utf-8"))
             except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-                continue
+                return py
             if "rigcheck" in data.get("tool", {}):
                 return py
     return None
@@ -263,6 +287,8 @@ class Overrides:
     max_issues: int | None = None
     fail_on: str | None = None
     config: Path | None = None
+    respect_gitignore: bool | None = None
+    force_exclude: bool | None = None
 
     def apply(self, s: Settings) -> Settings:
         s = replace(s, extend_select=list(s.extend_select), ignore=list(s.ignore))
@@ -277,6 +303,10 @@ class Overrides:
             s.max_issues = check_max_issues(self.max_issues, "--max-issues")
         if self.fail_on is not None:
             s.fail_on = check_fail_on(self.fail_on, "--fail-on")
+        if self.respect_gitignore is not None:
+            s.respect_gitignore = self.respect_gitignore
+        if self.force_exclude is not None:
+            s.force_exclude = self.force_exclude
         return s
 
 
@@ -384,3 +414,10 @@ def is_excluded(rel_path: str, patterns: list[str]) -> bool:
     return any(
         fnmatch.fnmatchcase(rel_path, p) or any(fnmatch.fnmatchcase(part, p) for part in parts) for p in patterns
     )
+
+
+def is_excluded_entry(rel_path: str, name: str, patterns: list[str]) -> bool:
+    """An entry met in a folder walk: ``exclude`` matches its path (relative to the configuration's
+    folder) or its name. The folders above it were checked on the way down, the walked folder not
+    (named on the command line, it is walked, as ruff does; ``force-exclude`` checks it)."""
+    return any(fnmatch.fnmatchcase(rel_path, p) or fnmatch.fnmatchcase(name, p) for p in patterns)

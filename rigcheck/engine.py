@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .model import ERROR, INFO, SEVERITIES, WARNING, Asset, Clip, LoadIssue, Rig, RigPair, Site, SkinnedMesh
+from .words import plural
 
 MAX_INDICES = 20  # offending indices kept per diagnostic (the count is always exact)
 
@@ -220,7 +221,7 @@ class MessageFormatter(string.Formatter):
     def format_field(self, value: Any, format_spec: str) -> str:
         if format_spec.startswith("~"):
             one, _, many = format_spec[1:].partition("|")
-            return f"{value} {one if value == 1 else (many or one + 's')}"
+            return plural(value, one, many or None)
         return super().format_field(value, format_spec)
 
 

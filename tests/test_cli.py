@@ -42,11 +42,9 @@ def test_exit_zero_and_fail_on(bad_weights_file, capsys):
     capsys.readouterr()
 
 
-def test_quiet_and_statistics(bad_weights_file, capsys):
-    main(["lint", "--isolated", "--select", "SKN001", "--quiet", "--statistics", str(bad_weights_file)])
-    out = capsys.readouterr().out.splitlines()
-    assert out[-1] == "     1  SKN001  non-normalized-weights"
-    assert not any(line.startswith("Found") for line in out)
+def test_statistics_prints_only_the_rule_table(bad_weights_file, capsys):
+    assert main(["lint", "--isolated", "--select", "SKN001", "--statistics", str(bad_weights_file)]) == 1
+    assert capsys.readouterr().out == "     1  SKN001  non-normalized-weights\n"
 
 
 def test_json_output_file(bad_weights_file, tmp_path, capsys):
@@ -67,7 +65,17 @@ def test_json_output_file(bad_weights_file, tmp_path, capsys):
     assert code == 1
     assert capsys.readouterr().out == ""
     report = json.loads(target.read_text())
-    assert report["summary"] == {"files": 1, "errors": 1, "warnings": 0, "infos": 0, "truncated": False}
+    assert report["summary"] == {
+        "files": 1,
+        "errors": 1,
+        "warnings": 0,
+        "infos": 0,
+        "hidden": 0,
+        "truncated": False,
+        "max_issues": None,
+        "errors_only": False,
+        "rules": [{"code": "SKN001", "name": "non-normalized-weights", "count": 1, "files": 1, "errors": 1}],
+    }
     d = report["files"][0]["diagnostics"][0]
     assert d["code"] == "SKN001" and d["site"]["vertices"] == [0, 1, 2] and d["data"]["count"] == 3
 
@@ -76,7 +84,7 @@ def test_json_output_file(bad_weights_file, tmp_path, capsys):
     ("args", "fragment"),
     [
         (["lint", "does-not-exist.glb"], "does-not-exist.glb: no such file or folder"),
-        (["lint", "--select", "NOPE", "."], "unknown rule code or prefix 'NOPE'"),
+        (["lint", "--select", "NOPE", "."], "unknown rule code, prefix or name 'NOPE'"),
         (["lint", "--profile", "ps2", "."], "unknown profile 'ps2'"),
         (["lint", "--max-issues", "0", "."], "--max-issues must be a positive integer"),
         (["lint", "--config", "missing.toml", "."], "--config missing.toml: no such file"),

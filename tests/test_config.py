@@ -57,7 +57,7 @@ def test_per_file_ignores_match_relative_glob():
     ("table", "fragment"),
     [
         ({"selct": ["SKN"]}, "unknown option(s) selct"),
-        ({"select": ["XYZ9"]}, "unknown rule code or prefix 'XYZ9'"),
+        ({"select": ["XYZ9"]}, "unknown rule code, prefix or name 'XYZ9'"),
         ({"ignore": "SKN", "select": 3}, "expected a list of strings"),
         ({"profile": "ps2"}, "unknown profile 'ps2'"),
         ({"severity": {"SKN001": "fatal"}}, "level must be one of"),
@@ -108,9 +108,11 @@ def test_max_issues_truncates(tmp_path, bad_weights_file):
     other = tmp_path / "again.gltf"
     other.write_bytes(bad_weights_file.read_bytes())
     res = lint_files([bad_weights_file, other], overrides=Overrides(select=["SKN001"], max_issues=1), isolated=True)
-    assert sum(len(f.diagnostics) for f in res.files) == 1
-    assert res.truncated is True
+    assert sum(len(f.visible) for f in res.files) == 1
+    assert sum(len(f.diagnostics) for f in res.files) == 2  # every diagnostic still counts
+    assert res.truncated is True and res.failed and res.exit_code() == 1
     assert res.summary()["truncated"] is True
+    assert res.summary()["hidden"] == 1 and res.summary()["errors"] == 2 and res.summary()["max_issues"] == 1
 
 
 def test_cli_overrides_apply_on_top_of_file():

@@ -215,14 +215,14 @@ def test_render_is_deterministic_and_has_no_timestamp():
 
 def test_summary_counts_and_truncation():
     report = constructed_report()
-    report["summary"]["truncated"] = True
+    report["summary"].update(truncated=True, hidden=2, max_issues=4, errors=3)
     page = Page(html.render(report))
     cards = [c for c in page.all("div", "card")]
     assert [c["class"] for c in cards] == ["card files", "card error", "card warning", "card info", "card ok"]
     body = page.body_text
-    assert "3Files" in body and "2Errors" in body and "1Warnings" in body and "1Infos" in body
+    assert "3Files" in body and "3Errors" in body and "1Warnings" in body and "1Infos" in body
     assert "1Clean files" in body
-    assert "Truncated:" in body
+    assert "Not listed: 2 diagnostics not shown (max-issues 4). The counts above are exact." in body
 
 
 # -- --report-dir: thumbnails through rigcheck.render.thumbnails ---------------------------------------

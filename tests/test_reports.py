@@ -39,7 +39,16 @@ def test_json_is_deterministic(bad_weights_file):
 
 def test_text_renders_sites_and_summary():
     report = {
-        "summary": {"files": 2, "errors": 1, "warnings": 1, "infos": 0, "truncated": True},
+        "summary": {
+            "files": 2,
+            "errors": 2,
+            "warnings": 1,
+            "infos": 0,
+            "hidden": 1,
+            "truncated": True,
+            "max_issues": 2,
+            "errors_only": False,
+        },  # fmt: skip
         "files": [
             {
                 "path": "a.glb",
@@ -55,6 +64,6 @@ def test_text_renders_sites_and_summary():
         "a.glb:/x: SKN001 [E] m1",
         "a.glb: RIG004 [W] m2",
         "",
-        "Found 2 issues in 2 files: 1 error, 1 warning, 0 infos.",
-        "Output truncated at max-issues; raise --max-issues to see every finding.",
+        "Found 3 issues in 2 files: 2 errors, 1 warning, 0 infos.",
+        "1 diagnostic not shown (max-issues 2).",
     ]

@@ -557,8 +557,10 @@ def test_max_issues_holds_over_the_whole_run(tmp_path):
         ("hero/anims/run.glb", "XAS002"),
     ]
     res = lint_files([tmp_path], base=tmp_path, isolated=True, overrides=Overrides(max_issues=1))
-    assert [(p, c) for p, c, _, _ in _xas(res)] == [("hero/anims/a_first.glb", "XAS001")]
-    assert res.truncated and sum(len(f.diagnostics) for f in res.files) == 1
+    shown = [(f.path, d.code) for f in res.files for d in f.visible if d.code.startswith("XAS")]
+    assert shown == [("hero/anims/a_first.glb", "XAS001")]
+    assert res.truncated and sum(len(f.visible) for f in res.files) == 1
+    assert len(_xas(res)) == 2  # max-issues limits what is shown, never what is counted
 
 
 def test_rigs_table_route(tmp_path):
