@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
-from rigcheck.api import lint_files
+import pytest
+
+from rigcheck.api import UsageError, lint_files
+from rigcheck.config import Overrides
 from rigcheck.testing.gltf_builder import skinned_chain
 
 
@@ -71,3 +76,113 @@ def test_is_forest():
     assert not is_forest([-1, 2, 1, 2])  # a cycle with a joint hanging below it
     assert not is_forest([0])  # its own parent
     assert not is_forest([-1, 5])  # out of range
+
+
+# -- file selection as ruff does it: .gitignore, exclude, force-exclude (issue 9) ------------------------
+
+TREE = [
+    "top.gltf",
+    "build/out.glb",  # ignored folder (build/)
+    "cache.tmp.glb",  # ignored pattern (*.tmp.glb)
+    "art/hero.gltf",
+    "art/local.gltf",  # ignored by art/.gitignore
+    "art/keep.tmp.glb",  # re-included by art/.gitignore (!keep.tmp.glb)
+    "art/deep/private.usda",  # ignored by .git/info/exclude
+    "vendor/lib.glb",  # excluded by rigcheck.toml
+    "art/vendor/nested.glb",  # excluded by name, at any depth
+]
+
+
+def make_tree(root: Path, chain: bytes, git: bool) -> None:
+    for rel in TREE:
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_bytes(chain)
+    if git:
+        subprocess.run(["git", "init", "-q", str(root)], check=True)
+    else:
+        (root / ".git" / "info").mkdir(parents=True)  # a repository's layout, without git
+    (root / ".git" / "info" / "exclude").write_text("private.usda\n")
+    (root / ".gitignore").write_text("build/\n*.tmp.glb\n")
+    (root / "art" / ".gitignore").write_text("local.gltf\n!keep.tmp.glb\n")
+    (root / "rigcheck.toml").write_text('exclude = ["vendor"]\n')
+
+
+def selected(root: Path, *paths: str, **overrides: object) -> list[str]:
+    res = lint_files([root / p for p in paths] or [root], base=root, overrides=Overrides(**overrides))
+    return sorted(f.path for f in res.files)
+
+
+KEPT = ["art/hero.gltf", "art/keep.tmp.glb", "top.gltf"]
+
+
+@pytest.mark.parametrize("git", [True, False], ids=["git-init", "no-git-binary-needed"])
+def test_folder_walks_respect_gitignore_nested_and_info_exclude(tmp_path, chain_file, git):
+    if git and shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    root = tmp_path / "repo"
+    make_tree(root, chain_file.read_bytes(), git)
+    assert selected(root) == KEPT
+    everything = sorted(p for p in TREE if "vendor" not in p)
+    assert selected(root, respect_gitignore=False) == everything
+    (root / "rigcheck.toml").write_text('exclude = ["vendor"]\nrespect-gitignore = false\n')
+    assert selected(root) == everything
+    if git:  # the same choice as git's own: what it would list as untracked and not ignored
+        p = subprocess.run(
+            ["git", "ls-files", "--others", "--exclude-standard"], cwd=root, capture_output=True, text=True, check=True
+        )
+        assets = sorted(line for line in p.stdout.splitlines() if line.endswith((".gltf", ".glb", ".usda")))
+        assert assets == sorted(KEPT + ["art/vendor/nested.glb", "vendor/lib.glb"])
+
+
+def test_gitignore_outside_a_repository_is_read_from_the_walked_folder_down(tmp_path, chain_file):
+    root = tmp_path / "unpacked"
+    (root / "sub").mkdir(parents=True)
+    for rel in ("a.glb", "sub/b.glb", "sub/c.glb"):
+        (root / rel).write_bytes(chain_file.read_bytes())
+    (root / ".gitignore").write_text("a.glb\n")
+    (root / "sub" / ".gitignore").write_text("c.glb\n")
+    (tmp_path / ".gitignore").write_text("*.glb\n")  # above the walked folder, outside any repository
+    res = lint_files([root], base=root, isolated=True)
+    assert [f.path for f in res.files] == ["sub/b.glb"]
+
+
+def test_an_ignored_folder_named_explicitly_is_walked(tmp_path, chain_file):
+    root = tmp_path / "repo"
+    make_tree(root, chain_file.read_bytes(), git=False)
+    assert selected(root, "build") == ["build/out.glb"]
+    assert selected(root, "cache.tmp.glb") == ["cache.tmp.glb"]  # a named file: linted though ignored
+
+
+def test_exclude_and_force_exclude_for_named_paths(tmp_path, chain_file):
+    root = tmp_path / "repo"
+    make_tree(root, chain_file.read_bytes(), git=False)
+    # ruff's rule: a path named on the command line is linted even if excluded...
+    assert selected(root, "vendor/lib.glb") == ["vendor/lib.glb"]
+    assert selected(root, "vendor") == ["vendor/lib.glb"]
+    # ...unless force-exclude (what pre-commit, which names every staged file, needs)
+    assert selected(root, "vendor/lib.glb", "top.gltf", force_exclude=True) == ["top.gltf"]
+    assert selected(root, "art/vendor/nested.glb", "top.gltf", force_exclude=True) == ["top.gltf"]
+    (root / "rigcheck.toml").write_text('exclude = ["vendor"]\nforce-exclude = true\n')
+    assert selected(root, "vendor/lib.glb", "top.gltf") == ["top.gltf"]
+    assert selected(root, "vendor/lib.glb") == []  # every named file excluded: an empty run, not an error
+    with pytest.raises(UsageError, match="no asset found in"):
+        lint_files([root / "vendor/*.glb"], base=root)  # a glob whose every match is excluded
+    assert selected(root, "vendor/lib.glb", force_exclude=False) == ["vendor/lib.glb"]
+
+
+def test_cli_gitignore_and_force_exclude_flags(tmp_path, chain_file):
+    root = tmp_path / "repo"
+    make_tree(root, chain_file.read_bytes(), git=False)
+
+    def files(*args: str) -> int:
+        p = subprocess.run(
+            [sys.executable, "-m", "rigcheck", "lint", "--output-format", "json", *args],
+            cwd=root, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert p.returncode == 0, p.stderr
+        return json.loads(p.stdout)["summary"]["files"]
+
+    assert files(".") == 3
+    assert files("--no-respect-gitignore", ".") == 7
+    assert files("vendor/lib.glb") == 1
+    assert files("--force-exclude", "vendor/lib.glb", "top.gltf") == 1

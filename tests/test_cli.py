@@ -165,3 +165,189 @@ def test_inspect_lists_clips_with_loop_verdicts_and_costs(tmp_path, capsys):
     assert "does not loop (transition word 'to' in the name)" in text
     assert "; loops cleanly (loop word 'walk' in the name)" in text
     assert "; loops with a pose seam (loop word 'run' in the name)" in text
+
+
+# -- issue 9: counts that never lie, paths, file selection, output ---------------------------------------
+
+
+@pytest.fixture
+def fourth_is_error(tmp_path, bad_weights_file):
+    """A folder whose first three findings are warnings (SKN001 made a warning by its rigcheck.toml)
+    and whose fourth, in the last file, is an error (IO001: not JSON)."""
+    folder = tmp_path / "assets"
+    folder.mkdir()
+    for name in ("a.gltf", "b.gltf", "c.gltf"):
+        (folder / name).write_bytes(bad_weights_file.read_bytes())
+    (folder / "d.gltf").write_text("not json")
+    (folder / "rigcheck.toml").write_text('select = ["SKN001", "IO001"]\n[severity]\nSKN001 = "warning"\n')
+    return folder
+
+
+def test_max_issues_limits_what_is_listed_never_what_counts(fourth_is_error, capsys):
+    assert main(["lint", "--max-issues", "3", str(fourth_is_error)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    listed = [line for line in out if ": SKN001 " in line or ": IO001 " in line]
+    # the error is chosen first, then warnings up to the limit; files keep their order
+    assert [line.split(":", 1)[0].rsplit("/", 1)[1] for line in listed] == ["a.gltf", "b.gltf", "d.gltf"]
+    assert listed[2].startswith(f"{fourth_is_error.as_posix()}/d.gltf: IO001 [E]")
+    assert out[-2:] == [
+        "Found 4 issues in 4 files: 1 error, 3 warnings, 0 infos.",
+        "1 diagnostic not shown (max-issues 3).",
+    ]
+
+
+def test_max_issues_json_counts_are_exact(fourth_is_error, capsys):
+    import jsonschema
+
+    from rigcheck.reports import json as json_report
+
+    assert main(["lint", "--max-issues", "3", "--output-format", "json", str(fourth_is_error)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    jsonschema.validate(report, json_report.schema())
+    s = report["summary"]
+    assert (s["errors"], s["warnings"], s["infos"], s["hidden"], s["truncated"], s["max_issues"]) == (
+        1, 3, 0, 1, True, 3,
+    )  # fmt: skip
+    assert sum(len(f["diagnostics"]) for f in report["files"]) == 3
+    by_path = {Path(f["path"]).name: f for f in report["files"]}
+    assert by_path["c.gltf"]["counts"] == {"errors": 0, "warnings": 1, "infos": 0}  # exact, though not listed
+    assert by_path["c.gltf"]["diagnostics"] == [] and by_path["c.gltf"]["hidden"] == 1
+    assert "hidden" not in by_path["a.gltf"]
+    assert [(r["code"], r["count"]) for r in s["rules"]] == [("IO001", 1), ("SKN001", 3)]
+
+
+def test_max_issues_html_counts_are_exact(fourth_is_error, tmp_path):
+    out = tmp_path / "report"
+    p = run("lint", "--max-issues", "3", "--report-dir", str(out), str(fourth_is_error))
+    assert p.returncode == 1, p.stderr
+    page = (out / "index.html").read_text()
+    assert '<span class="n">1</span>Errors' in page and '<span class="n">3</span>Warnings' in page
+    assert "1 diagnostic not shown (max-issues 3)." in page
+    assert page.count('<tr class="diag"') == 3
+    assert '<td class="num">3</td>' in page  # the rule table counts SKN001 three times
+
+
+def test_max_issues_from_the_configuration_counts_too(fourth_is_error, capsys):
+    toml = (fourth_is_error / "rigcheck.toml").read_text()
+    (fourth_is_error / "rigcheck.toml").write_text("max-issues = 1\n" + toml)
+    assert main(["lint", str(fourth_is_error)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert [line for line in out if "[E]" in line or "[W]" in line] == [
+        f"{fourth_is_error.as_posix()}/d.gltf: IO001 [E] " + out[0].split(" [E] ", 1)[1]
+    ]
+    assert out[-1] == "3 diagnostics not shown (max-issues 1)."
+
+
+def test_quiet_lists_errors_only_and_warnings_still_fail(fourth_is_error, capsys):
+    assert main(["lint", "--quiet", str(fourth_is_error)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split(": ", 1)[1][:9] for line in out if "[" in line] == ["IO001 [E]"]
+    assert out[-2:] == [
+        "Found 4 issues in 4 files: 1 error, 3 warnings, 0 infos.",
+        "3 diagnostics not shown (--quiet: errors only).",
+    ]
+    (fourth_is_error / "d.gltf").unlink()  # warnings only: --quiet lists nothing, --fail-on still counts them
+    assert main(["lint", "--quiet", str(fourth_is_error)]) == 0
+    assert main(["lint", "--quiet", "--fail-on", "warning", str(fourth_is_error)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert not any("SKN001" in line for line in out)
+    assert out[-1] == "3 diagnostics not shown (--quiet: errors only)."
+
+
+def test_statistics_counts_every_diagnostic_and_prints_nothing_else(fourth_is_error, capsys):
+    assert main(["lint", "--statistics", "--max-issues", "1", str(fourth_is_error)]) == 1
+    assert capsys.readouterr().out.splitlines() == [
+        "     3  SKN001  non-normalized-weights",
+        "     1  IO001   unreadable-asset",
+    ]
+
+
+def test_diagnostics_are_sorted_by_severity_then_code(tmp_path):
+    from rigcheck.api import lint_files
+
+    b, _ = skinned_chain()
+    b.doc["skins"][0]["joints"] = [0, 99, 2]  # IO007 (error)
+    b.doc["nodes"][2]["name"] = " spine"  # RIG013 (warning)
+    path = b.write(tmp_path / "mixed.gltf")
+    (tmp_path / "rigcheck.toml").write_text('[severity]\nIO007 = "info"\n')
+    res = lint_files([path], base=tmp_path)
+    got = [(d.severity, d.code) for d in res.files[0].diagnostics]
+    rank = {"error": 0, "warning": 1, "info": 2}
+    assert got == sorted(got, key=lambda sc: (rank[sc[0]], sc[1])) and len(got) >= 2
+    assert got[-1] == ("info", "IO007")  # made an info: after every warning, although IO < RIG
+
+
+def test_broken_pyproject_is_a_configuration_error(tmp_path, bad_weights_file):
+    (tmp_path / "pyproject.toml").write_text('[tool.rigcheck\nfail-on = "warning"\n')
+    p = run("lint", "bad.gltf", cwd=tmp_path)
+    assert p.returncode == 2
+    line = p.stderr.strip()
+    assert line.startswith("rigcheck: error: ") and "pyproject.toml: invalid TOML:" in line
+    assert str((tmp_path / "pyproject.toml").resolve()) in line
+    assert "Traceback" not in p.stderr and p.stdout == ""
+
+
+def test_broken_pyproject_above_a_rigcheck_toml_is_not_read(tmp_path, bad_weights_file):
+    (tmp_path / "pyproject.toml").write_text("[tool.rigcheck\n")
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "bad.gltf").write_bytes(bad_weights_file.read_bytes())
+    (sub / "rigcheck.toml").write_text('select = ["SKN001"]\n')
+    assert main(["lint", str(sub)]) == 1
+
+
+@pytest.mark.parametrize("content", [None, {"notes.txt": "x", "model.fbx": "x"}])
+def test_a_path_without_assets_exits_2_unless_allow_empty(tmp_path, content, capsys):
+    folder = tmp_path / "assets"
+    folder.mkdir()
+    for name, text in (content or {}).items():
+        (folder / name).write_text(text)
+    assert main(["lint", str(folder)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"rigcheck: error: no asset found in {folder}") and "--allow-empty" in err
+    assert main(["lint", "--allow-empty", str(folder)]) == 0
+    assert capsys.readouterr().out == "All checks passed! (0 files checked)\n"
+
+
+def test_one_empty_folder_among_others_exits_2(tmp_path, chain_file, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["lint", "--isolated", str(chain_file), str(tmp_path / "empty")]) == 2
+    assert f"no asset found in {tmp_path / 'empty'} " in capsys.readouterr().err
+
+
+def test_a_folder_whose_assets_are_all_excluded_says_so(tmp_path, chain_file, capsys):
+    (tmp_path / "rigcheck.toml").write_text('exclude = ["*.glb"]\n')
+    assert main(["lint", str(tmp_path)]) == 2
+    assert "1 asset left out by exclude or .gitignore" in capsys.readouterr().err
+
+
+def test_missing_path_exits_2_with_one_line(tmp_path):
+    p = run("lint", "nope/hero.glb", cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr == "rigcheck: error: nope/hero.glb: no such file or folder\n"
+
+
+def test_rule_names_select_and_ignore(bad_weights_file, capsys):
+    assert main(["lint", "--isolated", "--select", "non-normalized-weights", str(bad_weights_file)]) == 1
+    out = capsys.readouterr().out
+    assert "SKN001" in out and "1 error" in out
+    assert (
+        main(["lint", "--isolated", "--ignore", "non-normalized-weights", "--select", "SKN", str(bad_weights_file)])
+        == 0
+    )
+    assert "SKN001" not in capsys.readouterr().out
+    assert (
+        main(["lint", "--isolated", "--select", "SKN", "--extend-select", "unbound-mesh", str(bad_weights_file)]) == 1
+    )
+    capsys.readouterr()
+    assert main(["lint", "--isolated", "--select", "no-such-rule", str(bad_weights_file)]) == 2
+    assert "unknown rule code, prefix or name 'no-such-rule'" in capsys.readouterr().err
+    assert main(["lint", "--isolated", "--ignore", "non-normalised-weights", str(bad_weights_file)]) == 2
+    capsys.readouterr()
+
+
+def test_rule_names_in_the_configuration(tmp_path, bad_weights_file, capsys):
+    (tmp_path / "rigcheck.toml").write_text(
+        'select = ["non-normalized-weights"]\n[per-file-ignores]\n"bad.gltf" = ["non-normalized-weights"]\n'
+    )
+    assert main(["lint", str(bad_weights_file)]) == 0
+    assert "All checks passed!" in capsys.readouterr().out
