@@ -351,3 +351,83 @@ def test_rule_names_in_the_configuration(tmp_path, bad_weights_file, capsys):
     )
     assert main(["lint", str(bad_weights_file)]) == 0
     assert "All checks passed!" in capsys.readouterr().out
+
+
+def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch):
+    import io
+
+    from rigcheck import reports
+
+    target = tmp_path / "report.json"
+    target.write_text("old report\n")
+
+    class Boom(io.TextIOWrapper):
+        def write(self, s: str) -> int:
+            super().write(s[: len(s) // 2])
+            raise KeyboardInterrupt  # as a Ctrl-C half-way through the write
+
+    real_fdopen = reports.os.fdopen
+    monkeypatch.setattr(reports.os, "fdopen", lambda fd, *a, **k: Boom(real_fdopen(fd, "wb"), encoding="utf-8"))
+    with pytest.raises(KeyboardInterrupt):
+        reports.write_atomic(target, "new report, " * 1000)
+    assert target.read_text() == "old report\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]  # no temporary file left
+    monkeypatch.undo()
+    reports.write_atomic(target, "new report\n")
+    assert target.read_text() == "new report\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]
+
+
+def test_output_file_and_report_dir_are_written_atomically(bad_weights_file, tmp_path, monkeypatch):
+    from rigcheck import reports
+
+    out = tmp_path / "out.json"
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    out.write_text("old")
+    (rep / "index.html").write_text("old page")
+    calls = []
+    real = reports.write_atomic
+    monkeypatch.setattr(reports, "write_atomic", lambda path, text, **k: (calls.append(path), real(path, text, **k)))
+    args = ["lint", "--isolated", "--output-format", "json", "-o", str(out), "--report-dir", str(rep)]
+    assert main([*args, str(bad_weights_file)]) == 1
+    assert calls == [rep / "index.html", out]
+    assert json.loads(out.read_text())["summary"]["errors"] == 1
+    assert (rep / "index.html").read_text().startswith("<!DOCTYPE html>")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_prints_one_line_exits_130_and_leaves_no_half_report(chain_file, tmp_path):
+    import signal
+    import time
+
+    folder = tmp_path / "many"
+    folder.mkdir()
+    for i in range(400):  # long enough to be interrupted in the middle (thumbnails: ~0.3 s a file)
+        (folder / f"c{i:03d}.glb").write_bytes(chain_file.read_bytes())
+    rep = tmp_path / "rep"
+    rep.mkdir()
+    (rep / "index.html").write_text("the previous page")
+    out = tmp_path / "report.json"
+    out.write_text("the previous report")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rigcheck", "lint", "--isolated", "--report-dir", str(rep), "-o", str(out),
+         "--output-format", "json", str(folder)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while not list((rep / "thumbs").glob("002-*")) and time.monotonic() < deadline:  # mid-run for sure
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130
+    assert stderr == "rigcheck: interrupted\n"
+    assert stdout == ""
+    assert (rep / "index.html").read_text() == "the previous page"
+    assert out.read_text() == "the previous report"
+    assert sorted(p.name for p in rep.iterdir()) == ["index.html", "thumbs"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chain.glb", "many", "rep", "report.json"]
