@@ -9,6 +9,7 @@ import numpy as np
 from .engine import issue_diagnostic
 from .loops import loop_reason, loops
 from .model import Asset, Clip
+from .words import plural
 from .xform import joint_depths
 
 POSE_BYTES_PER_JOINT = 64  # one 4x4 float32 skinning matrix per joint and frame
@@ -129,10 +130,6 @@ def describe(asset: Asset, loop: str | list[str] = "auto", seam_options: Any = N
     }
 
 
-def _count(n: int, word: str) -> str:
-    return f"{n} {word}" + ("" if n == 1 else "s")
-
-
 def _kib(n: int) -> str:
     return f"{n / 1024:.1f} KiB"
 
@@ -141,20 +138,22 @@ def render_text(desc: dict[str, Any]) -> str:
     out = [f"{desc['path']} ({desc['format']})"]
     info = desc["info"]
     out.append(
-        f"  {info['skins']} skins, {info['joints']} joints, {info['vertices']} skinned vertices, "
-        f"{info['clips']} clips, max {info['max_influences']} influences"
+        f"  {plural(info['skins'], 'skin')}, {plural(info['joints'], 'joint')}, "
+        f"{plural(info['vertices'], 'skinned vertex', 'skinned vertices')}, {plural(info['clips'], 'clip')}, "
+        f"max {plural(info['max_influences'], 'influence')}"
     )
     for r in desc["rigs"]:
         roots = ", ".join(r["roots"]) or "-"
         out.append(
-            f"  rig {r['name']!r} {r['site']}: {r['joints']} joints, depth {r['depth']}, roots: {roots}; "
+            f"  rig {r['name']!r} {r['site']}: {plural(r['joints'], 'joint')}, depth {r['depth']}, roots: {roots}; "
             f"pose {_kib(r['pose_bytes'])}/frame"
         )
     for m in desc["meshes"]:
         hist = " ".join(f"{k}:{v}" for k, v in m["influence_histogram"].items())
         out.append(
-            f"  mesh {m['name']!r} {m['site']}: {m['vertices']} vertices, {m['triangles']} triangles, "
-            f"{m['influence_slots']} slots ({m['weight_storage']}), influences per vertex {hist or '-'}; "
+            f"  mesh {m['name']!r} {m['site']}: {plural(m['vertices'], 'vertex')}, "
+            f"{plural(m['triangles'], 'triangle')}, "
+            f"{plural(m['influence_slots'], 'slot')} ({m['weight_storage']}), influences per vertex {hist or '-'}; "
             f"skin data {_kib(m['skin_bytes'])}" + (" [compressed, not decoded]" if m["compressed"] else "")
         )
     for c in desc["clips"]:
@@ -168,8 +167,8 @@ def render_text(desc: dict[str, Any]) -> str:
             verdict = f"loops with a {' and '.join(c['seam'])} seam ({c['loop_reason']})"
         out.append(
             f"  clip {c['name']!r}: {c['duration']} s, "
-            f"{_count(c['channels'], 'channel')} on {_count(c['joints'], 'node')}, "
-            f"{_count(c['keys'], 'key')} over {_count(c['keyframes'], 'keyframe')}, {_kib(c['bytes'])} stored, "
+            f"{plural(c['channels'], 'channel')} on {plural(c['joints'], 'node')}, "
+            f"{plural(c['keys'], 'key')} over {plural(c['keyframes'], 'keyframe')}, {_kib(c['bytes'])} stored, "
             f"{_kib(c['pose_bytes'])} as poses; {verdict}"
         )
     for i in desc["issues"]:

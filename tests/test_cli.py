@@ -431,3 +431,50 @@ def test_ctrl_c_prints_one_line_exits_130_and_leaves_no_half_report(chain_file, 
     assert out.read_text() == "the previous report"
     assert sorted(p.name for p in rep.iterdir()) == ["index.html", "thumbs"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["chain.glb", "many", "rep", "report.json"]
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="a POSIX pseudo-terminal")
+@pytest.mark.parametrize(
+    ("args", "env", "coloured"),
+    [
+        ([], {}, True),
+        ([], {"NO_COLOR": "1"}, False),
+        (["--color", "never"], {}, False),
+        (["--color", "always"], {"NO_COLOR": "1"}, True),
+    ],
+)
+def test_colour_on_a_terminal(bad_weights_file, args, env, coloured):
+    import os
+    import pty
+
+    main_fd, child_fd = pty.openpty()
+    environ = {k: v for k, v in os.environ.items() if k not in ("NO_COLOR", "FORCE_COLOR")}
+    environ.update(env, TERM="xterm")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rigcheck", "lint", "--isolated", "--select", "SKN001", *args, str(bad_weights_file)],
+        stdout=child_fd, stderr=subprocess.PIPE, env=environ,
+    )  # fmt: skip
+    os.close(child_fd)
+    chunks = []
+    while True:
+        try:
+            data = os.read(main_fd, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(main_fd)
+    assert proc.wait(timeout=120) == 1
+    out = b"".join(chunks).decode()
+    assert ("\x1b[1;31mSKN001\x1b[0m" in out) is coloured
+    assert ("\x1b[" in out) is coloured
+    assert "SKN001" in out
+
+
+def test_no_colour_into_a_pipe_or_a_file(bad_weights_file, tmp_path):
+    p = run("lint", "--isolated", "--select", "SKN001", str(bad_weights_file))
+    assert p.returncode == 1 and "SKN001" in p.stdout and "\x1b" not in p.stdout
+    out = tmp_path / "r.txt"
+    run("lint", "--isolated", "--select", "SKN001", "-o", str(out), str(bad_weights_file))
+    assert "SKN001" in out.read_text() and "\x1b" not in out.read_text()

@@ -25,9 +25,9 @@ def _is_multiple(ch: Channel) -> bool:
     summary="values count does not match times count (×3 for CUBICSPLINE)",
     messages={
         "count": "{count:~channel} whose output count does not match the key times (first: channel {worst} "
-        "'{target}' {path}: {got} outputs for {keys} {interpolation} keys, expected {expected})",
+        "'{target}' {path}: {got:~output} for {keys:~key} ({interpolation}), expected {expected})",
         "multiple": "{count:~channel} whose output count does not match the key times (first: channel {worst} "
-        "'{target}' {path}: {got} outputs for {keys} {interpolation} keys, expected a multiple of {expected})",
+        "'{target}' {path}: {got:~output} for {keys:~key} ({interpolation}), expected a multiple of {expected})",
     },
 )
 def key_count_mismatch(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:

@@ -18,10 +18,10 @@ from rigcheck.rules.skin._stats import in_range, rows_any
     severity=ERROR,
     summary="a joint index is not below the rig's joint count",
     messages={
-        "weighted": "{count:~vertex|vertices} weighted to joint indices outside the rig's {joints} joints "
+        "weighted": "{count:~vertex|vertices} weighted to joint indices outside the rig's {joints:~joint} "
         "(worst: vertex {worst}, index {value})",
         "unweighted": "{count:~vertex|vertices} with zero-weight slots naming joint indices "
-        "outside the rig's {joints} joints "
+        "outside the rig's {joints:~joint} "
         "(worst: vertex {worst}, index {value})",
     },
 )

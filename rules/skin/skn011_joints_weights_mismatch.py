@@ -24,8 +24,8 @@ def _set_index(s: InfluenceSet) -> int | None:
     summary="JOINTS and WEIGHTS sets, element counts or element sizes disagree",
     messages={
         "sets": "JOINTS sets ({joints}) do not pair with WEIGHTS sets ({weights})",
-        "count": "{semantic} has {value} elements, expected {expected} ({reason})",
-        "components": "{semantic} has {value} components per vertex but {other} has {expected}",
+        "count": "{semantic} has {value:~element}, expected {expected} ({reason})",
+        "components": "{semantic} has {value:~component} per vertex but {other} has {expected}",
         "shape": "joint indices have shape {joints_shape} but weights {weights_shape}",
     },
 )

@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import ERROR, SkinnedMesh
+from rigcheck.words import plural
 
 
 @rule(
@@ -54,6 +55,7 @@ def unbound_mesh(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     declared = [s.semantic for s in (*mesh.joint_sets, *mesh.weight_sets)]
     if mesh.rig is None:
         if slots > 0 or declared:
-            report("no-rig", site=mesh.site, sets=", ".join(declared) or f"{slots} slots per vertex", slots=slots)
+            sets = ", ".join(declared) or f"{plural(slots, 'slot')} per vertex"
+            report("no-rig", site=mesh.site, sets=sets, slots=slots)
     elif slots == 0 and not declared:
         report("no-influences", site=mesh.site, rig=mesh.rig.name)
