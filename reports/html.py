@@ -141,7 +141,7 @@ SCRIPT = """
       if (note) { note.hidden = !(total > 0 && visible === 0); }
       f.hidden = hideEmpty.checked && visible === 0;
     });
-    shown.textContent = n + " of " + rows.length + " diagnostics shown";
+    shown.textContent = n + " of " + rows.length + (rows.length === 1 ? " diagnostic" : " diagnostics") + " shown";
     shown.setAttribute("data-shown", String(n));
   }
   form.addEventListener("input", apply);
@@ -435,7 +435,7 @@ def render(
         '<label>Text <input type="search" id="text-filter" placeholder="path, joint, message…"></label>'
         '<label><input type="checkbox" id="hide-empty"> hide files with nothing shown</label>'
         '<button type="reset">reset</button>'
-        f'<output id="shown" data-shown="{listed}">{listed} of {listed} diagnostics shown</output>'
+        f'<output id="shown" data-shown="{listed}">{listed} of {e(plural(listed, "diagnostic"))} shown</output>'
         "</form>"
     )
     body.extend(file_section(i, f, thumbnails) for i, f in enumerate(files, 1))

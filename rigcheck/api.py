@@ -191,11 +191,11 @@ def display_path(path: Path, base: Path) -> str:
 
 @dataclass
 class Collection:
-    """What ``collect`` found: the files to lint, in order, and per named path what it gave."""
+    """What ``collect`` found: the files to lint, in order, and the named paths that gave none."""
 
     files: list[Path] = field(default_factory=list)
-    empty: list[str] = field(default_factory=list)  # folders / globs that hold no asset to lint
-    skipped: dict[str, int] = field(default_factory=dict)  # per such path: assets left out (exclude, .gitignore)
+    # folders / globs that hold no asset to lint -> why ("" or what left their assets out)
+    empty: dict[str, str] = field(default_factory=dict)
     _seen: set[Path] = field(default_factory=set)
 
     def add(self, p: Path) -> bool:
@@ -211,41 +211,70 @@ def is_asset_name(name: str) -> bool:
     return name.lower().endswith(SUPPORTED_EXTENSIONS)
 
 
-def walk_folder(top: Path, settings: Settings, out: Collection, raw: str) -> None:
-    """Every asset below ``top``: pruned by ``SKIP_DIRS``, ``exclude`` (each entry's path relative to the
-    configuration's folder, or its name) and, with ``respect-gitignore``, by ``.gitignore``."""
+def is_glob(raw: str) -> bool:
+    return any(ch in raw for ch in "*?[")
+
+
+def _left_out_note(n: int) -> str:
+    return f"{plural(n, 'asset')} left out by exclude or .gitignore" if n else ""
+
+
+def collect_folder(top: Path, raw: str, resolver: ConfigResolver, out: Collection) -> None:
+    """Every asset below ``top``, each folder's sorted: pruned by ``SKIP_DIRS``, by ``exclude`` (of the
+    configuration that applies in each folder: an entry's path relative to that configuration's
+    folder, or its name) and, with ``respect-gitignore`` (of ``top``'s configuration), by ``.gitignore``.
+    ``top`` itself is walked even if excluded, unless ``force-exclude``."""
+    settings = resolver.settings_for(top / "_")
+    if named_excluded(top, settings):
+        return
     ignore = GitIgnore() if settings.respect_gitignore else None
     if ignore is not None:
         ignore.start(top)
     found: list[Path] = []
     skipped = 0
-
-    def left_out(path: Path, resolved: Path, is_dir: bool) -> bool:
-        if is_excluded_entry(relative_to_root(path, settings.root), path.name, settings.exclude):
-            return True
-        return ignore is not None and ignore.ignored(resolved, is_dir)
-
     for dirpath, dirnames, filenames in os.walk(top):
         here = Path(dirpath)
         real = here.resolve()
-        kept = []
-        for d in sorted(dirnames):
-            if d in SKIP_DIRS or left_out(here / d, real / d, True):
-                continue
-            kept.append(d)
-        dirnames[:] = kept
+        local = resolver.settings_for(here / "_")
+        dirnames[:] = [
+            d for d in sorted(dirnames) if d not in SKIP_DIRS and not _left_out(here, real, d, True, local, ignore)
+        ]
         for name in filenames:
             if not is_asset_name(name):
                 continue
-            if left_out(here / name, real / name, False):
+            if _left_out(here, real, name, False, local, ignore):
                 skipped += 1
             else:
                 found.append(here / name)
     for fp in sorted(found, key=lambda x: x.as_posix()):
         out.add(fp)
     if not found:
-        out.empty.append(raw)
-        out.skipped[raw] = skipped
+        out.empty[raw] = _left_out_note(skipped)
+
+
+def _left_out(here: Path, real: Path, name: str, is_dir: bool, local: Settings, ignore: GitIgnore | None) -> bool:
+    """Whether a walk leaves out the entry ``name`` of the folder ``here`` (``real``: resolved)."""
+    if is_excluded_entry(relative_to_root(here / name, local.root), name, local.exclude):
+        return True
+    return ignore is not None and ignore.ignored(real / name, is_dir)
+
+
+def collect_file(p: Path, resolver: ConfigResolver, out: Collection) -> None:
+    """A file named on the command line: linted whatever its name or ``exclude`` (the loader says what
+    it cannot read), unless ``force-exclude`` leaves it out."""
+    if not named_excluded(p, resolver.settings_for(p)):
+        out.add(p)
+
+
+def collect_glob(raw: str, resolver: ConfigResolver, out: Collection) -> None:
+    """A glob (``**`` recursive), expanded as a shell would: its matches count as named files."""
+    matches = sorted(globlib.glob(raw, recursive=True))
+    files = [Path(m) for m in matches if Path(m).is_file() and is_asset_name(m)]
+    kept = [fp for fp in files if not named_excluded(fp, resolver.settings_for(fp))]
+    for fp in kept:
+        out.add(fp)
+    if not kept:
+        out.empty[raw] = _left_out_note(len(files)) or "the pattern matches no supported file"
 
 
 def named_excluded(p: Path, settings: Settings) -> bool:
@@ -255,35 +284,23 @@ def named_excluded(p: Path, settings: Settings) -> bool:
 
 
 def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> Collection:
-    """Expand files, folders and globs into a de-duplicated list of files (each folder's sorted).
+    """Expand files, folders and globs into a de-duplicated list of files (one small function per kind
+    of path).
 
     A file named on the command line is linted even when ``exclude`` or ``.gitignore`` match it,
     unless ``force-exclude`` is set (as ruff). A folder or glob that yields no asset is recorded in
-    ``Collection.empty`` (``check_found`` turns that into exit 2); a path that does not exist is a
-    UsageError at once.
+    ``Collection.empty`` (``check_found``, run after collection, turns that into exit 2); a path that
+    does not exist is a UsageError at once, ``--allow-empty`` or not.
     """
     out = Collection()
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
-            settings = resolver.settings_for(p / "_")
-            if named_excluded(p, settings):
-                continue
-            walk_folder(p, settings, out, str(raw))
+            collect_folder(p, str(raw), resolver, out)
         elif p.exists():
-            if not named_excluded(p, resolver.settings_for(p)):
-                out.add(p)
-        elif any(ch in str(raw) for ch in "*?["):
-            matches = sorted(globlib.glob(str(raw), recursive=True))
-            files = [Path(m) for m in matches if Path(m).is_file() and is_asset_name(m)]
-            if not files:
-                raise UsageError(f"{raw}: the pattern matches no supported file")
-            kept = [fp for fp in files if not named_excluded(fp, resolver.settings_for(fp))]
-            for fp in kept:
-                out.add(fp)
-            if not kept:
-                out.empty.append(str(raw))
-                out.skipped[str(raw)] = len(files)
+            collect_file(p, resolver, out)
+        elif is_glob(str(raw)):
+            collect_glob(str(raw), resolver, out)
         else:
             raise UsageError(f"{raw}: no such file or folder")
     return out
@@ -291,17 +308,14 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver) -> Collection
 
 def check_found(found: Collection, allow_empty: bool = False) -> None:
     """ESLint's rule: a folder or glob that holds no asset is an error (exit 2), so that a mistyped
-    CI path is not green; ``--allow-empty`` accepts it."""
+    CI path is not green; ``--allow-empty`` accepts it. Files named on the command line that
+    ``force-exclude`` leaves out are not an error (pre-commit names files the configuration excludes)."""
     if allow_empty or not found.empty:
         return
     kinds = ", ".join(SUPPORTED_EXTENSIONS)
-    parts = []
-    for raw in found.empty:
-        n = found.skipped.get(raw, 0)
-        why = f"; {plural(n, 'asset')} left out by exclude or .gitignore" if n else ""
-        parts.append(f"{raw}{why}")
+    parts = [f"{raw} ({why})" if why else raw for raw, why in found.empty.items()]
     raise UsageError(
-        f"no asset found in {'; '.join(parts)} (looked for {kinds}); pass --allow-empty to accept an empty run"
+        f"no asset found in {'; '.join(parts)}; looked for {kinds}; pass --allow-empty to accept an empty run"
     )
 
 

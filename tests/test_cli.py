@@ -312,7 +312,7 @@ def test_a_path_without_assets_exits_2_unless_allow_empty(tmp_path, content, cap
 def test_one_empty_folder_among_others_exits_2(tmp_path, chain_file, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["lint", "--isolated", str(chain_file), str(tmp_path / "empty")]) == 2
-    assert f"no asset found in {tmp_path / 'empty'} " in capsys.readouterr().err
+    assert f"no asset found in {tmp_path / 'empty'}; looked for .gltf, .glb" in capsys.readouterr().err
 
 
 def test_a_folder_whose_assets_are_all_excluded_says_so(tmp_path, chain_file, capsys):
@@ -324,6 +324,28 @@ def test_a_folder_whose_assets_are_all_excluded_says_so(tmp_path, chain_file, ca
 def test_missing_path_exits_2_with_one_line(tmp_path):
     p = run("lint", "nope/hero.glb", cwd=tmp_path)
     assert p.returncode == 2 and p.stderr == "rigcheck: error: nope/hero.glb: no such file or folder\n"
+    p = run("lint", "--allow-empty", "nope/hero.glb", cwd=tmp_path)  # a typo is never an empty run
+    assert p.returncode == 2 and p.stderr == "rigcheck: error: nope/hero.glb: no such file or folder\n"
+
+
+def test_a_glob_matching_no_asset_exits_2_unless_allow_empty(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("x")
+    pattern = str(tmp_path / "*.gl*")
+    assert main(["lint", pattern]) == 2
+    assert f"no asset found in {pattern} (the pattern matches no supported file)" in capsys.readouterr().err
+    assert main(["lint", "--allow-empty", pattern]) == 0
+
+
+def test_a_nested_configuration_excludes_in_its_own_folder(tmp_path, chain_file):
+    from rigcheck.api import lint_files
+
+    sub = tmp_path / "sub"
+    (sub / "gen").mkdir(parents=True)
+    for rel in ("a.glb", "sub/b.glb", "sub/gen/c.glb", "sub/d.glb"):
+        (tmp_path / rel).write_bytes(chain_file.read_bytes())
+    (sub / "rigcheck.toml").write_text('exclude = ["gen", "d.glb"]\n')
+    res = lint_files([tmp_path], base=tmp_path)
+    assert [f.path for f in res.files] == ["a.glb", "chain.glb", "sub/b.glb"]
 
 
 def test_rule_names_select_and_ignore(bad_weights_file, capsys):
