@@ -442,7 +442,11 @@ class Thumbnailer:
 
 
 def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
-    """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``."""
+    """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``.
+
+    Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
+    ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
+    prefixes or rule names. An unknown option is a UsageError."""
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
