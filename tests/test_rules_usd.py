@@ -476,9 +476,9 @@ EXPECTED_CASES = {
     ("RIG012", "good"): [],
     ("RIG012", "bad"): [("RIG012", "/Character/Skeleton", "Hips/Spine/Chest")],
     ("RIG013", "good-usd"): [],
-    ("RIG013", "bad-usd"): [
-        ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
+    ("RIG013", "bad-usd"): [  # errors first (RIG013), then warnings
         ("RIG013", "/Character/Skeleton", "Hips/Spine/Chest.001"),
+        ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
     ],
 }
 
