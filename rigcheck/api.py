@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from . import __version__
+from . import __version__, interrupt
 from .config import Compiled, ConfigResolver, Overrides, Settings, is_excluded, is_excluded_entry, relative_to_root
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
 from .gitignore import GitIgnore
@@ -375,6 +375,7 @@ def lint_files(
         xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
         entries.append((entry, compiled))
         del asset, run
+        interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.

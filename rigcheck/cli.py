@@ -144,6 +144,7 @@ def use_color(choice: str, stream: Any) -> bool:
 
 
 def cmd_lint(args: argparse.Namespace) -> int:
+    from . import interrupt
     from .api import UsageError, lint_files
     from .config import Overrides
 
@@ -175,6 +176,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
         errors_only=args.quiet,
         allow_empty=args.allow_empty,
     )
+    interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
     if args.report_dir is not None:
         from .reports import html
@@ -349,52 +351,74 @@ def cmd_diff(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one command; returns the exit code. Ctrl-C anywhere (parsing, loading, linting, writing)
-    prints one line and returns 130, never a traceback."""
+    prints one line and returns 130, never a traceback, even where a library swallowed the
+    ``KeyboardInterrupt`` (``rigcheck.interrupt``)."""
+    from . import interrupt
+
+    previous = interrupt.install()
     try:
-        from .api import UsageError
-        from .engine import RuleError
-
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        handlers = {
-            "lint": cmd_lint,
-            "rules": cmd_rules,
-            "rule": cmd_rule,
-            "inspect": cmd_inspect,
-            "render": cmd_render,
-            "diff": cmd_diff,
-        }
-        try:
-            return handlers[args.command](args)
-        except (UsageError, RuleError) as exc:
-            print(f"rigcheck: error: {exc}", file=sys.stderr)
-            return 2
-        except BrokenPipeError:
-            return 2
-        except KeyboardInterrupt:
-            raise
-        except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
-            if os.environ.get("RIGCHECK_DEBUG"):
-                raise
-            print(
-                f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)",
-                file=sys.stderr,
-            )
-            return 2
+        err_fd: int | None = os.dup(2)  # the real stderr, should a loader have fd 2 redirected
+    except OSError:
+        err_fd = None
+    try:
+        code = _run(argv)
+        interrupt.check()
+        return code
     except KeyboardInterrupt:
-        return interrupted()
+        return interrupted(err_fd)
+    finally:
+        interrupt.restore(previous)
+        if err_fd is not None:
+            os.close(err_fd)
 
 
-def interrupted() -> int:
-    """The one line of a Ctrl-C; a second Ctrl-C while it is printed changes nothing."""
+def _run(argv: list[str] | None) -> int:
+    from .api import UsageError
+    from .engine import RuleError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handlers = {
+        "lint": cmd_lint,
+        "rules": cmd_rules,
+        "rule": cmd_rule,
+        "inspect": cmd_inspect,
+        "render": cmd_render,
+        "diff": cmd_diff,
+    }
+    try:
+        return handlers[args.command](args)
+    except (UsageError, RuleError) as exc:
+        print(f"rigcheck: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 2
+    except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
+        if os.environ.get("RIGCHECK_DEBUG"):
+            raise
+        print(
+            f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)",
+            file=sys.stderr,
+        )
+        return 2
+
+
+def interrupted(err_fd: int | None = None) -> int:
+    """The one line of a Ctrl-C (on the real stderr); a second Ctrl-C meanwhile changes nothing."""
     import signal
 
     try:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     except ValueError:  # not the main thread
         previous = None
+    line = "rigcheck: interrupted\n"
     try:
-        print("rigcheck: interrupted", file=sys.stderr, flush=True)
+        sys.stderr.flush()
+        if err_fd is not None:
+            os.write(err_fd, line.encode())
+        else:
+            sys.stderr.write(line)
+            sys.stderr.flush()
     except Exception:
         pass
     if previous is not None:

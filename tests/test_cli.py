@@ -500,3 +500,38 @@ def test_no_colour_into_a_pipe_or_a_file(bad_weights_file, tmp_path):
     out = tmp_path / "r.txt"
     run("lint", "--isolated", "--select", "SKN001", "-o", str(out), str(bad_weights_file))
     assert "SKN001" in out.read_text() and "\x1b" not in out.read_text()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_that_a_library_swallows_still_stops_the_run(bad_weights_file, tmp_path, monkeypatch, capfd):
+    """USD imports plugin modules from C++ and turns a KeyboardInterrupt there into a diagnostic: the
+    run must still stop with 130 and no report (here a real SIGINT, caught as USD would)."""
+    import os
+    import signal
+
+    from rigcheck import api
+
+    real_load = api.load_asset
+    loaded = []
+
+    def swallowing_load(*args, **kwargs):
+        loaded.append(args[1])
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # let the handler run (it raises at the next bytecode)
+                pass
+        except KeyboardInterrupt:
+            pass  # swallowed
+        return real_load(*args, **kwargs)
+
+    monkeypatch.setattr(api, "load_asset", swallowing_load)
+    other = tmp_path / "again.gltf"
+    other.write_bytes(bad_weights_file.read_bytes())
+    out = tmp_path / "r.json"
+    code = main(["lint", "--isolated", "--output-format", "json", "-o", str(out), str(bad_weights_file), str(other)])
+    assert code == 130
+    assert len(loaded) == 1  # stopped after the first file
+    assert not out.exists()
+    captured = capfd.readouterr()
+    assert captured.err == "rigcheck: interrupted\n" and captured.out == ""
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main put Python's handler back
