@@ -186,3 +186,19 @@ def test_cli_gitignore_and_force_exclude_flags(tmp_path, chain_file):
     assert files("--no-respect-gitignore", ".") == 7
     assert files("vendor/lib.glb") == 1
     assert files("--force-exclude", "vendor/lib.glb", "top.gltf") == 1
+
+
+def test_linked_worktree_reads_the_common_info_exclude(tmp_path, chain_file):
+    """A linked worktree's ``.git`` is a ``gitdir:`` file; its info/exclude lives in the common git dir."""
+    common = tmp_path / "main" / ".git"
+    (common / "worktrees" / "wt").mkdir(parents=True)
+    (common / "info").mkdir()
+    (common / "info" / "exclude").write_text("secret.glb\n")
+    (common / "worktrees" / "wt" / "commondir").write_text("../..\n")
+    wt = tmp_path / "wt"
+    wt.mkdir()
+    (wt / ".git").write_text(f"gitdir: {common / 'worktrees' / 'wt'}\n")
+    for name in ("secret.glb", "open.glb"):
+        (wt / name).write_bytes(chain_file.read_bytes())
+    res = lint_files([wt], base=wt, isolated=True)
+    assert [f.path for f in res.files] == ["open.glb"]
