@@ -40,6 +40,8 @@ def install() -> Any:
 
 
 def restore(previous: Any) -> None:
+    """Put the previous SIGINT handler back and forget the signal (the next run starts afresh)."""
+    _seen.clear()
     if previous is not None:
         try:
             signal.signal(signal.SIGINT, previous)

@@ -535,3 +535,5 @@ def test_ctrl_c_that_a_library_swallows_still_stops_the_run(bad_weights_file, tm
     captured = capfd.readouterr()
     assert captured.err == "rigcheck: interrupted\n" and captured.out == ""
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main put Python's handler back
+    monkeypatch.undo()
+    assert api.lint_files([bad_weights_file], isolated=True).files  # and forgot the signal once done
