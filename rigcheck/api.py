@@ -16,11 +16,13 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from . import __version__
-from .config import Compiled, ConfigResolver, Overrides, is_excluded, relative_to_root
+from . import __version__, interrupt
+from .config import Compiled, ConfigResolver, Overrides, Settings, is_excluded, is_excluded_entry, relative_to_root
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
-from .model import ERROR, INFO, WARNING, Asset, Site
+from .gitignore import GitIgnore
+from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
+from .words import plural
 from .xas import CrossAssetPass
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
@@ -32,8 +34,28 @@ class UsageError(Exception):
     """A bad path or argument (exit code 2)."""
 
 
+def sort_diagnostics(diags: list[Diagnostic]) -> list[Diagnostic]:
+    """A file's diagnostics in report order: errors, then warnings, then infos; by code within a
+    severity; otherwise as the rules reported them (the sort is stable)."""
+    return sorted(diags, key=lambda d: (-SEVERITY_RANK[d.severity], d.code))
+
+
+def severity_counts(diags: Iterable[Diagnostic]) -> dict[str, int]:
+    counts = {"errors": 0, "warnings": 0, "infos": 0}
+    for d in diags:
+        counts[PLURALS[d.severity]] += 1
+    return counts
+
+
+PLURALS = {ERROR: "errors", WARNING: "warnings", INFO: "infos"}
+
+
 @dataclass
 class FileResult:
+    """One file's outcome. ``diagnostics`` holds every finding (they are what ``counts``, ``fails`` and
+    the exit code are made of); ``shown`` the ones the report prints (``max-issues``, ``--quiet``),
+    ``None`` for all of them."""
+
     path: str
     format: str
     diagnostics: list[Diagnostic]
@@ -41,20 +63,29 @@ class FileResult:
     fails: bool = False
     thumbnails: list[str] = field(default_factory=list)
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
+    shown: list[Diagnostic] | None = None
+
+    @property
+    def visible(self) -> list[Diagnostic]:
+        """The diagnostics the report prints."""
+        return self.diagnostics if self.shown is None else self.shown
+
+    @property
+    def hidden(self) -> int:
+        """How many diagnostics the report does not print."""
+        return len(self.diagnostics) - len(self.visible)
 
     def counts(self) -> dict[str, int]:
-        return {
-            "errors": sum(d.severity == ERROR for d in self.diagnostics),
-            "warnings": sum(d.severity == WARNING for d in self.diagnostics),
-            "infos": sum(d.severity == INFO for d in self.diagnostics),
-        }
+        return severity_counts(self.diagnostics)
 
     def to_json(self) -> dict[str, Any]:
         return {
             "path": self.path,
             "format": self.format,
             "counts": self.counts(),
-            "diagnostics": [d.to_dict() for d in self.diagnostics],
+            "diagnostics": [d.to_dict() for d in self.visible],
+            # only when some are not shown, so that a full report keeps its shape
+            **({"hidden": self.hidden} if self.hidden else {}),
             "info": self.info,
             "thumbnails": list(self.thumbnails),
             # only with thumbnails, so that reports without --report-dir keep their shape
@@ -65,7 +96,7 @@ class FileResult:
 @dataclass
 class LintResult:
     files: list[FileResult]
-    truncated: bool = False
+    truncated: bool = False  # max-issues left diagnostics out of the report
     internal_errors: list[str] = field(default_factory=list)
     # What the run says about its inputs (a named resource that no asset references): the CLI prints
     # them as notes on stderr; they never change the exit code.
@@ -73,20 +104,62 @@ class LintResult:
     # Non-fatal problems of the run itself (a thumbnail that could not be rendered): the CLI prints
     # them as warnings on stderr and the HTML report lists them; they never change the exit code.
     warnings: list[str] = field(default_factory=list)
+    max_issues: int | None = None  # the limit that cut the report (the smallest, if files differ)
+    errors_only: bool = False  # --quiet: only errors are shown
 
     @property
     def diagnostics(self) -> list[Diagnostic]:
+        """Every diagnostic of the run, shown or not."""
         return [d for f in self.files for d in f.diagnostics]
 
     def summary(self) -> dict[str, Any]:
-        diags = self.diagnostics
         return {
             "files": len(self.files),
-            "errors": sum(d.severity == ERROR for d in diags),
-            "warnings": sum(d.severity == WARNING for d in diags),
-            "infos": sum(d.severity == INFO for d in diags),
+            **severity_counts(self.diagnostics),
+            "hidden": sum(f.hidden for f in self.files),
             "truncated": self.truncated,
+            "max_issues": self.max_issues,
+            "errors_only": self.errors_only,
+            "rules": self.rule_counts(),
         }
+
+    def rule_counts(self) -> list[dict[str, Any]]:
+        """Per rule code (sorted): name, exact count per severity and number of files, shown or not."""
+        stats: dict[str, dict[str, Any]] = {}
+        files: dict[str, set[str]] = {}
+        for f in self.files:
+            for d in f.diagnostics:
+                s = stats.setdefault(d.code, {"code": d.code, "name": d.name, "count": 0, "files": 0})
+                s["count"] += 1
+                s[PLURALS[d.severity]] = s.get(PLURALS[d.severity], 0) + 1
+                files.setdefault(d.code, set()).add(f.path)
+        for code, s in stats.items():
+            s["files"] = len(files[code])
+        return [stats[c] for c in sorted(stats)]
+
+    def select_shown(self, limits: list[int | None], errors_only: bool = False) -> None:
+        """Choose what the report prints: with ``errors_only`` errors alone; with ``limits`` (each
+        file's max-issues, in file order) at most that many over the run, taking every file's errors
+        first, then warnings, then infos, so that no info or warning hides an error. Counts, ``fails``
+        and the exit code never depend on this."""
+        self.errors_only = errors_only
+        shown: list[set[int]] = [set() for _ in self.files]
+        total = 0
+        for sev in SEVERITIES:
+            if errors_only and sev != ERROR:
+                break
+            for k, (f, limit) in enumerate(zip(self.files, limits, strict=True)):
+                for j, d in enumerate(f.diagnostics):
+                    if d.severity != sev:
+                        continue
+                    if limit is not None and total >= limit:
+                        self.truncated = True
+                        self.max_issues = limit if self.max_issues is None else min(self.max_issues, limit)
+                        continue
+                    shown[k].add(j)
+                    total += 1
+        for f, keep in zip(self.files, shown, strict=True):
+            f.shown = None if len(keep) == len(f.diagnostics) else [d for j, d in enumerate(f.diagnostics) if j in keep]
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -120,47 +193,123 @@ def display_path(path: Path, base: Path) -> str:
     return PurePosixPath(Path(rel)).as_posix()
 
 
-def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[str] | None = None) -> list[Path]:
-    """Expand files, folders and globs into a sorted, de-duplicated list of files.
+@dataclass
+class Collection:
+    """What ``collect`` found: the files to lint, in order, and the named paths that gave none."""
 
-    A named resource file (``.bin``, an image) stands for the glTF assets that reference it
-    (``rigcheck.resources``); one that none references adds a line to ``notes``.
-    """
-    out: list[Path] = []
-    seen: set[Path] = set()
+    files: list[Path] = field(default_factory=list)
+    # folders / globs that hold no asset to lint -> why ("" or what left their assets out)
+    empty: dict[str, str] = field(default_factory=dict)
+    _seen: set[Path] = field(default_factory=set)
 
-    def add(p: Path) -> None:
+    def add(self, p: Path) -> bool:
         key = p.resolve()
-        if key not in seen:
-            seen.add(key)
-            out.append(p)
+        if key in self._seen:
+            return False
+        self._seen.add(key)
+        self.files.append(p)
+        return True
 
+
+def is_asset_name(name: str) -> bool:
+    return name.lower().endswith(SUPPORTED_EXTENSIONS)
+
+
+def is_glob(raw: str) -> bool:
+    return any(ch in raw for ch in "*?[")
+
+
+def _left_out_note(n: int) -> str:
+    return f"{plural(n, 'asset')} left out by exclude or .gitignore" if n else ""
+
+
+def collect_folder(top: Path, raw: str, resolver: ConfigResolver, out: Collection) -> None:
+    """Every asset below ``top``, each folder's sorted: pruned by ``SKIP_DIRS``, by ``exclude`` (of the
+    configuration that applies in each folder: an entry's path relative to that configuration's
+    folder, or its name) and, with ``respect-gitignore`` (of ``top``'s configuration), by ``.gitignore``.
+    ``top`` itself is walked even if excluded, unless ``force-exclude``."""
+    settings = resolver.settings_for(top / "_")
+    if named_excluded(top, settings):
+        return
+    ignore = GitIgnore() if settings.respect_gitignore else None
+    if ignore is not None:
+        ignore.start(top)
+    found: list[Path] = []
+    skipped = 0
+    for dirpath, dirnames, filenames in os.walk(top):
+        here = Path(dirpath)
+        real = here.resolve()
+        local = resolver.settings_for(here / "_")
+        dirnames[:] = [
+            d for d in sorted(dirnames) if d not in SKIP_DIRS and not _left_out(here, real, d, True, local, ignore)
+        ]
+        for name in filenames:
+            if not is_asset_name(name):
+                continue
+            if _left_out(here, real, name, False, local, ignore):
+                skipped += 1
+            else:
+                found.append(here / name)
+    for fp in sorted(found, key=lambda x: x.as_posix()):
+        out.add(fp)
+    if not found:
+        out.empty[raw] = _left_out_note(skipped)
+
+
+def _left_out(here: Path, real: Path, name: str, is_dir: bool, local: Settings, ignore: GitIgnore | None) -> bool:
+    """Whether a walk leaves out the entry ``name`` of the folder ``here`` (``real``: resolved)."""
+    if is_excluded_entry(relative_to_root(here / name, local.root), name, local.exclude):
+        return True
+    return ignore is not None and ignore.ignored(real / name, is_dir)
+
+
+def collect_file(p: Path, resolver: ConfigResolver, out: Collection) -> None:
+    """A file named on the command line: linted whatever its name or ``exclude`` (the loader says what
+    it cannot read), unless ``force-exclude`` leaves it out."""
+    if not named_excluded(p, resolver.settings_for(p)):
+        out.add(p)
+
+
+def collect_glob(raw: str, resolver: ConfigResolver, out: Collection) -> None:
+    """A glob (``**`` recursive), expanded as a shell would: its matches count as named files."""
+    matches = sorted(globlib.glob(raw, recursive=True))
+    files = [Path(m) for m in matches if Path(m).is_file() and is_asset_name(m)]
+    kept = [fp for fp in files if not named_excluded(fp, resolver.settings_for(fp))]
+    for fp in kept:
+        out.add(fp)
+    if not kept:
+        out.empty[raw] = _left_out_note(len(files)) or "the pattern matches no supported file"
+
+
+def named_excluded(p: Path, settings: Settings) -> bool:
+    """``force-exclude``: a path named on the command line (or matched by a glob) that ``exclude``
+    matches (the path, any folder above it up to the configuration's folder, or its name) is left out."""
+    return settings.force_exclude and is_excluded(relative_to_root(p, settings.root), settings.exclude)
+
+
+def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[str] | None = None) -> Collection:
+    """Expand files, folders and globs into a de-duplicated list of files (one small function per kind
+    of path).
+
+    A file named on the command line is linted even when ``exclude`` or ``.gitignore`` match it,
+    unless ``force-exclude`` is set (as ruff). A folder or glob that yields no asset is recorded in
+    ``Collection.empty`` (``check_found``, run after collection, turns that into exit 2); a path that
+    does not exist is a UsageError at once, ``--allow-empty`` or not. A named resource file (``.bin``, an
+    image) stands for the glTF assets that reference it (``rigcheck.resources``); one that none
+    references adds a line to ``notes``.
+    """
+    out = Collection()
     for raw in paths:
         p = Path(raw)
         if p.is_dir():
-            settings = resolver.settings_for(p / "_")
-            found = []
-            for dirpath, dirnames, filenames in os.walk(p):
-                dirnames[:] = sorted(d for d in dirnames if d not in SKIP_DIRS)
-                for name in filenames:
-                    if name.lower().endswith(SUPPORTED_EXTENSIONS):
-                        fp = Path(dirpath) / name
-                        if not is_excluded(relative_to_root(fp, settings.root), settings.exclude):
-                            found.append(fp)
-            for fp in sorted(found, key=lambda x: x.as_posix()):
-                add(fp)
+            collect_folder(p, str(raw), resolver, out)
         elif p.is_file() and is_resource(p):
             for fp in resource_referrers(p, resolver, notes):
-                add(fp)
+                out.add(fp)
         elif p.exists():
-            add(p)
-        elif any(ch in str(raw) for ch in "*?["):
-            matches = sorted(globlib.glob(str(raw), recursive=True))
-            files = [Path(m) for m in matches if Path(m).is_file() and m.lower().endswith(SUPPORTED_EXTENSIONS)]
-            if not files:
-                raise UsageError(f"{raw}: the pattern matches no supported file")
-            for fp in files:
-                add(fp)
+            collect_file(p, resolver, out)
+        elif is_glob(str(raw)):
+            collect_glob(str(raw), resolver, out)
         else:
             raise UsageError(f"{raw}: no such file or folder")
     return out
@@ -179,6 +328,20 @@ def resource_referrers(path: Path, resolver: ConfigResolver, notes: list[str] | 
     if not found and notes is not None:
         notes.append(f"{path.as_posix()}: no asset references it")
     return found
+
+
+def check_found(found: Collection, allow_empty: bool = False) -> None:
+    """ESLint's rule: a folder or glob that holds no asset is an error (exit 2), so that a mistyped
+    CI path is not green; ``--allow-empty`` accepts it. Files named on the command line that
+    ``force-exclude`` leaves out are not an error (pre-commit names files the configuration excludes),
+    nor is a named resource file that no asset references (a note, exit 0)."""
+    if allow_empty or not found.empty:
+        return
+    kinds = ", ".join(SUPPORTED_EXTENSIONS)
+    parts = [f"{raw} ({why})" if why else raw for raw, why in found.empty.items()]
+    raise UsageError(
+        f"no asset found in {'; '.join(parts)}; looked for {kinds}; pass --allow-empty to accept an empty run"
+    )
 
 
 def load_asset(path: Path, display: str, compiled: Compiled) -> Asset:
@@ -200,8 +363,14 @@ def lint_files(
     overrides: Overrides | None = None,
     isolated: bool = False,
     report_dir: Path | None = None,
+    errors_only: bool = False,
+    allow_empty: bool = False,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
+
+    Every diagnostic is kept and counted; ``max-issues`` and ``errors_only`` (``--quiet``) only
+    choose which ones the report shows (``FileResult.shown``), errors first. A folder or glob with no
+    asset is a UsageError unless ``allow_empty``.
 
     ``isolated`` ignores configuration files (the defaults plus ``overrides`` only). With
     ``report_dir`` each file's thumbnails are rendered into ``report_dir/thumbs`` while its asset
@@ -213,7 +382,9 @@ def lint_files(
     resolver = ConfigResolver(overrides, isolated=isolated)
     base_p = Path(base) if base is not None else Path.cwd()
     result = LintResult(files=[])
-    files = collect(paths, resolver, result.notes)
+    found = collect(paths, resolver, result.notes)
+    check_found(found, allow_empty)
+    files = found.files
     git = GitIndex()  # IO008: which referenced files git tracks, asked once per work tree
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
@@ -232,21 +403,19 @@ def lint_files(
         xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
         entries.append((entry, compiled))
         del asset, run
+        interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
-    # diagnostics join the clip's file (after its own, in code order). max-issues holds over the run.
+    # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
+    # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
     extra, errors = xas.run()
     result.internal_errors.extend(errors)
-    total = 0
+    limits: list[int | None] = []
     for i, (entry, compiled) in enumerate(entries):
-        diags = entry.diagnostics + extra.get(i, [])
-        limit = compiled.settings.max_issues
-        if limit is not None and total + len(diags) > limit:
-            diags = diags[: max(0, limit - total)]
-            result.truncated = True
-        total += len(diags)
-        entry.diagnostics = diags
-        entry.fails = any(compiled.fails(d.severity) for d in diags)
+        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
+        entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
+        limits.append(compiled.settings.max_issues)
         result.files.append(entry)
+    result.select_shown(limits, errors_only=errors_only)
     return result
 
 
@@ -302,10 +471,16 @@ class Thumbnailer:
 
 
 def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
-    """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``."""
+    """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``.
+
+    Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
+    ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
+    prefixes or rule names. An unknown option is a UsageError."""
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
+    errors_only = options.pop("errors_only", False)
+    allow_empty = options.pop("allow_empty", False)
     ov = Overrides(
         select=options.pop("select", None),
         extend_select=options.pop("extend_select", []),
@@ -314,12 +489,20 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
         max_issues=options.pop("max_issues", None),
         fail_on=options.pop("fail_on", None),
         config=Path(options["config"]) if options.get("config") else None,
+        respect_gitignore=options.pop("respect_gitignore", None),
+        force_exclude=options.pop("force_exclude", None),
     )
     options.pop("config", None)
     if options:
         raise UsageError(f"unknown option(s): {', '.join(sorted(options))}")
     return lint_files(
-        paths, base=base, overrides=ov, isolated=isolated, report_dir=Path(report_dir) if report_dir else None
+        paths,
+        base=base,
+        overrides=ov,
+        isolated=isolated,
+        report_dir=Path(report_dir) if report_dir else None,
+        errors_only=errors_only,
+        allow_empty=allow_empty,
     )
 
 

@@ -36,11 +36,34 @@ def build_parser() -> argparse.ArgumentParser:
     lint.add_argument("--output-format", choices=["text", "json", "html"], default="text")
     lint.add_argument("--output-file", "-o", type=Path, help="write the report to this file instead of stdout")
     lint.add_argument("--report-dir", type=Path, help="also write an HTML report with thumbnails: DIR/index.html")
-    lint.add_argument("--max-issues", type=int, help="stop reporting after this many diagnostics")
+    lint.add_argument(
+        "--max-issues", type=int, help="list at most this many diagnostics, errors first (counts stay exact)"
+    )
     lint.add_argument("--fail-on", choices=["error", "warning", "info", "never"], help="lowest failing severity")
     lint.add_argument("--exit-zero", action="store_true", help="exit 0 even when diagnostics fail")
-    lint.add_argument("--quiet", "-q", action="store_true", help="print diagnostics only, no summary")
-    lint.add_argument("--statistics", action="store_true", help="also count diagnostics per rule")
+    lint.add_argument(
+        "--quiet", "-q", action="store_true", help="list errors only (warnings and infos still count for --fail-on)"
+    )
+    lint.add_argument("--statistics", action="store_true", help="print only the count of diagnostics per rule")
+    lint.add_argument("--allow-empty", action="store_true", help="exit 0 when the paths hold no asset (default: 2)")
+    lint.add_argument(
+        "--respect-gitignore",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="skip files .gitignore ignores in folder walks (default: on; config respect-gitignore)",
+    )
+    lint.add_argument(
+        "--force-exclude",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="apply exclude to paths named on the command line too (config force-exclude)",
+    )
+    lint.add_argument(
+        "--color",
+        choices=["auto", "always", "never"],
+        default="auto",
+        help="colour severities in text output (auto: on a terminal, unless NO_COLOR is set)",
+    )
 
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
@@ -97,11 +120,31 @@ def _emit(text: str, output_file: Path | None) -> None:
     if output_file is None:
         sys.stdout.write(text)
     else:
-        output_file.parent.mkdir(parents=True, exist_ok=True)
-        output_file.write_text(text, encoding="utf-8")
+        from .reports import write_atomic
+
+        try:
+            write_atomic(output_file, text)
+        except OSError as exc:
+            from .api import UsageError
+
+            raise UsageError(f"--output-file {output_file}: {exc.strerror or exc}") from exc
+
+
+def use_color(choice: str, stream: Any) -> bool:
+    """``--color``: ``always`` / ``never``; ``auto`` colours a terminal unless ``NO_COLOR`` is set to
+    anything non-empty (https://no-color.org); ``FORCE_COLOR`` (non-empty) colours even a pipe."""
+    if choice == "always":
+        return True
+    if choice == "never" or os.environ.get("NO_COLOR"):
+        return False
+    if os.environ.get("FORCE_COLOR"):
+        return True
+    isatty = getattr(stream, "isatty", None)
+    return bool(isatty and isatty()) and os.environ.get("TERM") != "dumb"
 
 
 def cmd_lint(args: argparse.Namespace) -> int:
+    from . import interrupt
     from .api import UsageError, lint_files
     from .config import Overrides
 
@@ -115,6 +158,8 @@ def cmd_lint(args: argparse.Namespace) -> int:
         max_issues=args.max_issues,
         fail_on=args.fail_on,
         config=args.config,
+        respect_gitignore=args.respect_gitignore,
+        force_exclude=args.force_exclude,
     )
     if args.config is not None and not args.config.is_file():
         raise UsageError(f"--config {args.config}: no such file")
@@ -123,7 +168,15 @@ def cmd_lint(args: argparse.Namespace) -> int:
             args.report_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
-    result = lint_files(args.paths, overrides=ov, isolated=args.isolated, report_dir=args.report_dir)
+    result = lint_files(
+        args.paths,
+        overrides=ov,
+        isolated=args.isolated,
+        report_dir=args.report_dir,
+        errors_only=args.quiet,
+        allow_empty=args.allow_empty,
+    )
+    interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
     if args.report_dir is not None:
         from .reports import html
@@ -147,7 +200,10 @@ def cmd_lint(args: argparse.Namespace) -> int:
     else:
         from .reports import text
 
-        _emit(text.render(report, statistics=args.statistics, quiet=args.quiet), args.output_file)
+        color = args.output_file is None and use_color(args.color, sys.stdout)
+        if args.output_file is not None and args.color == "always":
+            color = True
+        _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
     for err in result.internal_errors:
         print(f"rigcheck: {err}", file=sys.stderr)
     return result.exit_code(args.exit_zero)
@@ -296,6 +352,29 @@ def cmd_diff(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit code. Ctrl-C anywhere (parsing, loading, linting, writing)
+    prints one line and returns 130, never a traceback, even where a library swallowed the
+    ``KeyboardInterrupt`` (``rigcheck.interrupt``)."""
+    from . import interrupt
+
+    previous = interrupt.install()
+    try:
+        err_fd: int | None = os.dup(2)  # the real stderr, should a loader have fd 2 redirected
+    except OSError:
+        err_fd = None
+    try:
+        code = _run(argv)
+        interrupt.check()
+        return code
+    except KeyboardInterrupt:
+        return interrupted(err_fd)
+    finally:
+        interrupt.restore(previous)
+        if err_fd is not None:
+            os.close(err_fd)
+
+
+def _run(argv: list[str] | None) -> int:
     from .api import UsageError
     from .engine import RuleError
 
@@ -316,15 +395,37 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 2
-    except KeyboardInterrupt:
-        return 130
     except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
         if os.environ.get("RIGCHECK_DEBUG"):
             raise
         print(
-            f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)", file=sys.stderr
+            f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)",
+            file=sys.stderr,
         )
         return 2
+
+
+def interrupted(err_fd: int | None = None) -> int:
+    """The one line of a Ctrl-C (on the real stderr); a second Ctrl-C meanwhile changes nothing."""
+    import signal
+
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        previous = None
+    line = "rigcheck: interrupted\n"
+    try:
+        sys.stderr.flush()
+        if err_fd is not None:
+            os.write(err_fd, line.encode())
+        else:
+            sys.stderr.write(line)
+            sys.stderr.flush()
+    except Exception:
+        pass
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)
+    return 130
 
 
 if __name__ == "__main__":

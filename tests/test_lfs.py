@@ -50,6 +50,7 @@ def test_a_pointer_in_place_of_an_external_buffer_is_io003_not_a_truncation(tmp_
 def test_a_pointer_in_place_of_an_image_is_io003(tmp_path):
     b = skinned_chain()[0]
     b.doc["images"] = [{"uri": "skin%20albedo.png"}]
+    b.doc["textures"] = [{"source": 0}]  # an image no texture shows is never read
     path = b.write(tmp_path / "hero.gltf")
     (tmp_path / "skin albedo.png").write_bytes(POINTER)
     assert issues(path) == [("IO003", "/images/0/uri", "image 'skin%20albedo.png' " + ADVICE.format("image"))]
