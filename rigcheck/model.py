@@ -75,6 +75,9 @@ class NodeGraph:
     loader with an IO007). ``local`` is each node's local matrix ``(N, 4, 4)``.
     ``attached (N,)`` bool, or None when unknown: the node instantiates something of its own
     (glTF: a ``mesh``, a ``camera`` or a ``KHR_lights_punctual`` light).
+    ``translation (N,3)``, ``rotation (N,4)``, ``scale (N,3)``: each node's rest TRS (a ``matrix``
+    decomposed), the values of the properties an animation does not drive; None when unknown
+    (``pose`` then decomposes ``local``).
     """
 
     names: list[str]
@@ -82,6 +85,10 @@ class NodeGraph:
     local: np.ndarray
     sites: list[Site]
     attached: np.ndarray | None = None
+    translation: np.ndarray | None = None
+    rotation: np.ndarray | None = None
+    scale: np.ndarray | None = None
+    cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def count(self) -> int:

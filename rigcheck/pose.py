@@ -32,11 +32,12 @@ times. Loops run over a clip's channels and (once per rig, cached) over its join
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
 from .model import Channel, Clip, NodeGraph, Rig, cached
-from .xform import joint_depths, trs_to_matrix
+from .xform import first_parents, joint_depths, matrix_to_trs, trs_to_matrix
 
 PATHS = ("translation", "rotation", "scale")
 """The channel paths that animate a joint's local TRS (``weights``/``pointer`` are not pose data)."""
@@ -424,9 +425,226 @@ def compose_globals(
 
 
 def global_pose(rig: Rig, clip: Clip | None, t: np.ndarray | float) -> np.ndarray:
-    """Global transforms ``(T,J,4,4)`` in the asset's world frame (module docstring); rest pose = ``rest_world``."""
-    offsets, used = joint_offsets(rig)
-    return compose_globals(local_matrices(rig, clip, t), rig.parents, offsets, used, in_place=True)
+    """Global transforms ``(T,J,4,4)`` in the asset's world frame (module docstring); rest pose = ``rest_world``.
+
+    With a node graph (glTF): every node on the way from the scene root to a joint is evaluated at
+    its animated value where a channel of ``clip`` drives it (``node_channels``), else at rest, and
+    composed one depth level at a time (``graph_plan``). Without one: the joints' locals composed
+    along ``rig.parents`` after the fixed ``joint_offsets``.
+    """
+    plan = graph_plan(rig)
+    if plan is None:
+        offsets, used = joint_offsets(rig)
+        return compose_globals(local_matrices(rig, clip, t), rig.parents, offsets, used, in_place=True)
+    return plan.evaluate(rig, clip, _as_times(t))
+
+
+# -- the node graph --------------------------------------------------------------------------
+_NODE_POINTER = re.compile(r"/nodes/(0|[1-9][0-9]*)/(translation|rotation|scale)")
+
+
+def channel_node(ch: Channel) -> tuple[int, str] | None:
+    """``(node, path)`` of a channel that animates a node's TRS, else None.
+
+    A ``translation``/``rotation``/``scale`` channel with a target node, or a
+    ``KHR_animation_pointer`` channel (``path == "pointer"``) whose pointer (``ch.target``) is
+    ``/nodes/N/translation``, ``/nodes/N/rotation`` or ``/nodes/N/scale``: the extension's way of
+    animating the same property.
+    """
+    if ch.path in _WIDTH:
+        return (ch.node, ch.path) if ch.node >= 0 else None
+    if ch.path == "pointer" and ch.target:
+        m = _NODE_POINTER.fullmatch(ch.target)
+        if m is not None:
+            return int(m.group(1)), m.group(2)
+    return None
+
+
+def node_channels(clip: Clip) -> list[tuple[int, str, Channel]]:
+    """Every channel of ``clip`` that animates a node's TRS: ``(node, path, channel)`` in channel order."""
+
+    def compute() -> list[tuple[int, str, Channel]]:
+        out = []
+        for ch in clip.channels:
+            target = channel_node(ch)
+            if target is not None:
+                out.append((target[0], target[1], ch))
+        return out
+
+    return cached(clip, "pose.node_channels", compute)
+
+
+class GraphPlan:
+    """What posing one rig through its node graph needs, computed once per rig (``graph_plan``).
+
+    ``nodes (K,)``: the rig's joint nodes and all their ancestors (each node's first declared
+    parent, cycles broken as the loader breaks them), ordered by depth; ``parent (K,)`` the
+    position of each one's parent in ``nodes`` (-1 for a root of the scene); ``levels``: positions
+    per depth 1, 2, ...; ``row (J,)`` each joint's position (-1 for a placeholder joint);
+    ``local (K,4,4)`` the rest locals (a joint's from the rig's rest TRS, another node's from the
+    graph) and ``world (K,4,4)`` their rest globals; ``trs``: the rest TRS of each node
+    (``(K,3)``, ``(K,4)``, ``(K,3)``), the values of properties no channel drives.
+    """
+
+    def __init__(self, rig: Rig, graph: NodeGraph) -> None:
+        nn = graph.count
+        forest = _graph_forest(graph)
+        jnodes = np.asarray(rig.nodes, np.int64)
+        valid = (jnodes >= 0) & (jnodes < nn)
+        mark = np.zeros(nn, bool)
+        x = np.unique(jnodes[valid])
+        while x.size:  # up one level at a time, all joints at once
+            x = x[~mark[x]]
+            mark[x] = True
+            x = forest[x]
+            x = np.unique(x[x >= 0])
+        depth_all = _graph_depths(graph, forest)
+        sel = np.flatnonzero(mark)
+        nodes = sel[np.argsort(depth_all[sel], kind="stable")]
+        k = len(nodes)
+        pos = np.full(nn, -1, np.int64)
+        pos[nodes] = np.arange(k)
+        p = forest[nodes]
+        self.nodes = nodes
+        self.parent = np.where(p >= 0, pos[np.maximum(p, 0)], -1)
+        depth = depth_all[nodes]
+        bounds = np.searchsorted(depth, np.arange(int(depth.max()) + 2 if k else 1))
+        self.levels = [np.arange(bounds[d], bounds[d + 1]) for d in range(1, len(bounds) - 1)]
+        self.levels = [lv for lv in self.levels if lv.size]
+        self.row = np.where(valid, pos[np.where(valid, jnodes, 0)], -1)
+        self.pos = pos
+        t, r, s = _graph_trs(graph)
+        t, r, s = t[nodes].copy(), r[nodes].copy(), s[nodes].copy()
+        local = np.array(np.asarray(graph.local, np.float64)[nodes])
+        jr = np.flatnonzero(valid)
+        if jr.size:  # a joint's rest is the rig's (the loader's node TRS; in-memory rigs may have no graph TRS)
+            rows = self.row[jr]
+            t[rows] = rig.translation[jr]
+            r[rows] = rig.rotation[jr]
+            s[rows] = rig.scale[jr]
+            with np.errstate(all="ignore"):
+                local[rows] = trs_to_matrix(rig.translation[jr], rig.rotation[jr], rig.scale[jr])
+        self.trs = (t, r, s)
+        self.local = local
+        world = local.copy()
+        with np.errstate(all="ignore"):
+            for idx in self.levels:
+                world[idx] = world[self.parent[idx]] @ local[idx]
+        self.world = world
+        self.valid = valid
+
+    def evaluate(self, rig: Rig, clip: Clip | None, t: np.ndarray) -> np.ndarray:
+        """Global transforms ``(T,J,4,4)`` of the rig's joints at times ``t`` (``global_pose``)."""
+        nt, jn = len(t), rig.joint_count
+        animated = self._sample(clip, t) if clip is not None and nt else {}
+        if not animated:
+            out = np.empty((nt, jn, 4, 4))
+            out[...] = np.asarray(rig.rest_world, np.float64) if np.shape(rig.rest_world) == (jn, 4, 4) else np.eye(4)
+            return out
+        k = len(self.nodes)
+        moved = np.zeros(k, bool)
+        moved[list(animated)] = True
+        for idx in self.levels:  # a node moves when it or an ancestor is animated
+            moved[idx] |= moved[self.parent[idx]]
+        g = np.empty((nt, k, 4, 4))
+        g[...] = np.where(moved[:, None, None], self.local, self.world)  # static nodes: their rest global
+        apos = np.fromiter(animated, np.int64, len(animated))
+        tr = np.empty((nt, len(apos), 3))
+        rot = np.empty((nt, len(apos), 4))
+        sc = np.empty((nt, len(apos), 3))
+        tr[...], rot[...], sc[...] = self.trs[0][apos], self.trs[1][apos], self.trs[2][apos]
+        dest = {"translation": tr, "rotation": rot, "scale": sc}
+        for col, (_, values) in enumerate(animated.items()):
+            for path, v in values.items():
+                dest[path][:, col] = v
+        with np.errstate(all="ignore"):
+            g[:, apos] = trs_to_matrix(tr, rot, sc)
+            for idx in self.levels:
+                idx = idx[moved[idx]]
+                if idx.size:
+                    g[:, idx] = g[:, self.parent[idx]] @ g[:, idx]
+        row = self.row
+        if self.valid.all():
+            return g[:, row]
+        out = g[:, np.maximum(row, 0)]
+        out[:, ~self.valid] = np.eye(4)
+        return out
+
+    def _sample(self, clip: Clip, t: np.ndarray) -> dict[int, dict[str, np.ndarray]]:
+        """``{position in nodes: {path: (T, c) sampled values}}`` for the nodes of the plan ``clip`` animates.
+
+        Channels that cannot be sampled are skipped (as in ``sample_local``); the later of two
+        channels on one node and path wins. Channels sharing one key-time array are located once,
+        and the samples of the last times asked for are kept on ``clip.cache``, so that the rigs of
+        one asset posed at the same times (several skins, VIS001, thumbnails) sample a channel once.
+        """
+        out: dict[int, dict[str, np.ndarray]] = {}
+        tkey = t.tobytes()
+        memo = clip.cache.get("pose.samples")
+        if memo is None or memo[0] != tkey:
+            memo = clip.cache["pose.samples"] = (tkey, {}, {})
+        _, sampled, located = memo
+        nn = len(self.pos)
+        for i, (node, path, ch) in enumerate(node_channels(clip)):
+            if not 0 <= node < nn or self.pos[node] < 0:
+                continue
+            if i not in sampled:
+                sampled[i] = self._sample_channel(ch, path, t, located)
+            v = sampled[i]
+            if v is not None:
+                out.setdefault(int(self.pos[node]), {})[path] = v
+        return out
+
+    @staticmethod
+    def _sample_channel(
+        ch: Channel, path: str, t: np.ndarray, located: dict[tuple[int, int], _Segments]
+    ) -> np.ndarray | None:
+        if ch.interpolation not in INTERPOLATIONS:
+            return None
+        times64, vals, n = _keys(ch.times, ch.values, ch.interpolation)
+        if n == 0 or vals.shape[1] != _WIDTH[path]:
+            return None
+        key = (id(ch.times), n)
+        seg = located.get(key)
+        if seg is None:
+            seg = located[key] = _locate(times64, t)
+        return _interpolate(seg, vals, n, ch.interpolation, path)
+
+
+def graph_plan(rig: Rig) -> GraphPlan | None:
+    """The rig's ``GraphPlan`` (cached on ``rig.cache``), None without a node graph or joint nodes."""
+
+    def compute() -> GraphPlan | None:
+        graph, nodes = rig.graph, rig.nodes
+        if graph is None or nodes is None or len(nodes) != rig.joint_count or not graph.count:
+            return None
+        if np.shape(graph.local) != (graph.count, 4, 4) or len(graph.children) != graph.count:
+            return None
+        return GraphPlan(rig, graph)
+
+    return cached(rig, "pose.graph_plan", compute)
+
+
+def _graph_forest(graph: NodeGraph) -> np.ndarray:
+    return cached(graph, "pose.forest", lambda: first_parents(graph.children))
+
+
+def _graph_depths(graph: NodeGraph, forest: np.ndarray) -> np.ndarray:
+    return cached(graph, "pose.depths", lambda: joint_depths(forest))
+
+
+def _graph_trs(graph: NodeGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The nodes' rest TRS: the loader's (``graph.translation`` ...) or ``graph.local`` decomposed."""
+
+    def compute() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = graph.count
+        trs = (graph.translation, graph.rotation, graph.scale)
+        if all(a is not None and np.shape(a) == (n, w) for a, w in zip(trs, (3, 4, 3), strict=True)):
+            return tuple(np.asarray(a, np.float64) for a in trs)  # type: ignore[return-value]
+        with np.errstate(all="ignore"):
+            return matrix_to_trs(np.asarray(graph.local, np.float64))
+
+    return cached(graph, "pose.trs", compute)
 
 
 def final_pose(rig: Rig, clip: Clip | None, t: np.ndarray | float) -> np.ndarray:
@@ -473,13 +691,17 @@ __all__ = [
     "DEFAULT_MAX_SAMPLES",
     "INTERPOLATIONS",
     "PATHS",
+    "GraphPlan",
     "channel_map",
+    "channel_node",
     "compose_globals",
     "final_pose",
     "global_pose",
+    "graph_plan",
     "joint_offsets",
     "key_count",
     "local_matrices",
+    "node_channels",
     "sample_channel",
     "sample_local",
     "sample_times",

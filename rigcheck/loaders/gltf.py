@@ -975,7 +975,16 @@ class _Loader:
         bounds = np.searchsorted(depth[order], np.arange(int(depth.max()) + 2 if n else 1))
         self.levels = [order[bounds[d] : bounds[d + 1]] for d in range(len(bounds) - 1)]
         self.depth = depth
-        graph = NodeGraph(names=names, children=children, local=local, sites=sites, attached=attached)
+        graph = NodeGraph(
+            names=names,
+            children=children,
+            local=local,
+            sites=sites,
+            attached=attached,
+            translation=t,
+            rotation=r,
+            scale=s,
+        )
         self.asset.graph = graph
         return graph
 
