@@ -12,17 +12,19 @@ The vocabulary is the seed's (DESIGN §2, §7):
 Shapes: ``t (T,)`` sample times in seconds; ``translation (T,J,3)``, ``rotation (T,J,4)``
 (x, y, z, w), ``scale (T,J,3)``; matrices ``(T,J,4,4)`` float64, column vectors (``M @ p``).
 
-**The frame of the globals.** A glTF joint may sit below nodes that are not joints of its skin
-(an up-axis node, an ``Armature`` node), and two joints of one skin may be separated by a
-non-joint node. ``Rig.rest_world`` includes those nodes; a product of joint locals alone does
-not. ``global_pose`` therefore composes, for every joint, a fixed *offset* between its rig parent
-(or the scene root) and its own local transform: the product of the rest transforms of the
-non-joint nodes in between (identity when the joint is a direct child of its parent joint, which
-is the common case). Globals are thus in the asset's world (scene) frame, with every non-joint
-node held at its rest transform (animation channels on non-joint nodes are not applied), and
-``global_pose`` of an un-animated clip equals ``rig.rest_world``. For a rig without a node graph
-(formats whose joints form the whole hierarchy), a root's offset is
-``rest_world[root] @ inv(L_rest[root])`` and non-root offsets are identity.
+**Posing the node graph** (DESIGN §3). A glTF joint may sit below nodes that are not joints of its
+skin (an up-axis node, an ``Armature`` node, the joints of another skin), and two joints of one skin
+may be separated by helper nodes. A clip animates nodes, not one skin's joints, so with a node graph
+``global_pose`` evaluates every node on each joint's way from the scene root (``GraphPlan``: the
+joints and all their ancestors, each node's first declared parent as the loader takes it), each at
+its animated value where a channel drives it (a TRS channel on the node, or a
+``KHR_animation_pointer`` channel on ``/nodes/N/translation|rotation|scale``), else at rest, as
+three.js and Blender do. Globals are in the asset's world (scene) frame, and ``global_pose`` of an
+un-animated clip equals ``rig.rest_world``. For a rig without a node graph (formats whose joints
+form the whole hierarchy: USD), joint locals are composed along ``rig.parents`` after a fixed
+*offset* per joint (``joint_offsets``): for a root ``rest_world[root] @ inv(L_rest[root])``, else
+identity. ``joint_offsets`` is also what rules that judge joint-local values use to place a joint's
+parent space in the world at rest (CLP006).
 
 No Python loop runs over keys or sample times: each channel is sampled for all times at once
 (``np.searchsorted`` then gathers), and globals are composed one depth level at a time for all

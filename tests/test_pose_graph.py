@@ -221,10 +221,11 @@ THREE_SCRIPT = SCRIPTS / "three_pose.mjs"
 
 @pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed")
 def test_recursive_skeletons_matches_three_js(corpus, tmp_path):
-    """Against three.js's GLTFLoader + AnimationMixer (scripts/three_pose.mjs), when the npm package is there."""
+    """Against three.js's GLTFLoader + AnimationMixer (scripts/three_pose.mjs), when the npm package is there
+    (resolvable from scripts/, or its folder in THREE_DIR). Measured with three r187: within 6e-8 of the model size."""
     probe = subprocess.run(["node", str(THREE_SCRIPT), "--probe"], capture_output=True, text=True, cwd=SCRIPTS)
     if probe.returncode != 0:
-        pytest.skip(f"three.js is not installed for scripts/ (npm install three): {probe.stderr.strip()[:200]}")
+        pytest.skip(f"three.js not found (npm install three in scripts/, or THREE_DIR): {probe.stderr.strip()[:160]}")
     path = corpus / RECURSIVE
     for t in (0.5, 1.0):
         out = tmp_path / f"three_{t}.npy"
