@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from rigcheck.model import Asset, Rig, cached
+from rigcheck.pose import joint_offsets
 from rigcheck.rules.rig._usage import weighted_joints
 from rigcheck.xform import joint_depths
 
@@ -67,4 +68,41 @@ def basis_joints(rig: Rig, asset: Asset | None) -> np.ndarray:
     return cached(rig, key, compute)
 
 
-__all__ = ["basis_joints", "deforming"]
+def parent_frames(rig: Rig) -> np.ndarray:
+    """``(J,3,3)``: the linear part of each joint's parent space (the frame its local translation is
+    written in) in the world frame, at rest; the identity where it is not finite. Read-only, memoized."""
+
+    def compute() -> np.ndarray:
+        offsets, _ = joint_offsets(rig)
+        parents = np.asarray(rig.parents, np.int64)
+        m = offsets.copy()
+        has = parents >= 0
+        m[has] = np.asarray(rig.rest_world, np.float64)[parents[has]] @ offsets[has]
+        lin = m[:, :3, :3]
+        lin[~np.all(np.isfinite(lin), axis=(1, 2))] = np.eye(3)
+        lin.flags.writeable = False
+        return lin
+
+    return cached(rig, "clip.parent_frames", compute)
+
+
+def local_units(rig: Rig) -> np.ndarray:
+    """``(J,)``: world length of one unit of each joint's local translation at rest (the cube root of
+    ``|det|`` of its ``parent_frames``; 1 where that is 0 or not finite).
+
+    Rules compare local key values with tolerances taken from the rig size, which is measured in the
+    world: a length ``L`` in the world is ``L / local_units[j]`` in joint j's translation. Under an
+    ``Armature`` node scaled x100 (FBX2glTF) joints' translations are a hundredth of their world lengths.
+    """
+
+    def compute() -> np.ndarray:
+        with np.errstate(all="ignore"):
+            u = np.cbrt(np.abs(np.linalg.det(parent_frames(rig)))) if rig.joint_count else np.ones(0)
+        u = np.where(np.isfinite(u) & (u > 0), u, 1.0)
+        u.flags.writeable = False
+        return u
+
+    return cached(rig, "clip.local_units", compute)
+
+
+__all__ = ["basis_joints", "deforming", "local_units", "parent_frames"]

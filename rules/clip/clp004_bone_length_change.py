@@ -10,7 +10,7 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import WARNING, Clip
 
-from ._joints import basis_joints, deforming
+from ._joints import basis_joints, deforming, local_units
 from ._keys import report_key, rounded, trs_values
 
 QUICK_MARGIN = 1e-5  # relative, on squared lengths: far beyond float32 rounding of a 3-term dot product
@@ -57,6 +57,10 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     rig size is the diagonal of the box around the rest joint positions. The relative
     term is the tolerance of a bone; the rig-size term keeps a bone of (near) zero rest
     length, for which any relative stretch is meaningless, from firing on float noise.
+    Both sides are compared in the same units: the rig size is measured in the world, and
+    is converted into the joint's local units by the scale of its parent's frame at rest
+    (under an ``Armature`` node scaled x100, as FBX2glTF writes, a joint's translation is a
+    hundredth of its world length); reported lengths are the file's local values.
 
     Not judged, because their translation keys are normal:
 
@@ -100,6 +104,7 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     deform = deforming(rig, asset)
     size = rig.size()
     floor = opts.size_tolerance * size if math.isfinite(size) else 0.0
+    units = local_units(rig)  # the rig size is a world length; bone lengths are local: floor / units[j]
     rest_len = np.linalg.norm(np.asarray(rig.translation, np.float64), axis=1)  # (J,)
     found: list[tuple[int, int, int, float, float]] = []  # (channel, keys, worst key, length, |change|)
     for i, ch in enumerate(clip.channels):
@@ -112,7 +117,7 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
         v = trs_values(ch)
         if v is None or not len(v) or not math.isfinite(rest):
             continue
-        res = _stretched(v, ch.times, rest, max(opts.tolerance * rest, floor))
+        res = _stretched(v, ch.times, rest, max(opts.tolerance * rest, floor / units[j]))
         if res is not None:
             found.append((i, *res, abs(res[2] - rest)))
     if not found:
@@ -133,5 +138,5 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
         change=change,
         ratio=length / rest if rest > 0 else math.inf,
         value=rounded(trs_values(ch)[k]),  # type: ignore[index]
-        limit=max(opts.tolerance * rest, floor),
+        limit=max(opts.tolerance * rest, floor / units[ch.joint]),
     )

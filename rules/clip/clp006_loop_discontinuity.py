@@ -12,9 +12,9 @@ import numpy as np
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.loops import loops
 from rigcheck.model import WARNING, Asset, Channel, Clip, Rig, cached
-from rigcheck.pose import channel_map, joint_offsets, key_count, sample_local
+from rigcheck.pose import channel_map, key_count, sample_local
 
-from ._joints import basis_joints
+from ._joints import basis_joints, parent_frames
 from ._keys import key_values
 
 UP = 1
@@ -147,7 +147,7 @@ def _seam_tracks(rig: Rig, clip: Clip, asset: Asset | None, samples: int) -> dic
     tr, rot, _ = sample_local(rig, replace(clip, channels=pose_channels, cache={}), times.reshape(-1))
 
     basis = basis_joints(rig, asset)
-    frame = _parent_frames(rig)
+    frame = parent_frames(rig)
     out: dict[str, Track] = {}
     cols = np.arange(jn)
     for path, items in found.items():
@@ -175,23 +175,6 @@ def _world(frame: np.ndarray, basis: np.ndarray, v: np.ndarray) -> np.ndarray:
     keep = np.ones((len(basis), 3), bool)
     keep[basis] = np.arange(3) == UP
     return np.where(keep, out, 0.0)
-
-
-def _parent_frames(rig: Rig) -> np.ndarray:
-    """``(J,3,3)``: the linear part of each joint's parent space in the world frame, at rest."""
-
-    def compute() -> np.ndarray:
-        offsets, _ = joint_offsets(rig)
-        parents = np.asarray(rig.parents, np.int64)
-        m = offsets.copy()
-        has = parents >= 0
-        m[has] = np.asarray(rig.rest_world, np.float64)[parents[has]] @ offsets[has]
-        lin = m[:, :3, :3]
-        lin[~np.all(np.isfinite(lin), axis=(1, 2))] = np.eye(3)
-        lin.flags.writeable = False
-        return lin
-
-    return cached(rig, "clp006.parent_frames", compute)
 
 
 def key_velocity_change(ch: Channel, frame: np.ndarray, up_only: bool) -> float:
@@ -374,7 +357,7 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     pose_limit = {"rotation": math.radians(opts.angle_tolerance), "translation": opts.distance_tolerance * size}
     speed_limit = {"rotation": math.radians(opts.angular_speed_tolerance), "translation": opts.speed_tolerance * size}
     jn = rig.joint_count
-    frame = _parent_frames(rig)
+    frame = parent_frames(rig)
     pose = _Worst(jn)
     with np.errstate(all="ignore"):
         for path, seam in seams.items():

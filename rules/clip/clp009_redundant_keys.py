@@ -11,6 +11,7 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import INFO, Clip
 
+from ._joints import local_units
 from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
@@ -199,7 +200,9 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
 
     The first and last keys are never counted. Tolerances: translation distance
     ``translation-tolerance`` times the size of the clip's rig (the diagonal of its rest joint
-    positions' box) when the clip animates a rig, in file units otherwise; rotation angle
+    positions' box, a world length, converted into each joint's local units by the scale of its
+    parent's frame at rest, so that an ``Armature`` node scaled x100 changes nothing) when the clip
+    animates a rig, in file units otherwise; rotation angle
     ``rotation-tolerance`` in degrees; scale ``scale-tolerance`` per component. Channels that CLP008
     reports as constant (with its default tolerance) are left to it, and so are channels with NaN or
     infinite values (CLP010), a count mismatch (CLP011) or times that do not increase (CLP001).
@@ -234,8 +237,11 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         "rotation": opts.rotation_tolerance,
         "scale": opts.scale_tolerance,
     }
+    rig = clip.rig
+    units = local_units(rig) if rig is not None else None  # the rig size is a world length, keys are local
     store: dict[Any, Any] = {}
-    groups: dict[tuple[str, str], list[int]] = {}
+    groups: dict[tuple[str, str, float], list[int]] = {}
+    tol_of: dict[int, float] = {}
     total = 0
     for i, ch in enumerate(clip.channels):
         if ch.path not in TRS_WIDTH:
@@ -247,12 +253,16 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
             continue
         if is_constant(ch, CONSTANT_TOLERANCE, store) or not finite_values(ch, store):
             continue
-        groups.setdefault((ch.path, ch.interpolation), []).append(i)
+        tol = tols[ch.path]
+        if ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
+            tol /= float(units[ch.joint])
+        tol_of[i] = tol
+        groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
     if not groups:
         return
     removable: dict[int, int] = {}
-    for (path, interp), idx in groups.items():
-        counts = _Group(path, interp, [clip.channels[i] for i in idx], tols[path]).removable()
+    for (path, interp, tol), idx in groups.items():
+        counts = _Group(path, interp, [clip.channels[i] for i in idx], tol).removable()
         removable.update({i: int(k) for i, k in zip(idx, counts.tolist(), strict=True) if k})
     if not removable:
         return
@@ -283,6 +293,6 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         path=ch.path,
         worst_keys=removable[worst],
         worst_total=len(ch.times),
-        tolerance=tols[ch.path],
+        tolerance=tol_of[worst],
         **channel_fields(clip, found),
     )

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..fixtures import FixtureCase
-from ..gltf_builder import GltfBuilder
+from ..gltf_builder import GltfBuilder, skinned_chain
 from .clip import TIMES, X, Z, _bend, _chain, _quats, good
 
 FPS = 30.0
@@ -68,6 +68,59 @@ def clp004_good_along() -> GltfBuilder:
     return b
 
 
+SCALED_JOINTS = 8  # joints of the scaled-armature chain: world bones 1 long, rig size 7
+
+
+def _scaled_armature() -> tuple[GltfBuilder, list[int]]:
+    """An 8-joint skinned chain (world bones 1 long) below an ``Armature`` node scaled x100, its joints'
+    translations a hundredth of their world lengths (0.01), as FBX2glTF writes centimetre rigs: the
+    joints' world positions and the mesh are those of the unscaled chain, and the inverse bind
+    matrices invert the joints' world transforms (scale 100 included)."""
+    b, parts = skinned_chain(joints=SCALED_JOINTS)
+    nodes = parts["joint_nodes"]
+    for n in nodes[1:]:
+        b.doc["nodes"][n]["translation"] = [0.0, 0.01, 0.0]
+    arm = b.add_node("Armature", scale=[100.0, 100.0, 100.0], children=[nodes[0]])
+    b.doc["scenes"][0]["nodes"] = [arm, parts["mesh_node"]]
+    world = np.linalg.inv(parts["ibm"])  # the unscaled chain's joint transforms
+    world[:, :3, :3] *= 100.0
+    skin = b.doc["skins"][parts["skin"]]
+    accessors = b.doc["accessors"]
+    new = b.add_accessor(np.linalg.inv(world).astype(np.float32))
+    accessors[skin["inverseBindMatrices"]] = accessors.pop(new)  # replaced in place: no orphan accessor
+    return b, nodes
+
+
+CYCLE = np.linspace(0.0, 1.0, 13)  # keys of the scaled-armature loop
+PHASE = 2 * np.pi * CYCLE + 0.3  # a full cycle whose inflections fall between keys: no key on a straight line
+
+
+def _scaled_clip(stretch: float, sway: float = 0.0) -> GltfBuilder:
+    """A loop (``idle``: first and last pose and velocity meet) on the scaled armature: joint2 and joint5
+    turn, joint5's bone stretches up to ``stretch`` (x its rest 0.01) and sways ``sway`` sideways."""
+    b, nodes = _scaled_armature()
+    y = 0.01 * (1.0 + (stretch - 1.0) * (1.0 - np.cos(PHASE)) / 2)
+    x = sway * np.sin(PHASE)
+    channels = [
+        (nodes[2], "rotation", CYCLE, _quats(Z, 0.4 * np.sin(PHASE)), "LINEAR"),
+        (nodes[5], "rotation", CYCLE, _quats(X, 0.3 * np.sin(PHASE)), "LINEAR"),
+        (nodes[5], "translation", CYCLE, np.c_[x, y, np.zeros_like(y)], "LINEAR"),
+    ]
+    b.add_animation("idle", channels)
+    return b
+
+
+def clp004_bad_scaled_armature() -> GltfBuilder:
+    """Under a x100 Armature node, joint5's bone (0.01 local, 1 in the world) stretches x1.5 in a looping clip."""
+    return _scaled_clip(1.5)
+
+
+def clp004_good_scaled_armature() -> GltfBuilder:
+    """The same x100 Armature chain, joint5 swaying 0.0015 sideways (its bone 1.1% longer at most,
+    tolerance 2%): clean under every rule."""
+    return _scaled_clip(1.0, sway=0.0015)
+
+
 # -- CLP012 pose-pop -----------------------------------------------------------------
 
 
@@ -104,6 +157,18 @@ CASES: list[FixtureCase] = [
     FixtureCase("CLP004", "good-root-motion", clp004_good_root_motion, "the hips (basis joint) translate: root motion"),
     FixtureCase("CLP004", "good-along", clp004_good_along, "joint2's bone keyed 1% longer (tolerance 2%)"),
     FixtureCase("CLP004", "bad", clp004_bad, "joint2's translation stretches its bone 1 -> 1.3"),
+    FixtureCase(
+        "CLP004",
+        "good-scaled-armature",
+        clp004_good_scaled_armature,
+        "a looping clip on a chain below a x100 Armature node (FBX2glTF units), joint5's bone 1.1% longer",
+    ),
+    FixtureCase(
+        "CLP004",
+        "bad-scaled-armature",
+        clp004_bad_scaled_armature,
+        "below a x100 Armature node, joint5's bone (0.01 local) stretches x1.5: the rig-size floor in local units",
+    ),
     FixtureCase("CLP012", "good", good, "5 keys a quarter second apart, at most 25 degrees each"),
     FixtureCase("CLP012", "good-baked", clp012_good_baked, "the bend baked at 30 fps"),
     FixtureCase("CLP012", "good-fast-attack", clp012_good_fast_attack, "a 140-degree whip over 6 frames at 30 fps"),
