@@ -9,19 +9,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from rigcheck.model import Asset, Rig, cached
+from rigcheck.model import Asset, Clip, Rig, cached
 from rigcheck.pose import joint_offsets
-from rigcheck.rules.rig._usage import weighted_joints
+from rigcheck.rules.rig._usage import weighted_anywhere
 from rigcheck.xform import joint_depths
 
 
 def deforming(rig: Rig, asset: Asset | None) -> np.ndarray | None:
-    """``(J,)`` bool: the joint or one of its descendants carries a weight in a mesh bound to ``rig``.
+    """``(J,)`` bool: the joint or one of its descendants carries a weight in a mesh bound to ``rig``,
+    or to any other skin that lists the same node (``weighted_anywhere``: body and head skins of one
+    character deform with one skeleton).
 
     None when no uncompressed mesh binds the rig (an animation-only file: what deforms is unknown).
     Memoized on ``rig.cache``; read-only.
     """
-    used, _ = weighted_joints(rig, asset)
+    used, _ = weighted_anywhere(rig, asset)
     if used is None:
         return None
     key = f"clip.deforming.{id(used)}"
@@ -46,7 +48,7 @@ def basis_joints(rig: Rig, asset: Asset | None) -> np.ndarray:
     below a static root chain (``Armature`` -> ``Hips``: both), or a helper parked under the root.
     When what deforms is unknown (no mesh binds the rig), the roots and their children. Read-only.
     """
-    used, _ = weighted_joints(rig, asset)
+    used, _ = weighted_anywhere(rig, asset)
     key = f"clip.basis.{id(used)}"
 
     def compute() -> np.ndarray:
@@ -105,4 +107,48 @@ def local_units(rig: Rig) -> np.ndarray:
     return cached(rig, "clip.local_units", compute)
 
 
-__all__ = ["basis_joints", "deforming", "local_units", "parent_frames"]
+def clip_rigs(clip: Clip, asset: Asset | None) -> list[tuple[Rig, list[tuple[int, int]]]]:
+    """Every rig the clip animates, with the TRS channels judged against it: ``[(rig, [(channel, joint),
+    ...]), ...]``, ``clip.rig`` first (its channels by ``Channel.joint``), then the asset's other rigs in
+    order, each taking the channels whose node it lists (its first listing) and no rig before it took.
+
+    A character split into skins with overlapping joint sets (a head skin with a jaw the body skin
+    lacks) is judged against every skin the clip animates, not only the one it animates most.
+    Without node indices only ``clip.rig`` is used. Memoized on ``clip.cache``.
+    """
+
+    def compute() -> list[tuple[Rig, list[tuple[int, int]]]]:
+        out: list[tuple[Rig, list[tuple[int, int]]]] = []
+        rig = clip.rig
+        if rig is None:
+            return out
+        jn = rig.joint_count
+        left: list[int] = []
+        mine: list[tuple[int, int]] = []
+        for i, ch in enumerate(clip.channels):
+            if ch.path not in ("translation", "rotation", "scale"):
+                continue
+            if 0 <= ch.joint < jn:
+                mine.append((i, ch.joint))
+            elif ch.node >= 0:
+                left.append(i)
+        if mine:
+            out.append((rig, mine))
+        for other in asset.rigs if asset is not None and left else []:
+            if other is rig or other.nodes is None or not left:
+                continue
+            first: dict[int, int] = {}
+            for j, n in enumerate(np.asarray(other.nodes).tolist()):
+                if n >= 0:
+                    first.setdefault(int(n), j)
+            taken = [(i, first[clip.channels[i].node]) for i in left if clip.channels[i].node in first]
+            if taken:
+                out.append((other, taken))
+                done = {i for i, _ in taken}
+                left = [i for i in left if i not in done]
+        return out
+
+    return cached(clip, f"clip.rigs.{id(asset)}", compute)
+
+
+__all__ = ["basis_joints", "clip_rigs", "deforming", "local_units", "parent_frames"]

@@ -8,9 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import WARNING, Clip
+from rigcheck.model import WARNING, Clip, Rig
 
-from ._joints import basis_joints, deforming, local_units
+from ._joints import basis_joints, clip_rigs, deforming, local_units
 from ._keys import report_key, rounded, trs_values
 
 QUICK_MARGIN = 1e-5  # relative, on squared lengths: far beyond float32 rounding of a 3-term dot product
@@ -69,7 +69,12 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     - helper joints that deform nothing (IK and pole targets, controls): neither the joint
       nor any descendant carries a weight in a mesh bound to the rig. When no mesh binds
       the rig (an animation-only file), every non-basis joint is judged;
-    - nodes that are no joint of the clip's rig (props, cameras), and clips without a rig.
+    - nodes that are no joint of any skin (props, cameras), and clips without a rig.
+
+    A clip is judged against every skin it animates: a channel on a joint of the clip's rig
+    (the skin whose joints it animates most) against that rig, one on a node only another
+    skin lists against that skin. A joint weighted in a mesh of any skin that lists its node
+    deforms (a character split into body and head skins sharing one joint list).
 
     For CUBICSPLINE the key values are judged, not the tangents. Keys with a NaN or
     infinite value or time are left to CLP010, channels whose output count does not match
@@ -96,35 +101,34 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     - ``tolerance`` (float, 0.02): allowed change of a bone's length, relative to its rest length.
     - ``size-tolerance`` (float, 0.001): allowed change relative to the rig size; the larger of the two applies.
     """
-    rig = clip.rig
-    if rig is None or not rig.joint_count:
-        return
     asset = report.asset
-    basis = basis_joints(rig, asset)
-    deform = deforming(rig, asset)
-    size = rig.size()
-    floor = opts.size_tolerance * size if math.isfinite(size) else 0.0
-    units = local_units(rig)  # the rig size is a world length; bone lengths are local: floor / units[j]
-    rest_len = np.linalg.norm(np.asarray(rig.translation, np.float64), axis=1)  # (J,)
     found: list[tuple[int, int, int, float, float]] = []  # (channel, keys, worst key, length, |change|)
-    for i, ch in enumerate(clip.channels):
-        j = ch.joint
-        if ch.path != "translation" or not 0 <= j < rig.joint_count or basis[j]:
-            continue
-        if deform is not None and not deform[j]:
-            continue
-        rest = float(rest_len[j])
-        v = trs_values(ch)
-        if v is None or not len(v) or not math.isfinite(rest):
-            continue
-        res = _stretched(v, ch.times, rest, max(opts.tolerance * rest, floor / units[j]))
-        if res is not None:
-            found.append((i, *res, abs(res[2] - rest)))
+    judged: dict[int, tuple[Rig, int, float, float]] = {}  # channel -> (rig, joint, rest length, limit)
+    for rig, channels in clip_rigs(clip, asset):
+        basis = basis_joints(rig, asset)
+        deform = deforming(rig, asset)
+        size = rig.size()
+        floor = opts.size_tolerance * size if math.isfinite(size) else 0.0
+        units = local_units(rig)  # the rig size is a world length; bone lengths are local: floor / units[j]
+        rest_len = np.linalg.norm(np.asarray(rig.translation, np.float64), axis=1)  # (J,)
+        for i, j in channels:
+            ch = clip.channels[i]
+            if ch.path != "translation" or basis[j] or (deform is not None and not deform[j]):
+                continue
+            rest = float(rest_len[j])
+            v = trs_values(ch)
+            if v is None or not len(v) or not math.isfinite(rest):
+                continue
+            limit = max(opts.tolerance * rest, floor / units[j])
+            res = _stretched(v, ch.times, rest, limit)
+            if res is not None:
+                found.append((i, *res, abs(res[2] - rest)))
+                judged[i] = (rig, j, rest, limit)
     if not found:
         return
     w, _, k, length, change = max(found, key=lambda f: (f[4], -f[0]))
     ch = clip.channels[w]
-    rest = float(rest_len[ch.joint])
+    rig, j, rest, limit = judged[w]
     report_key(
         report,
         "length",
@@ -132,11 +136,11 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
         found,
         w,
         k,
-        joint=rig.joint_names[ch.joint],
+        joint=rig.joint_names[j],
         rest=rest,
         length=length,
         change=change,
         ratio=length / rest if rest > 0 else math.inf,
         value=rounded(trs_values(ch)[k]),  # type: ignore[index]
-        limit=max(opts.tolerance * rest, floor / units[ch.joint]),
+        limit=limit,
     )

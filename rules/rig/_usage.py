@@ -37,6 +37,58 @@ def weighted_joints(rig: Rig, asset: Asset | None) -> tuple[np.ndarray | None, b
     return used, len(plain) == len(meshes)
 
 
+def weighted_anywhere(rig: Rig, asset: Asset | None) -> tuple[np.ndarray | None, bool]:
+    """Which joints of ``rig`` carry a non-zero weight in some mesh bound to *any* skin that lists the
+    same node: a character split into several skinned meshes (body, legs, head) whose skins share
+    one joint list, or overlapping joint sets. ``(used (J,) read-only, complete)`` as
+    ``weighted_joints``, over the meshes of ``rig`` and of every rig sharing a node with it (None
+    when none of them has an uncompressed mesh; ``complete`` False when one of their meshes is
+    compressed).
+
+    What deforms (RIG010, CLP004/CLP006 exemptions) asks this; what the rig's own inverse bind
+    matrices reach (RIG007, RIG008) asks ``weighted_joints``. Without node indices (USD, in-memory
+    rigs without ``nodes``) it is ``weighted_joints``. Memoized on ``rig.cache``.
+    """
+    if asset is None or rig.nodes is None or len(asset.rigs) < 2:
+        return weighted_joints(rig, asset)
+    nodes = np.asarray(rig.nodes, np.int64)
+    if len(nodes) != rig.joint_count:
+        return weighted_joints(rig, asset)
+    key = f"rig.weighted_anywhere.{id(asset)}"
+    if key in rig.cache:
+        return rig.cache[key]
+    own = set(nodes[nodes >= 0].tolist())
+    peers = []
+    for other in asset.rigs:
+        if other is rig:
+            continue
+        on = None if other.nodes is None else np.asarray(other.nodes, np.int64)
+        if on is not None and len(on) == other.joint_count and own.intersection(on[on >= 0].tolist()):
+            peers.append((other, on))
+    used, complete = weighted_joints(rig, asset)
+    if peers:
+        top = max(int(nodes.max()), *(int(on.max()) for _, on in peers)) + 1 if len(nodes) else 0
+        node_used = np.zeros(max(top, 1), bool)
+        found = used is not None
+        if used is not None:
+            node_used[nodes[used & (nodes >= 0)]] = True
+        for other, on in peers:
+            u, c = weighted_joints(other, asset)
+            complete = complete and c
+            if u is None:
+                complete = complete and not any(m.rig is other for m in asset.meshes)
+                continue
+            found = True
+            node_used[on[u & (on >= 0)]] = True
+        if found:
+            used = np.where(nodes >= 0, node_used[np.maximum(nodes, 0)], False)
+            used.flags.writeable = False
+        else:
+            used = None
+    rig.cache[key] = (used, complete)
+    return used, complete
+
+
 def _used_joints(n: int, mesh: SkinnedMesh) -> np.ndarray:
     """``(n,)`` read-only bool: the joints ``mesh`` weights (see ``weighted_joints``)."""
     used = np.zeros(n, bool)

@@ -10,7 +10,7 @@ from rigcheck.engine import Reporter, rule
 from rigcheck.model import INFO, Rig
 
 from ._report import report_joints
-from ._usage import weighted_joints, with_ancestors
+from ._usage import weighted_anywhere, with_ancestors
 
 
 @rule(
@@ -29,7 +29,9 @@ def unused_joint(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
     Finds joints that carry no non-zero weight in any mesh bound to the rig and whose
     descendants carry none either: leaf chains of helper joints (IK and pole targets,
-    controls, ``_end`` joints) that move nothing.
+    controls, ``_end`` joints) that move nothing. A character split into several skinned
+    meshes whose skins list the same joints (body, legs, head) is one skeleton: a joint
+    weighted in a mesh of any skin that lists its node is used.
 
     The rule only judges a rig when it can see every mesh bound to it: a rig that no
     mesh uses (an animation-only file) is not judged, nor one with a compressed mesh
@@ -50,7 +52,7 @@ def unused_joint(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     ## Options
     None.
     """
-    used, complete = weighted_joints(rig, report.asset)
+    used, complete = weighted_anywhere(rig, report.asset)
     if used is None or not complete or rig.joint_count == 0:
         return
     live = with_ancestors(rig, used)

@@ -121,6 +121,54 @@ def clp004_good_scaled_armature() -> GltfBuilder:
     return _scaled_clip(1.0, sway=0.0015)
 
 
+def split_skins(head_stretch: float | None = None, overlap: bool = False) -> GltfBuilder:
+    """A 4-joint chain character split into two skinned meshes, ``body`` (the tube up to joint2, weighted
+    on joint0-2) and ``head`` (from joint2 up, weighted on joint2-3), each with its own skin listing the
+    same four joints (as exporters split characters by material): joint3 deforms only the head. The clip
+    ``bend`` turns joint1 and joint2; with ``head_stretch`` it also keys joint3's translation (rest 1)
+    up to that length. With ``overlap`` the skins' joint sets only overlap: the body's skin lists joint0-2,
+    the head's joint2-3."""
+    _, parts = skinned_chain(joints=4)
+    b = GltfBuilder()
+    nodes = [b.add_node(f"joint{k}", translation=[0.0, 0.0 if k == 0 else 1.0, 0.0]) for k in range(4)]
+    for k in range(1, 4):
+        b.add_child(nodes[k - 1], nodes[k])
+    pos, tris = parts["positions"], parts["triangles"].astype(np.int64)
+    scene = [nodes[0]]
+    for name, keep in (("body", pos[:, 1] <= 2.0 + 1e-6), ("head", pos[:, 1] >= 2.0 - 1e-6)):
+        used = keep[tris].all(axis=1)
+        verts = np.flatnonzero(keep)
+        remap = np.full(len(pos), -1, np.int64)
+        remap[verts] = np.arange(len(verts))
+        listed = list(range(4)) if not overlap else [0, 1, 2] if name == "body" else [2, 3]
+        joints = parts["joints"][verts].astype(np.int64)
+        index = np.zeros(4, np.int64)
+        index[listed] = np.arange(len(listed))
+        joints = np.where(parts["weights"][verts] > 0, index[joints], 0).astype(np.uint16)
+        prim = {
+            "attributes": {
+                "POSITION": b.add_accessor(pos[verts], minmax=True, target=34962),
+                "JOINTS_0": b.add_accessor(joints, target=34962),
+                "WEIGHTS_0": b.add_accessor(parts["weights"][verts], target=34962),
+            },
+            "indices": b.add_accessor(remap[tris[used]].ravel().astype(np.uint16), target=34963),
+        }
+        mesh = b.add_mesh([prim], name=f"{name}_mesh")
+        skin = b.add_skin([nodes[k] for k in listed], parts["ibm"][listed], name=f"{name}_skin")
+        scene.append(b.add_node(name, mesh=mesh, skin=skin))
+    b.add_scene(scene)
+    channels = _bend(nodes[1], nodes[2])
+    if head_stretch is not None:
+        channels.append((nodes[3], "translation", TIMES, _stretch_y(head_stretch), "LINEAR"))
+    b.add_animation("bend", channels)
+    return b
+
+
+def clp004_bad_split_skins() -> GltfBuilder:
+    """Body and head skins share one joint list; the clip stretches joint3 (weighted in the head only) 1 -> 1.3."""
+    return split_skins(1.3)
+
+
 # -- CLP012 pose-pop -----------------------------------------------------------------
 
 
@@ -168,6 +216,12 @@ CASES: list[FixtureCase] = [
         "bad-scaled-armature",
         clp004_bad_scaled_armature,
         "below a x100 Armature node, joint5's bone (0.01 local) stretches x1.5: the rig-size floor in local units",
+    ),
+    FixtureCase(
+        "CLP004",
+        "bad-split-skins",
+        clp004_bad_split_skins,
+        "body and head skins list the same joints; joint3, weighted in the head only, stretches 1 -> 1.3",
     ),
     FixtureCase("CLP012", "good", good, "5 keys a quarter second apart, at most 25 degrees each"),
     FixtureCase("CLP012", "good-baked", clp012_good_baked, "the bend baked at 30 fps"),

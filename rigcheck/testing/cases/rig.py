@@ -16,6 +16,7 @@ import numpy as np
 from ...xform import global_transforms, trs_to_matrix
 from ..fixtures import FixtureCase
 from ..gltf_builder import GltfBuilder, skinned_chain
+from .clip_motion import split_skins
 
 # An up-axis conversion as exporters write it: the armature is turned -90 degrees about X.
 Z_UP = [-float(np.sqrt(0.5)), 0.0, 0.0, float(np.sqrt(0.5))]
@@ -292,6 +293,12 @@ CASES: list[FixtureCase] = [
     FixtureCase("RIG009", "good", _plain, "3 joints, within the default budget of 256"),
     FixtureCase("RIG009", "bad", rig009_bad, "a 257-joint chain, over the default budget of 256"),
     FixtureCase("RIG010", "good", _plain, "every joint drives some vertex"),
+    FixtureCase(
+        "RIG010",
+        "good-split-skins",
+        split_skins,
+        "body and head skins list the same joints: joint3 drives head vertices only, and is used",
+    ),
     FixtureCase("RIG010", "bad", rig010_bad, "an end joint below joint2 that no vertex is weighted to"),
     FixtureCase("RIG013", "good", _plain, "plain joint names"),
     FixtureCase("RIG013", "bad", rig013_bad, "joint1 is named 'joint1 ' (trailing space)"),
