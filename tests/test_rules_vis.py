@@ -76,3 +76,26 @@ def test_a_mesh_skinned_with_dqs_is_not_judged(tmp_path):
     assert run_rule("VIS001", asset) == []
     asset.meshes[0].skinning_method = "lbs"
     assert [d.code for d in run_rule("VIS001", asset)] == ["VIS001"]
+
+
+def _scaled_weights(b, parts, factor: float) -> None:
+    acc = b.doc["accessors"][parts["accessors"]["WEIGHTS_0"]]
+    view = b.doc["bufferViews"][acc["bufferView"]]
+    scaled = (parts["weights"] * np.float32(factor)).astype(np.float32)
+    b.bin[view["byteOffset"] : view["byteOffset"] + view["byteLength"]] = scaled.tobytes()
+
+
+def test_weights_that_do_not_sum_to_one_are_normalized_first(tmp_path):
+    """Unnormalized weights (SKN001's) scale LBS but not DQS: no collapse on a 90-degree bend, as engines
+    normalize them (three.js); the candy-wrapper with the same weights is still the same finding."""
+    asset = loaded(vis.unnormalized_bend(), tmp_path)
+    assert run_rule("VIS001", asset) == []
+    assert [d.code for d in run_rule("SKN001", asset)] == ["SKN001"]
+    normal = run_rule("VIS001", loaded(vis.bad(), tmp_path))
+    b, parts = skinned_chain()
+    _scaled_weights(b, parts, 0.5)
+    half = np.radians(150.0) * np.sin(np.pi * vis.TIMES)
+    b.add_animation("twist", [(parts["joint_nodes"][1], "rotation", vis.TIMES, vis._quats((0, 1, 0), half), "LINEAR")])
+    (d,) = run_rule("VIS001", loaded(b, tmp_path))
+    (n,) = normal
+    assert (d.site, d.vertices, d.data["ratio"]) == (n.site, n.vertices, pytest.approx(n.data["ratio"], abs=1e-9))

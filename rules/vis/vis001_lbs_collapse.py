@@ -62,7 +62,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     Meshes above ``max-triangles`` blended triangles are judged on a fixed, evenly strided
     subset. Without a clip there is no pose to judge (the rest pose is the same in both
     methods); rigid meshes (one influence per vertex) cannot collapse, and meshes the file says
-    are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Skinning is
+    are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Weights
+    are normalized per vertex first, as engines do (three.js's ``GLTFLoader`` calls
+    ``SkinnedMesh.normalizeSkinWeights``: each weight divided by the sum of their magnitudes), so
+    weights that do not sum to 1 (SKN001's) are not taken for a collapse; triangles with a vertex
+    whose weights are all zero (SKN006) are not judged. Skinning is
     ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
     ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
 
@@ -113,6 +117,12 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     jv = np.asarray(mesh.joints)[verts]
     wv = np.asarray(mesh.weights)[verts].astype(np.float64)
     wv[~np.isfinite(wv) | (jv < 0) | (jv >= jn)] = 0.0
+    # Engines skin normalized weights (three.js's GLTFLoader calls SkinnedMesh.normalizeSkinWeights:
+    # each vertex's weights divided by the sum of their magnitudes). Weights that do not sum to 1 are
+    # SKN001's; unnormalized they scale LBS (not DQS) and would read as a collapse.
+    wsum = np.abs(wv).sum(axis=1)
+    weighted = wsum > 0  # all-zero vertices (SKN006): their triangles are not judged
+    wv[weighted] /= wsum[weighted, None]
     # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
     tw = wv[local]  # (F,3,K)
     tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
@@ -126,6 +136,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     total = sums.sum(axis=1, keepdims=True)
     key = np.where(ew >= 0.1 * total, depth[ej] + ew / (1.0 + total), -1.0)
     owner = ej[np.arange(len(tri)), key.argmax(axis=1)]
+    tri_weighted = weighted[local].all(axis=1)
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     min_area = _EPS_AREA * size * size
     best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
@@ -142,7 +153,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
                 pd, _ = dqs(pts, jv, wv, finals[k])
                 al, ad = _areas(pl, local), _areas(pd, local)
                 ratio = np.where(ad > min_area, al / np.where(ad > min_area, ad, 1.0), 1.0)
-            ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area)
+            ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area) & tri_weighted
             n_j = np.bincount(owner[ok], minlength=jn)
             la = np.bincount(owner[ok], al[ok], minlength=jn)
             da = np.bincount(owner[ok], ad[ok], minlength=jn)

@@ -39,7 +39,25 @@ def bad() -> GltfBuilder:
     return _posed((0.0, 1.0, 0.0), 150.0, "twist")
 
 
+def unnormalized_bend() -> GltfBuilder:
+    """joint1 bends 90 degrees; every vertex's weights sum to 0.5 (SKN001), which LBS alone would shrink by."""
+    b, parts = skinned_chain()
+    acc = b.doc["accessors"][parts["accessors"]["WEIGHTS_0"]]
+    view = b.doc["bufferViews"][acc["bufferView"]]
+    half = (parts["weights"] * np.float32(0.5)).astype(np.float32)
+    b.bin[view["byteOffset"] : view["byteOffset"] + view["byteLength"]] = half.tobytes()
+    q = _quats((0.0, 0.0, 1.0), np.radians(90.0) * np.sin(np.pi * TIMES))
+    b.add_animation("bend", [(parts["joint_nodes"][1], "rotation", TIMES, q, "LINEAR")])
+    return b
+
+
 CASES: list[FixtureCase] = [
+    FixtureCase(
+        "SKN001",
+        "bad-posed",
+        unnormalized_bend,
+        "weights summing to 0.5 on a chain bent 90 degrees: SKN001, and no VIS001 (engines normalize weights)",
+    ),
     FixtureCase("VIS001", "good", good, "joint1 bends 34 degrees: LBS and DQS agree"),
     FixtureCase("VIS001", "good-bend90", good_bend90, "joint1 bends 90 degrees: LBS keeps the blended area"),
     FixtureCase("VIS001", "bad", bad, "joint1 twists 150 degrees about the bone: the candy-wrapper"),
