@@ -613,6 +613,22 @@ class GraphPlan:
         return _interpolate(seg, vals, n, ch.interpolation, path)
 
 
+def animates(clip: Clip, rig: Rig) -> bool:
+    """Whether ``clip`` moves any joint of ``rig``: a channel on one of its joints or (with a node
+    graph) on a node above one of them. Memoized on ``clip.cache``."""
+
+    def compute() -> bool:
+        if clip.rig is rig:
+            return True
+        plan = graph_plan(rig)
+        if plan is None:
+            return any(channel_map(clip, rig)[p] for p in PATHS)
+        nn = len(plan.pos)
+        return any(0 <= node < nn and plan.pos[node] >= 0 for node, _, _ in node_channels(clip))
+
+    return cached(clip, f"pose.animates.{id(rig)}", compute)
+
+
 def graph_plan(rig: Rig) -> GraphPlan | None:
     """The rig's ``GraphPlan`` (cached on ``rig.cache``), None without a node graph or joint nodes."""
 
@@ -694,6 +710,7 @@ __all__ = [
     "INTERPOLATIONS",
     "PATHS",
     "GraphPlan",
+    "animates",
     "channel_map",
     "channel_node",
     "compose_globals",

@@ -748,12 +748,12 @@ def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _first_clip(asset: Asset, scene: _Scene) -> Clip | None:
-    from .pose import channel_map
+    from .pose import animates
 
     rigs = [m.rig for m in scene.meshes if m.rig is not None]
     ours = [c for c in asset.clips if any(c.rig is r for r in rigs)]
-    if not ours:  # no clip names a rig of ours: those whose channels still drive our joints
-        ours = [c for c in asset.clips if any(any(v for v in channel_map(c, r).values()) for r in rigs)]
+    if not ours:  # no clip names a rig of ours: those whose channels still move our joints (or nodes above)
+        ours = [c for c in asset.clips if any(animates(c, r) for r in rigs)]
     moving = [c for c in ours if math.isfinite(c.duration) and c.duration > 0]  # a pose clip shows nothing
     return (moving or ours or [None])[0]
 

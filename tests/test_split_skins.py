@@ -52,3 +52,25 @@ def test_a_head_only_joint_deforms_and_its_stretch_is_reported(tmp_path, overlap
 @pytest.mark.parametrize("overlap", [False, True])
 def test_a_joint_used_by_the_second_skin_only_is_not_unused(tmp_path, overlap):
     assert [d for d in _lint(tmp_path, "good", overlap=overlap) if d[0] != "SKN013"] == []
+
+
+def test_vis001_judges_the_mesh_of_every_skin_the_clip_moves(tmp_path):
+    """joint3 twists 150 degrees about its bone: the candy-wrapper is in the head mesh, whose skin is not
+    the clip's rig (the body's, first of a tie)."""
+    import numpy as np
+
+    from rigcheck.testing.cases.vis import _quats
+
+    b = split_skins()
+    nodes = [i for i, n in enumerate(b.doc["nodes"]) if n.get("name", "").startswith("joint")]
+    times = np.linspace(0.0, 1.0, 5)
+    q = _quats((0.0, 1.0, 0.0), np.radians(150.0) * np.sin(np.pi * times))
+    b.add_animation("twist", [(nodes[3], "rotation", times, q, "LINEAR")])
+    path = b.write(tmp_path / "twist.glb")
+    asset = load(path)
+    assert asset.clips[1].rig is asset.rigs[0]
+    res = lint_files([path], base=tmp_path, isolated=True)
+    got = [
+        (d.site.pointer, d.site.joint, d.data["clip"]) for f in res.files for d in f.diagnostics if d.code == "VIS001"
+    ]
+    assert got == [("/meshes/1/primitives/0", "joint3", "twist")]

@@ -26,10 +26,13 @@ def _areas(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 
 def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> list[tuple[Clip, float]]:
-    """``(clip, time)`` pairs: ``per_clip`` uniform times per clip of the mesh's rig, at most ``limit`` in all."""
+    """``(clip, time)`` pairs: ``per_clip`` uniform times per clip that moves the mesh's rig (``pose.animates``:
+    a channel on one of its joints or on a node above them), at most ``limit`` in all."""
+    from rigcheck.pose import animates
+
     out: list[tuple[Clip, float]] = []
     for c in clips:
-        if c.rig is not mesh.rig or not np.isfinite(c.duration) or c.duration <= 0:
+        if mesh.rig is None or not np.isfinite(c.duration) or c.duration <= 0 or not animates(c, mesh.rig):
             continue
         out.extend((c, float(t)) for t in np.linspace(0.0, c.duration, per_clip))
     return out[:limit]
@@ -51,7 +54,9 @@ def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> l
 def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
     Poses the mesh with linear blend skinning (LBS) and with dual-quaternion skinning (DQS) at
-    ``poses`` uniform times of each clip that animates its rig (at most ``max-poses`` in all).
+    ``poses`` uniform times of each clip that moves its rig's joints (a channel on a joint, or on a
+    node above them: a character split into several skins is judged on every skin; at most
+    ``max-poses`` in all).
     Each triangle whose vertices blend two or more joints belongs to the deepest joint with at
     least 10 % of the weight on its three vertices (the joint whose turn against the bones above
     it bends or twists the skin there); per joint and pose, the summed LBS area of its triangles is compared
