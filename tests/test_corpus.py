@@ -26,6 +26,11 @@ The CLP findings (issue 3) were recomputed from the raw accessors by an independ
   10-27 degrees (x10.9 the clip's pace); legitimate fast motion peaks at x6.1 (mannequiny air_jump).
 - CLP009: counts equal a plain-Python reference built on pose.sample_channel for all 103 clips
   (CesiumMilkTruck's wheels: every other key of a full turn; AnimatedTriangle: 1 of its 90-degree keys).
+- Units (issue 9): player's skeleton sits below an Armature node scaled 0.3, so its joints' translations
+  are in units of 0.3 world: the rig-size floors of CLP004 and CLP009 are converted into those units
+  (CLP004's 'head' bone, 0.004 long, no longer counts 3 keys off by 0.0012-0.0023 world, under the
+  0.0031 floor: 70 -> 67 keys in idle; CLP009 translation tolerance 3.1e-4 world = 1.04e-3 local:
+  shooting_standing keeps 13 channels, its worst now r-LEGCONTROL's translation; walk 21 -> 22 channels).
 - No CLP007 finding (BrainStem's node 2 above the skeleton and RecursiveSkeletons' channels on other
   skins' joints are legitimate); no XAS finding by joint names (the animation-only files animate props).
 """
@@ -93,10 +98,10 @@ EXPECTED: dict[str, list[tuple[str, int | None, str]]] = {
         ("CLP008", 75, "/animations/5/channels/1"),
         ("CLP009", 6, "/animations/5/channels/10"),
         ("CLP009", 12, "/animations/0/channels/7"),
-        ("CLP009", 13, "/animations/6/channels/34"),
+        ("CLP009", 13, "/animations/6/channels/57"),
         ("CLP009", 14, "/animations/2/channels/28"),
         ("CLP009", 19, "/animations/1/channels/7"),
-        ("CLP009", 21, "/animations/7/channels/16"),
+        ("CLP009", 22, "/animations/7/channels/16"),
         ("CLP009", 24, "/animations/4/channels/39"),
         ("RIG010", 9, "/nodes/17"),
         ("SKN008", 2, "/meshes/0/primitives/0"),
