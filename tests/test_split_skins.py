@@ -74,3 +74,37 @@ def test_vis001_judges_the_mesh_of_every_skin_the_clip_moves(tmp_path):
         (d.site.pointer, d.site.joint, d.data["clip"]) for f in res.files for d in f.diagnostics if d.code == "VIS001"
     ]
     assert got == [("/meshes/1/primitives/0", "joint3", "twist")]
+
+
+def test_clp006_judges_the_seam_of_a_joint_only_another_skin_lists(tmp_path):
+    """With overlapping joint sets (body: joint0-2, head: joint2-3), a loop whose joint3 ends 40 degrees
+    from where it starts has its seam judged against the head's skin."""
+    import numpy as np
+
+    from rigcheck.testing.cases.vis import _quats
+
+    b = split_skins(overlap=True)
+    nodes = [i for i, n in enumerate(b.doc["nodes"]) if n.get("name", "").startswith("joint")]
+    times = np.linspace(0.0, 1.0, 9)
+    smooth = _quats((0.0, 0.0, 1.0), 0.3 * np.sin(2 * np.pi * times))
+    drift = _quats((1.0, 0.0, 0.0), np.radians(40.0) * times)
+    b.add_animation(
+        "idle",
+        [
+            (nodes[1], "rotation", times, smooth, "LINEAR"),
+            (nodes[2], "rotation", times, smooth, "LINEAR"),
+            (nodes[3], "rotation", times, drift, "LINEAR"),
+        ],
+    )
+    path = b.write(tmp_path / "idle.glb")
+    asset = load(path)
+    clip = asset.clips[1]
+    assert clip.rig is asset.rigs[0] and clip.channels[2].joint == -1  # joint3 is not the body's
+    res = lint_files([path], base=tmp_path, isolated=True)
+    got = [
+        (d.site.pointer, d.data["joint"], d.data["joint_names"], round(d.data["angle"], 3))
+        for f in res.files
+        for d in f.diagnostics
+        if d.code == "CLP006"
+    ]
+    assert got == [("/animations/1/channels/2", "joint3", ["joint3"], 40.0)]

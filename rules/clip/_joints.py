@@ -109,7 +109,7 @@ def local_units(rig: Rig) -> np.ndarray:
 
 def clip_rigs(clip: Clip, asset: Asset | None) -> list[tuple[Rig, list[tuple[int, int]]]]:
     """Every rig the clip animates, with the TRS channels judged against it: ``[(rig, [(channel, joint),
-    ...]), ...]``, ``clip.rig`` first (its channels by ``Channel.joint``), then the asset's other rigs in
+    ...]), ...]``, ``clip.rig`` first (always; its channels by ``Channel.joint``), then the asset's other rigs in
     order, each taking the channels whose node it lists (its first listing) and no rig before it took.
 
     A character split into skins with overlapping joint sets (a head skin with a jaw the body skin
@@ -132,8 +132,7 @@ def clip_rigs(clip: Clip, asset: Asset | None) -> list[tuple[Rig, list[tuple[int
                 mine.append((i, ch.joint))
             elif ch.node >= 0:
                 left.append(i)
-        if mine:
-            out.append((rig, mine))
+        out.append((rig, mine))
         for other in asset.rigs if asset is not None and left else []:
             if other is rig or other.nodes is None or not left:
                 continue

@@ -14,7 +14,7 @@ from rigcheck.loops import loops
 from rigcheck.model import WARNING, Asset, Channel, Clip, Rig, cached
 from rigcheck.pose import channel_map, key_count, sample_local
 
-from ._joints import basis_joints, parent_frames
+from ._joints import basis_joints, clip_rigs, parent_frames
 from ._keys import key_values
 
 UP = 1
@@ -293,6 +293,10 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
       jump are left to the pose check; STEP channels and channels with fewer than 5 keys are not
       judged.
 
+    The joints judged are those of every skin the clip animates (the clip's rig, then the nodes
+    only another skin lists, against that skin: characters split into several skinned meshes);
+    what deforms is the union over all skins that list a node.
+
     Many loops are exported without a closing key: the last key comes one interval before the
     first pose would come round again, and the engine plays last -> first as one more key
     interval. So a seam is judged against the clip's own motion, not against zero. Each end is
@@ -344,14 +348,51 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     - ``samples`` (int, 4): key intervals sampled at each end of the clip (at least 1).
     """
     looping = clip.looping if clip.looping is not None else loops(clip)
-    rig = clip.rig
-    if not looping or rig is None or rig.joint_count == 0:
+    if not looping or clip.rig is None or clip.rig.joint_count == 0:
         return
     if not (math.isfinite(clip.duration) and clip.duration > 0):
         return
-    tracks = seam_tracks(rig, clip, report.asset, max(1, int(opts.samples)))
+    asset = report.asset
+    found: dict[str, list[tuple[float, Rig, np.ndarray, dict[str, Any], Channel | None, int]]] = {}
+    for rig, chans in clip_rigs(clip, asset):
+        # The clip's own rig sees the whole clip (as always); another skin the clip animates sees the
+        # channels on its nodes that no rig before it took (clip_rigs).
+        sub = clip if rig is clip.rig else replace(clip, channels=[clip.channels[i] for i, _ in chans], cache={})
+        for kind, item in _judge(rig, sub, asset, opts).items():
+            found.setdefault(kind, []).append(item)
+    for kind in ("pose", "velocity"):
+        items = found.get(kind)
+        if not items:
+            continue
+        _, rig, bad, fields, ch, w = max(items, key=lambda it: it[0])
+        joints = [(r, int(j)) for _, r, b, _, _, _ in items for j in b]
+        report(
+            kind,
+            site=ch.site if ch is not None else rig.joint_site(w),
+            time=float(clip.duration),
+            count=len(joints),
+            joints=[j for _, j in joints[:MAX_INDICES]],
+            joint_names=[r.joint_names[j] for r, j in joints[:MAX_INDICES]],
+            worst=w,
+            joint=rig.joint_names[w] or f"joint {w}",
+            path=fields.pop("path"),
+            channel=next((i for i, c in enumerate(clip.channels) if c is ch), None),
+            at=float(clip.duration),
+            **fields,
+        )
+
+
+def _judge(
+    rig: Rig, clip: Clip, asset: Asset | None, opts: SimpleNamespace
+) -> dict[str, tuple[float, Rig, np.ndarray, dict[str, Any], Channel | None, int]]:
+    """The seam of ``clip`` on ``rig``: per kind (``pose``, ``velocity``) found, ``(worst excess, rig,
+    reported joints, message fields, the worst joint's channel, the worst joint)``."""
+    out: dict[str, tuple[float, Rig, np.ndarray, dict[str, Any], Channel | None, int]] = {}
+    if rig.joint_count == 0:
+        return out
+    tracks = seam_tracks(rig, clip, asset, max(1, int(opts.samples)))
     if not tracks:
-        return
+        return out
     size = rig.size()
     seams = {path: measure(track) for path, track in tracks.items()}
     pose_limit = {"rotation": math.radians(opts.angle_tolerance), "translation": opts.distance_tolerance * size}
@@ -393,21 +434,9 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
             fields = _pose_fields(tracks, seams, w, path, size)
         else:
             fields = _velocity_fields(tracks[path], seams[path], float(references[path][w]), w, size)
-        ch = tracks[path].channels[w]
-        report(
-            kind,
-            site=ch.site if ch is not None else rig.joint_site(w),
-            time=float(clip.duration),
-            count=int(bad.size),
-            joints=[int(j) for j in bad[:MAX_INDICES]],
-            joint_names=[rig.joint_names[int(j)] for j in bad[:MAX_INDICES]],
-            worst=w,
-            joint=rig.joint_names[w] or f"joint {w}",
-            path=path,
-            channel=next((i for i, c in enumerate(clip.channels) if c is ch), None),
-            at=float(clip.duration),
-            **fields,
-        )
+        fields["path"] = path
+        out[kind] = (float(worst.excess[w]), rig, bad, fields, tracks[path].channels[w], w)
+    return out
 
 
 class _Worst:
