@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from rigcheck.model import Asset, Clip, Rig, cached
-from rigcheck.pose import joint_offsets
+from rigcheck.pose import graph_plan, joint_offsets
 from rigcheck.rules.rig._usage import weighted_anywhere
 from rigcheck.xform import joint_depths
 
@@ -75,11 +75,19 @@ def parent_frames(rig: Rig) -> np.ndarray:
     written in) in the world frame, at rest; the identity where it is not finite. Read-only, memoized."""
 
     def compute() -> np.ndarray:
-        offsets, _ = joint_offsets(rig)
-        parents = np.asarray(rig.parents, np.int64)
-        m = offsets.copy()
-        has = parents >= 0
-        m[has] = np.asarray(rig.rest_world, np.float64)[parents[has]] @ offsets[has]
+        plan = graph_plan(rig)
+        if plan is not None:  # with a node graph: the rest global of each joint's parent node
+            m = np.tile(np.eye(4), (rig.joint_count, 1, 1))
+            ok = plan.row >= 0
+            p = plan.parent[plan.row[ok]]
+            sel = np.flatnonzero(ok)[p >= 0]
+            m[sel] = plan.world[p[p >= 0]]
+        else:
+            offsets, _ = joint_offsets(rig)
+            parents = np.asarray(rig.parents, np.int64)
+            m = offsets.copy()
+            has = parents >= 0
+            m[has] = np.asarray(rig.rest_world, np.float64)[parents[has]] @ offsets[has]
         lin = m[:, :3, :3]
         lin[~np.all(np.isfinite(lin), axis=(1, 2))] = np.eye(3)
         lin.flags.writeable = False

@@ -105,6 +105,9 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     found: list[tuple[int, int, int, float, float]] = []  # (channel, keys, worst key, length, |change|)
     judged: dict[int, tuple[Rig, int, float, float]] = {}  # channel -> (rig, joint, rest length, limit)
     for rig, channels in clip_rigs(clip, asset):
+        channels = [(i, j) for i, j in channels if clip.channels[i].path == "translation"]
+        if not channels:
+            continue
         basis = basis_joints(rig, asset)
         deform = deforming(rig, asset)
         size = rig.size()
@@ -113,7 +116,7 @@ def bone_length_change(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
         rest_len = np.linalg.norm(np.asarray(rig.translation, np.float64), axis=1)  # (J,)
         for i, j in channels:
             ch = clip.channels[i]
-            if ch.path != "translation" or basis[j] or (deform is not None and not deform[j]):
+            if basis[j] or (deform is not None and not deform[j]):
                 continue
             rest = float(rest_len[j])
             v = trs_values(ch)
