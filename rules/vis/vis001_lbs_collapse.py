@@ -27,10 +27,13 @@ def _areas(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
 
 
 def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> list[tuple[Clip, float]]:
-    """``(clip, time)`` pairs: ``per_clip`` uniform times per clip of the mesh's rig, at most ``limit`` in all."""
+    """``(clip, time)`` pairs: ``per_clip`` uniform times per clip that moves the mesh's rig (``pose.animates``:
+    a channel on one of its joints or on a node above them), at most ``limit`` in all."""
+    from rigcheck.pose import animates
+
     out: list[tuple[Clip, float]] = []
     for c in clips:
-        if c.rig is not mesh.rig or not np.isfinite(c.duration) or c.duration <= 0:
+        if mesh.rig is None or not np.isfinite(c.duration) or c.duration <= 0 or not animates(c, mesh.rig):
             continue
         out.extend((c, float(t)) for t in np.linspace(0.0, c.duration, per_clip))
     return out[:limit]
@@ -52,7 +55,9 @@ def _poses(mesh: SkinnedMesh, clips: list[Clip], per_clip: int, limit: int) -> l
 def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
     Poses the mesh with linear blend skinning (LBS) and with dual-quaternion skinning (DQS) at
-    ``poses`` uniform times of each clip that animates its rig (at most ``max-poses`` in all).
+    ``poses`` uniform times of each clip that moves its rig's joints (a channel on a joint, or on a
+    node above them: a character split into several skins is judged on every skin; at most
+    ``max-poses`` in all).
     Each triangle whose vertices blend two or more joints belongs to the deepest joint with at
     least 10 % of the weight on its three vertices (the joint whose turn against the bones above
     it bends or twists the skin there); per joint and pose, the summed LBS area of its triangles is compared
@@ -63,7 +68,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     Meshes above ``max-triangles`` blended triangles are judged on a fixed, evenly strided
     subset. Without a clip there is no pose to judge (the rest pose is the same in both
     methods); rigid meshes (one influence per vertex) cannot collapse, and meshes the file says
-    are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Skinning is
+    are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Weights
+    are normalized per vertex first, as engines do (three.js's ``GLTFLoader`` calls
+    ``SkinnedMesh.normalizeSkinWeights``: each weight divided by the sum of their magnitudes), so
+    weights that do not sum to 1 (SKN001's) are not taken for a collapse; triangles with a vertex
+    whose weights are all zero (SKN006) are not judged. Skinning is
     ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
     ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
 
@@ -114,6 +123,12 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     jv = np.asarray(mesh.joints)[verts]
     wv = np.asarray(mesh.weights)[verts].astype(np.float64)
     wv[~np.isfinite(wv) | (jv < 0) | (jv >= jn)] = 0.0
+    # Engines skin normalized weights (three.js's GLTFLoader calls SkinnedMesh.normalizeSkinWeights:
+    # each vertex's weights divided by the sum of their magnitudes). Weights that do not sum to 1 are
+    # SKN001's; unnormalized they scale LBS (not DQS) and would read as a collapse.
+    wsum = np.abs(wv).sum(axis=1)
+    weighted = wsum > 0  # all-zero vertices (SKN006): their triangles are not judged
+    wv[weighted] /= wsum[weighted, None]
     # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
     tw = wv[local]  # (F,3,K)
     tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
@@ -127,6 +142,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     total = sums.sum(axis=1, keepdims=True)
     key = np.where(ew >= 0.1 * total, depth[ej] + ew / (1.0 + total), -1.0)
     owner = ej[np.arange(len(tri)), key.argmax(axis=1)]
+    tri_weighted = weighted[local].all(axis=1)
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     min_area = _EPS_AREA * size * size
     best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
@@ -143,7 +159,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
                 pd, _ = dqs(pts, jv, wv, finals[k])
                 al, ad = _areas(pl, local), _areas(pd, local)
                 ratio = np.where(ad > min_area, al / np.where(ad > min_area, ad, 1.0), 1.0)
-            ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area)
+            ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area) & tri_weighted
             n_j = np.bincount(owner[ok], minlength=jn)
             la = np.bincount(owner[ok], al[ok], minlength=jn)
             da = np.bincount(owner[ok], ad[ok], minlength=jn)
