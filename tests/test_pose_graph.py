@@ -6,6 +6,7 @@ document; nodes are evaluated recursively with plain per-node matrix products, i
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -225,6 +226,8 @@ def test_recursive_skeletons_matches_three_js(corpus, tmp_path):
     (resolvable from scripts/, or its folder in THREE_DIR). Measured with three r187: within 6e-8 of the model size."""
     probe = subprocess.run(["node", str(THREE_SCRIPT), "--probe"], capture_output=True, text=True, cwd=SCRIPTS)
     if probe.returncode != 0:
+        if os.environ.get("CI"):  # .ci/run installs it (scripts/package.json): missing there is a failure
+            pytest.fail(f"three.js is not installed in scripts/: {probe.stderr.strip()[:160]}")
         pytest.skip(f"three.js not found (npm install three in scripts/, or THREE_DIR): {probe.stderr.strip()[:160]}")
     path = corpus / RECURSIVE
     for t in (0.5, 1.0):
