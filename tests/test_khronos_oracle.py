@@ -1,0 +1,89 @@
+"""The Khronos glTF-Validator as an independent oracle for the structure rigcheck shares with it.
+
+``scripts/khronos_validate.mjs`` runs the npm ``gltf-validator`` (pinned in ``scripts/package.json``,
+installed by ``.ci/run``). Every good glTF fixture must be valid glTF to it, but for the divergences
+listed here with their reason; and where both judge the same property they agree on the site.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from rigcheck.api import lint_files
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "khronos_validate.mjs"
+FIXTURES = ROOT / "fixtures"
+
+# Good fixtures the validator does not call clean, and why rigcheck differs on purpose.
+DIVERGENCES = {
+    # issue 9 item 13: a buffer no bufferView names is never read (the validator fetches it anyway and
+    # reports the missing file beside UNUSED_OBJECT).
+    "io003/good-unused-buffer.glb": ["IO_ERROR"],
+    "io003/good-unused-buffer.gltf": ["IO_ERROR"],
+}
+
+
+def validate(paths: list[Path]) -> dict[str, dict]:
+    if shutil.which("node") is None:
+        pytest.skip("node is not installed")
+    probe = subprocess.run(["node", str(SCRIPT), "--probe"], capture_output=True, text=True, cwd=SCRIPT.parent)
+    if probe.returncode != 0:
+        if os.environ.get("CI"):  # .ci/run installs it: missing there is a failure
+            pytest.fail(f"gltf-validator is not installed in scripts/: {probe.stderr.strip()[:200]}")
+        pytest.skip("gltf-validator not found (npm ci in scripts/)")
+    run = subprocess.run(
+        ["node", str(SCRIPT), *map(str, paths)], capture_output=True, text=True, check=True, cwd=SCRIPT.parent
+    )
+    out = {}
+    for line in run.stdout.splitlines():
+        entry = json.loads(line)
+        out[Path(entry["file"]).relative_to(FIXTURES).as_posix()] = entry
+    assert len(out) == len(paths)
+    return out
+
+
+def error_codes(entry: dict) -> list[str]:
+    return sorted({m["code"] for m in entry["messages"] if m["severity"] == 0})
+
+
+def test_every_good_gltf_fixture_is_valid_gltf_to_the_khronos_validator():
+    goods = sorted(p for p in FIXTURES.glob("*/good*") if p.suffix in (".gltf", ".glb"))
+    assert len(goods) >= 100
+    got = {name: error_codes(entry) for name, entry in validate(goods).items()}
+    assert {name: codes for name, codes in got.items() if codes} == DIVERGENCES
+
+
+def test_integers_written_as_floats_agree_with_the_validator():
+    """Issue 9 item 12: ``3.0`` and ``1e0`` are integers to both; ``3.5`` is an error at the same pointer."""
+    good = FIXTURES / "io001" / "good-float-integers.gltf"
+    bad = FIXTURES / "io001" / "bad-fractional-count.gltf"
+    assert ".0" in good.read_text() and "e0" in good.read_text()
+    khronos = validate([good, bad])
+    assert khronos["io001/good-float-integers.gltf"]["errors"] == 0
+    mismatch = [
+        m["pointer"] for m in khronos["io001/bad-fractional-count.gltf"]["messages"] if m["code"] == "TYPE_MISMATCH"
+    ]
+    assert mismatch == ["/accessors/0/count"]
+    res = lint_files([good, bad], base=FIXTURES, isolated=True)
+    ours = {f.path: [(d.code, d.site.pointer) for d in f.diagnostics if d.code == "IO001"] for f in res.files}
+    assert ours == {
+        "io001/good-float-integers.gltf": [],
+        "io001/bad-fractional-count.gltf": [("IO001", "/accessors/0/count")],
+    }
+
+
+def test_a_missing_buffer_in_use_is_an_error_to_both_at_the_same_uri():
+    bad = FIXTURES / "io003" / "bad.gltf"
+    khronos = validate([bad])["io003/bad.gltf"]
+    assert [m["pointer"] for m in khronos["messages"] if m["code"] == "IO_ERROR"] == ["/buffers/1/uri"]
+    res = lint_files([bad], base=FIXTURES, isolated=True)
+    assert [(d.code, d.site.pointer) for d in res.files[0].diagnostics if d.code.startswith("IO")] == [
+        ("IO003", "/buffers/1/uri")
+    ]
