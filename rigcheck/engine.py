@@ -40,7 +40,7 @@ from .model import (
     Site,
     SkinnedMesh,
 )
-from .words import plural
+from .words import plural, word
 
 MAX_INDICES = 20  # offending indices kept per diagnostic (the count is always exact)
 
@@ -241,12 +241,20 @@ def _plain(v: Any) -> Any:
 
 
 class MessageFormatter(string.Formatter):
-    """``str.format`` plus a plural spec: ``{count:~vertex|vertices}`` -> ``1 vertex`` / ``3 vertices``."""
+    """``str.format`` plus plural specs.
+
+    ``{count:~vertex|vertices}`` -> ``1 vertex`` / ``3 vertices`` (the count and its noun);
+    ``{count:=changes|change}`` -> ``changes`` / ``change`` (the word alone, for a verb or a noun that
+    agrees with a count written elsewhere: ``{count} of {total:~joint} {count:=is|are} unused``).
+    """
 
     def format_field(self, value: Any, format_spec: str) -> str:
         if format_spec.startswith("~"):
             one, _, many = format_spec[1:].partition("|")
             return plural(value, one, many or None)
+        if format_spec.startswith("="):
+            one, _, many = format_spec[1:].partition("|")
+            return word(value, one, many or None)
         return super().format_field(value, format_spec)
 
 

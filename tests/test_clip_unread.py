@@ -42,7 +42,7 @@ CASES = {
     "sampler-out-of-range": (
         {"channels": [{"sampler": 3, "target": {"node": 1, "path": "rotation"}}]},
         False,
-        [("IO007", "/animations/0/channels/0/sampler", "sampler 3 does not exist (the animation has 1)")],
+        [("IO007", "/animations/0/channels/0/sampler", "sampler 3 does not exist (the animation has 1 sampler)")],
         {"load": 1},
     ),
     "keys-in-a-broken-accessor": (  # the IO diagnostic is on the accessor, not below /animations/0

@@ -313,7 +313,7 @@ def test_joint_names_attribute_and_counts(tmp_path: Path) -> None:
     a = load(write(tmp_path, "n.usda", body), "n.usda")
     assert a.rigs[0].joint_names == ["root", "child"]
     assert [(i.code, i.site.path) for i in a.issues] == [("IO001", "/S.bindTransforms")]
-    assert "1 matrices for 2 joints" in a.issues[0].message
+    assert "bindTransforms has 1 matrix for 2 joints: not used" in a.issues[0].message  # was "1 matrices"
     assert a.rigs[0].bind_global is None
 
 
@@ -480,7 +480,7 @@ def test_animation_sample_of_the_wrong_size(tmp_path: Path) -> None:
         }"""
     a = load(write(tmp_path, "a.usda", skinned_chain(skel_extra=anim)), "a.usda")
     assert [(i.code, i.site.path) for i in a.issues] == [("IO001", "/Root/Skel/A.rotations")]
-    assert "1 values for 2 joints" in a.issues[0].message
+    assert "has 1 value for 2 joints (1 of 2 samples of the wrong size)" in a.issues[0].message  # was "1 values"
     assert {ch.path for ch in a.clips[0].channels} == {"translation"}
     assert a.clips[0].rig is a.rigs[0]  # bound by shared joint tokens (no animationSource)
 

@@ -15,6 +15,8 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..words import plural
+
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
@@ -57,7 +59,9 @@ def parse_glb(data: Any, size: int) -> GlbLayout:
     out = GlbLayout()
     if size < HEADER_BYTES:
         out.truncated = True
-        out.problem("IO001", f"file is {size} bytes: too short for the 12-byte GLB header (truncated)", offset=0)
+        out.problem(
+            "IO001", f"file is {plural(size, 'byte')}: too short for the 12-byte GLB header (truncated)", offset=0
+        )
         return out
     magic = bytes(data[0:4])
     version, length = struct.unpack("<II", bytes(data[4:12]))
@@ -74,7 +78,7 @@ def parse_glb(data: Any, size: int) -> GlbLayout:
         out.truncated = True
         out.problem(
             "IO001",
-            f"GLB header declares {length} bytes but the file has {size} (truncated)",
+            f"GLB header declares {plural(length, 'byte')} but the file has {size} (truncated)",
             offset=8,
             declared=length,
             actual=size,
@@ -109,7 +113,7 @@ def parse_glb(data: Any, size: int) -> GlbLayout:
         if start + clen > end:
             if header_cut is not None:  # one finding for one cut: say where it fell
                 header_cut.message = (
-                    f"GLB header declares {length} bytes but the file has {size} "
+                    f"GLB header declares {plural(length, 'byte')} but the file has {size} "
                     f"(truncated in the {name} {index} starting at byte {offset})"
                 )
                 header_cut.data["chunk"] = index
@@ -117,7 +121,8 @@ def parse_glb(data: Any, size: int) -> GlbLayout:
                 out.truncated = True
                 out.problem(
                     "IO001",
-                    f"{name} {index} at byte {offset} declares {clen} bytes but only {end - start} remain (truncated)",
+                    f"{name} {index} at byte {offset} declares {plural(clen, 'byte')} but only {end - start} remain "
+                    "(truncated)",
                     offset=offset,
                     chunk=index,
                     declared=clen,
@@ -138,7 +143,7 @@ def parse_glb(data: Any, size: int) -> GlbLayout:
         out.truncated = True
         out.problem(
             "IO001",
-            f"{end - offset} trailing bytes at byte {offset} do not form a chunk header (truncated)",
+            f"{plural(end - offset, 'trailing byte')} at byte {offset}, too few for a chunk header (truncated)",
             offset=offset,
         )
     return out

@@ -11,6 +11,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ..words import plural
+
 MAX_POINTER_BYTES = 1024
 _VERSION = re.compile(rb"\Aversion https://(git-lfs\.github\.com|hawser\.github\.com)/spec/v\d+\n")
 _OID = re.compile(rb"^oid sha256:[0-9a-f]{64}$", re.M)
@@ -44,4 +46,4 @@ def file_pointer_size(path: Path | str, size: int | None = None) -> int | None:
 
 def describe(size: int, what: str) -> str:
     """``is a Git LFS pointer, not the asset (run `git lfs pull`; the object has 1234 bytes)``."""
-    return f"is a Git LFS pointer, not the {what} ({ADVICE}; the object has {size} bytes)"
+    return f"is a Git LFS pointer, not the {what} ({ADVICE}; the object has {plural(size, 'byte')})"

@@ -40,11 +40,13 @@ from typing import Any
 import numpy as np
 
 from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Resource, Rig, Site, SkinnedMesh
+from ..words import plural, word
 from ..xform import first_parents, global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
 from ._glb import GLB_MAGIC, parse_glb
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
 
+SINGULAR = {"indices": "index", "values": "value"}  # of the sparse accessor's parts, in messages
 COMPONENT_DTYPES = {
     5120: np.dtype("<i1"),
     5121: np.dtype("<u1"),
@@ -312,7 +314,7 @@ class _Loader:
             return None
         if not isinstance(v, list) or len(v) != n or not {type(x) for x in v} <= NUMBER_TYPES:
             got = f"an array of {len(v)}" if isinstance(v, list) else _jtype(v)
-            self.issue("IO001", f"{ptr}/{key}", f"expected an array of {n} numbers, got {got}")
+            self.issue("IO001", f"{ptr}/{key}", f"expected an array of {plural(n, 'number')}, got {got}")
             return None
         try:
             return [float(x) for x in v]
@@ -336,14 +338,22 @@ class _Loader:
             return None
         n = len(self.coll(coll))
         if not 0 <= iv < n:
-            self.issue("IO007", pointer, f"{what} {iv} does not exist (the file has {n} {coll})", index=iv, count=n)
+            self.issue(
+                "IO007",
+                pointer,
+                f"{what} {iv} does not exist (the file has {plural(n, what, coll)})",
+                index=iv,
+                count=n,
+            )
             return None
         return iv
 
     # -- entry point ----------------------------------------------------------------
     def run(self, size: int) -> None:
         if size > self.max_file:
-            self.issue("IO005", None, f"file is {size} bytes, more than max-file-bytes ({self.max_file})", size=size)
+            self.issue(
+                "IO005", None, f"file is {plural(size, 'byte')}, more than max-file-bytes ({self.max_file})", size=size
+            )
             return
         if size == 0:
             self.issue("IO001", None, "file is empty (0 bytes)", offset=0)
@@ -371,7 +381,7 @@ class _Loader:
                     self.issue(
                         "IO005",
                         None,
-                        f"JSON document is {size} bytes, more than max-json-bytes ({self.max_json})",
+                        f"JSON document is {plural(size, 'byte')}, more than max-json-bytes ({self.max_json})",
                         size=size,
                     )
                     return
@@ -414,7 +424,7 @@ class _Loader:
             self.issue(
                 "IO005",
                 None,
-                f"JSON chunk is {end - start} bytes, more than max-json-bytes ({self.max_json})",
+                f"JSON chunk is {plural(end - start, 'byte')}, more than max-json-bytes ({self.max_json})",
                 obj="GLB container",
                 size=end - start,
             )
@@ -582,7 +592,7 @@ class _Loader:
                     self.issue(
                         "IO005",
                         f"{ptr}/byteLength",
-                        f"data URI buffer declares {declared} bytes, "
+                        f"data URI buffer declares {plural(declared, 'byte')}, "
                         f"more than max-data-uri-bytes ({self.max_data_uri})",
                         declared=declared,
                         limit=self.max_data_uri,
@@ -604,7 +614,7 @@ class _Loader:
                 self.issue(
                     "IO005",
                     f"{ptr}/uri",
-                    f"buffer file is {size} bytes, more than max-file-bytes ({self.max_file})",
+                    f"buffer file is {plural(size, 'byte')}, more than max-file-bytes ({self.max_file})",
                     size=size,
                 )
             elif declared is not None and declared > self.max_file:
@@ -612,7 +622,7 @@ class _Loader:
                 self.issue(
                     "IO005",
                     f"{ptr}/byteLength",
-                    f"buffer declares {declared} bytes, more than max-file-bytes ({self.max_file})",
+                    f"buffer declares {plural(declared, 'byte')}, more than max-file-bytes ({self.max_file})",
                     declared=declared,
                 )
 
@@ -662,7 +672,7 @@ class _Loader:
             self.issue(
                 "IO005",
                 ptr,
-                f"data URI holds about {estimate} bytes, more than max-data-uri-bytes ({self.max_data_uri})",
+                f"data URI holds about {plural(estimate, 'byte')}, more than max-data-uri-bytes ({self.max_data_uri})",
                 size=estimate,
                 limit=self.max_data_uri,
             )
@@ -716,7 +726,7 @@ class _Loader:
                 self.issue(
                     "IO001",
                     f"/buffers/{k}/byteLength",
-                    f"byteLength is {buf.declared} but {what} holds only {len(data)} bytes (truncated)",
+                    f"byteLength is {buf.declared} but {what} holds only {plural(len(data), 'byte')} (truncated)",
                     declared=buf.declared,
                     actual=len(data),
                 )
@@ -751,7 +761,8 @@ class _Loader:
                     self.issue(
                         "IO007",
                         ptr,
-                        f"bytes {offset}..{offset + length} extend past the end of buffer {b} ({declared} bytes)",
+                        f"bytes {offset}..{offset + length} extend past the end of buffer {b} "
+                        f"({plural(declared, 'byte')})",
                         end=offset + length,
                         buffer_length=declared,
                     )
@@ -782,7 +793,7 @@ class _Loader:
             self.issue(
                 "IO005",
                 f"{ptr}/count",
-                f"accessor declares {count} elements, more than max-accessor-elements ({self.max_elements})",
+                f"accessor declares {plural(count, 'element')}, more than max-accessor-elements ({self.max_elements})",
                 count=count,
                 limit=self.max_elements,
             )
@@ -813,8 +824,9 @@ class _Loader:
             self.issue(
                 "IO005",
                 f"{ptr}/count",
-                f"accessor without a bufferView declares {count} elements ({count * elem} bytes of zeros), "
-                f"more than the {self.backing} bytes of data of the asset",
+                f"accessor without a bufferView declares {plural(count, 'element')} ({plural(count * elem, 'byte')} "
+                "of zeros), "
+                f"more than the {plural(self.backing, 'byte')} of data of the asset",
                 count=count,
                 limit=max(self.backing, UNBACKED_ALLOWANCE) // elem,
             )
@@ -834,8 +846,9 @@ class _Loader:
                     self.issue(
                         "IO007",
                         ptr,
-                        f"{count} elements of {last} bytes (byteOffset {offset}, stride {acc.stride}) need {need} "
-                        f"bytes but bufferView {view} has {bv.length}",
+                        f"{plural(count, 'element')} of {plural(last, 'byte')} (byteOffset {offset}, stride "
+                        f"{acc.stride}) "
+                        f"need {plural(need, 'byte')} but bufferView {view} has {bv.length}",
                         needed=need,
                         view_length=bv.length,
                     )
@@ -858,7 +871,8 @@ class _Loader:
             self.issue(
                 "IO005",
                 f"{ptr}/count",
-                f"sparse accessor declares {scount} elements, more than max-accessor-elements ({self.max_elements})",
+                f"sparse accessor declares {plural(scount, 'element')}, more than max-accessor-elements "
+                f"({self.max_elements})",
                 count=scount,
                 limit=self.max_elements,
             )
@@ -891,7 +905,8 @@ class _Loader:
                 self.issue(
                     "IO007",
                     f"{ptr}/{key}",
-                    f"{scount} sparse {key} need {need} bytes but bufferView {v} has {bv.length}",
+                    f"{plural(scount, 'sparse ' + SINGULAR[key], 'sparse ' + key)} "
+                    f"{word(scount, 'needs', 'need')} {plural(need, 'byte')} but bufferView {v} has {bv.length}",
                     needed=need,
                     view_length=bv.length,
                 )
@@ -966,7 +981,7 @@ class _Loader:
             self.issue(
                 "IO007",
                 f"/accessors/{k}/sparse/indices",
-                f"{bad} sparse indices are >= the accessor's count {acc.count}",
+                f"{plural(bad, 'sparse index is', 'sparse indices are')} >= the accessor's count {acc.count}",
                 count=bad,
             )
         dense[indices[valid]] = values[valid]
@@ -995,7 +1010,7 @@ class _Loader:
             self.issue(
                 "IO005",
                 "/nodes",
-                f"{len(nodes_raw)} nodes, more than max-nodes ({self.max_nodes})",
+                f"{plural(len(nodes_raw), 'node')}, more than max-nodes ({self.max_nodes})",
                 count=len(nodes_raw),
                 limit=self.max_nodes,
             )
@@ -1095,7 +1110,7 @@ class _Loader:
             self.issue(
                 "IO005",
                 f"{ptr}/joints",
-                f"{len(raw_joints)} joints, more than max-nodes ({self.max_nodes})",
+                f"{plural(len(raw_joints), 'joint')}, more than max-nodes ({self.max_nodes})",
                 count=len(raw_joints),
                 limit=self.max_nodes,
             )
@@ -1186,7 +1201,7 @@ class _Loader:
             self.issue(
                 "IO007",
                 f"{ptr}/inverseBindMatrices",
-                f"accessor {k} holds {acc.count} matrices for {jn} joints",
+                f"accessor {k} holds {plural(acc.count, 'matrix')} for {plural(jn, 'joint')}",
                 count=acc.count,
                 joints=jn,
             )
@@ -1485,7 +1500,9 @@ class _Loader:
                 continue
             if not 0 <= s < len(samplers):
                 self.issue(
-                    "IO007", f"{cptr}/sampler", f"sampler {s} does not exist (the animation has {len(samplers)})"
+                    "IO007",
+                    f"{cptr}/sampler",
+                    f"sampler {s} does not exist (the animation has {plural(len(samplers), 'sampler')})",
                 )
                 continue
             target = self.get_dict(ch, "target", cptr)

@@ -90,6 +90,7 @@ from typing import Any
 import numpy as np
 
 from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, Resource, Rig, Site, SkinnedMesh
+from ..words import plural
 from ..xform import global_transforms, matrix_to_trs, trs_to_matrix
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
@@ -358,7 +359,7 @@ class _UsdLoader:
         if size > self.max_file:
             self.issue(
                 "IO005",
-                f"the file has {size} bytes, more than max-file-bytes ({self.max_file}): not read",
+                f"the file has {plural(size, 'byte')}, more than max-file-bytes ({self.max_file}): not read",
                 count=size,
                 limit=self.max_file,
             )
@@ -439,7 +440,8 @@ class _UsdLoader:
                     if declared > self.max_file:
                         self.issue(
                             "IO005",
-                            f"entry declares {declared} bytes, more than max-file-bytes ({self.max_file}): not read",
+                            f"entry declares {plural(declared, 'byte')}, more than max-file-bytes ({self.max_file}): "
+                            "not read",
                             obj=obj,
                             count=declared,
                             limit=self.max_file,
@@ -448,7 +450,7 @@ class _UsdLoader:
                     if len(name_b) < nlen or data + csize > size:
                         self.issue(
                             "IO001",
-                            f"entry declares {csize} bytes at offset {data}, beyond the end of the "
+                            f"entry declares {plural(csize, 'byte')} at offset {data}, beyond the end of the "
                             f"{size}-byte archive (truncated or corrupt)",
                             obj=obj,
                         )
@@ -601,7 +603,8 @@ class _UsdLoader:
             if st.st_size > self.max_file:
                 self.issue(
                     "IO005",
-                    f"layer {_short(dep)!r} has {st.st_size} bytes, more than max-file-bytes ({self.max_file}): "
+                    f"layer {_short(dep)!r} has {plural(st.st_size, 'byte')}, more than max-file-bytes "
+                    f"({self.max_file}): "
                     "not read",
                     obj=obj,
                     count=st.st_size,
@@ -815,7 +818,7 @@ class _UsdLoader:
         tokens = [str(t) for t in raw] if raw is not None else []
         jn = len(tokens)
         if jn > self.max_nodes:
-            self.issue("IO005", f"{jn} joints, more than max-nodes ({self.max_nodes})", path=spath, obj=obj)
+            self.issue("IO005", f"{plural(jn, 'joint')}, more than max-nodes ({self.max_nodes})", path=spath, obj=obj)
             return None
         names: list[str] = []
         parent_paths: list[str | None] = []
@@ -857,7 +860,8 @@ class _UsdLoader:
             else:
                 self.issue(
                     "IO001",
-                    f"jointNames has {len(jnames)} names for {jn} joints: the joint paths name them instead",
+                    f"jointNames has {plural(len(jnames), 'name')} for {plural(jn, 'joint')}: the joint paths name "
+                    "them instead",
                     path=spath,
                     obj=obj,
                 )
@@ -913,7 +917,7 @@ class _UsdLoader:
         if len(arr) != jn:
             self.issue(
                 "IO001",
-                f"{what} has {len(arr)} matrices for {jn} joints: not used",
+                f"{what} has {plural(len(arr), 'matrix')} for {plural(jn, 'joint')}: not used",
                 path=f"{spath}.{what}",
                 obj=obj,
                 count=len(arr),
@@ -971,7 +975,9 @@ class _UsdLoader:
             positions = np.zeros((1, 3), np.float32)  # a rigidly bound gprim: its origin
         nv = len(positions)
         if nv > self.max_elements:
-            self.issue("IO005", f"{nv} points, more than max-accessor-elements ({self.max_elements})", ppath, obj)
+            self.issue(
+                "IO005", f"{plural(nv, 'point')}, more than max-accessor-elements ({self.max_elements})", ppath, obj
+            )
             return None
         joints, weights, jsets, wsets, rigid = self._influences(ji, jw, nv, ppath, obj)
         # skel:joints: the prim's own joint order, remapped to the skeleton's by token.
@@ -1066,7 +1072,9 @@ class _UsdLoader:
             positions = np.zeros((1, 3), np.float32)
         nv = len(positions)
         if nv > self.max_elements:
-            self.issue("IO005", f"{nv} points, more than max-accessor-elements ({self.max_elements})", ppath, obj)
+            self.issue(
+                "IO005", f"{plural(nv, 'point')}, more than max-accessor-elements ({self.max_elements})", ppath, obj
+            )
             return None
         return SkinnedMesh(
             name=name,
@@ -1145,7 +1153,11 @@ class _UsdLoader:
                 bad = True
             elif size % k:
                 self.issue(
-                    "IO001", f"{label} has {size} values, not a multiple of its elementSize {k}", apath, obj, count=size
+                    "IO001",
+                    f"{label} has {plural(size, 'value')}, not a multiple of its elementSize {k}",
+                    apath,
+                    obj,
+                    count=size,
                 )
                 bad = True
             count = size // k if k >= 1 else 0
@@ -1153,7 +1165,7 @@ class _UsdLoader:
                 if count != 1 and size:
                     self.issue(
                         "IO001",
-                        f"{label} has constant interpolation but {count} elements of {k}: "
+                        f"{label} has constant interpolation but {plural(count, 'element')} of {k}: "
                         "a rigid binding has exactly elementSize values",
                         apath,
                         obj,
@@ -1230,7 +1242,12 @@ class _UsdLoader:
         counts = np.asarray(counts_v, np.int64)
         idx = np.asarray(index_v, np.int64)
         if len(idx) > self.max_elements or len(counts) > self.max_elements:
-            self.issue("IO005", f"{len(idx)} face vertex indices, more than max-accessor-elements", ppath, obj)
+            self.issue(
+                "IO005",
+                f"{plural(len(idx), 'face vertex index', 'face vertex indices')}, more than max-accessor-elements",
+                ppath,
+                obj,
+            )
             return None
         if counts.size and (counts.min() < 0 or counts.sum() != len(idx)):
             self.issue(
@@ -1256,7 +1273,8 @@ class _UsdLoader:
         if bad.any():
             self.issue(
                 "IO007",
-                f"{int(bad.sum())} triangles use vertex indices outside the {nv} points: left out",
+                f"{plural(int(bad.sum()), 'triangle uses', 'triangles use')} vertex indices outside the "
+                f"{plural(nv, 'point')}: left out",
                 ppath,
                 obj,
                 count=int(bad.sum()),
@@ -1297,7 +1315,7 @@ class _UsdLoader:
         tokens = [str(t) for t in raw] if raw is not None else []
         ja = len(tokens)
         if ja > self.max_nodes:
-            self.issue("IO005", f"{ja} joints, more than max-nodes ({self.max_nodes})", apath, obj)
+            self.issue("IO005", f"{plural(ja, 'joint')}, more than max-nodes ({self.max_nodes})", apath, obj)
             return None
         if rig is None:
             # Bound to no skeleton: the one sharing most joint tokens, a skinned one on a tie.
@@ -1320,7 +1338,8 @@ class _UsdLoader:
             if len(times) * max(ja, 1) > self.max_elements:
                 self.issue(
                     "IO005",
-                    f"{attr_name} has {len(times)} time samples of {ja} joints, more than max-accessor-elements "
+                    f"{attr_name} has {plural(len(times), 'time sample')} of {plural(ja, 'joint')}, more than "
+                    "max-accessor-elements "
                     f"({self.max_elements})",
                     f"{apath}.{attr_name}",
                     obj,
@@ -1354,8 +1373,8 @@ class _UsdLoader:
                     nbad = sum(1 for n in sizes if n != ja)
                     self.issue(
                         "IO001",
-                        f"{attr_name} at {when} has {len(a)} values for {ja} joints "
-                        f"({nbad} of {len(values)} samples of the wrong size): not read",
+                        f"{attr_name} at {when} has {plural(len(a), 'value')} for {plural(ja, 'joint')} "
+                        f"({nbad} of {plural(len(values), 'sample')} of the wrong size): not read",
                         f"{apath}.{attr_name}",
                         obj,
                         count=len(a),
@@ -1437,7 +1456,7 @@ class _UsdLoader:
         times = [float(t) for t in attr.GetTimeSamples()]
         site = f"{apath}.blendShapeWeights"
         if len(times) > self.max_elements:
-            self.issue("IO005", f"blendShapeWeights has {len(times)} time samples, too many", site, obj)
+            self.issue("IO005", f"blendShapeWeights has {plural(len(times), 'time sample')}, too many", site, obj)
             return None
         rows = []
         for v in [attr.Get(t) for t in times] if times else [attr.Get()]:

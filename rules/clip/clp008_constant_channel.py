@@ -63,8 +63,8 @@ def _at_rest(
     summary="a channel whose values never change (bytes wasted)",
     options={"tolerance": CONSTANT_TOLERANCE},
     messages={
-        "constant": "{count} of {total} channels never change ({rest_count} at the rest pose); "
-        "{bytes} bytes of keys beyond the first (largest: channel {worst} '{target}' {path}, {keys} keys)",
+        "constant": "{count} of {total:~channel} never {count:=changes|change} ({rest_count} at the rest pose); "
+        "{bytes:~byte} of keys beyond the first (largest: channel {worst} '{target}' {path}, {keys:~key})",
     },
 )
 def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:

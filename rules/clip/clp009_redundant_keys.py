@@ -174,9 +174,9 @@ class _Group:
     summary="keys removable within tolerance (share and bytes saveable)",
     options={"translation-tolerance": 1e-4, "rotation-tolerance": 0.01, "scale-tolerance": 1e-4},
     messages={
-        "redundant": "{keys:~key} of {total} ({percent:.1f}%) in {count:~channel} can go within tolerance, "
-        "reproduced by the keys around them; {bytes} bytes saveable (most: channel {worst} '{target}' {path}, "
-        "{worst_keys} of {worst_total} keys)",
+        "redundant": "{keys} of {total:~key} ({percent:.1f}%) in {count:~channel} can go within tolerance, "
+        "reproduced by the keys around them; {bytes:~byte} saveable (most: channel {worst} '{target}' {path}, "
+        "{worst_keys} of {worst_total:~key})",
     },
 )
 def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:

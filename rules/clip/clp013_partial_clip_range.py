@@ -21,7 +21,8 @@ CONSTANT_TOLERANCE = 1e-6  # CLP008's default: channels that hold one value have
     summary="channels of one clip cover different time ranges",
     options={"tolerance": 1e-4},
     messages={
-        "range": "{count} of {total} animated channels cover only part of the clip's {start:.6g}-{end:.6g} s "
+        "range": "{count} of {total:~animated channel} {count:=covers|cover} only part of the clip's "
+        "{start:.6g}-{end:.6g} s "
         "(worst: channel {worst} '{target}' {path}, keys {first:.6g}-{last:.6g} s)",
     },
 )

@@ -20,9 +20,9 @@ from ._keys import channel_fields, target_name, time_range
     options={"allow-poses": True},
     messages={
         "empty": "the clip has no channels: it animates nothing",
-        "collapsed": "all {keys} keys of the clip are at t={at:.6g}s: it has no duration, yet "
+        "collapsed": "all {keys:~key} of the clip are at t={at:.6g}s: it has no duration, yet "
         "{count:~channel has|channels have} several keys at that instant (first: channel {worst} '{target}' "
-        "{path}, {channel_keys} keys)",
+        "{path}, {channel_keys:~key})",
         "pose": "the clip is a single pose: its {count:~channel} have one key each, at t={at:.6g}s",
     },
 )

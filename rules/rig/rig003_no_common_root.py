@@ -66,7 +66,7 @@ def ancestor(table: list[np.ndarray], nodes: np.ndarray, steps: np.ndarray) -> n
     summary="a skin's joints share no common root / skeleton is not an ancestor",
     options={},
     messages={
-        "root": "the joints form {trees} separate node trees with no common root node "
+        "root": "the joints form {trees:~separate node tree} with no common root node "
         "({count:~joint} outside the largest tree, first: joint {worst} '{joint}')",
         "skeleton": "the skin's skeleton node {skeleton} '{skeleton_name}' is not an ancestor of {count:~joint} "
         "(first: joint {worst} '{joint}')",

@@ -18,7 +18,7 @@ from rigcheck.model import WARNING, Rig
     summary="a rig has more than one root joint",
     options={},
     messages={
-        "roots": "the rig has {count} root joints: {names_text}",
+        "roots": "the rig has {count:~root joint}: {names_text}",
     },
 )
 def multiple_roots(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:

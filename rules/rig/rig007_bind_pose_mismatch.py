@@ -53,7 +53,7 @@ def frame_errors(
     summary="bind pose differs from the rest pose beyond tolerance (relative to rig size)",
     options={"tolerance": 0.01, "angle-tolerance": 1.0, "scale-tolerance": 0.01},
     messages={
-        "mismatch": "{count} of {considered} joints not in the bind pose at rest "
+        "mismatch": "{count} of {considered:~joint} not in the bind pose at rest "
         "(worst: joint {worst} '{joint}', {distance:.4g} units = {relative:.1%} of the rig size, "
         "{angle:.3g} degrees); one bind frame fits {frame_joints:~joint}",
     },

@@ -16,7 +16,7 @@ from rigcheck.model import WARNING, Rig
     summary="more joints than the profile allows",
     options={"max-joints": 256},
     messages={
-        "budget": "the rig has {count} joints, more than the budget of {limit} ({excess} over)",
+        "budget": "the rig has {count:~joint}, more than the budget of {limit} ({excess} over)",
     },
 )
 def joint_budget(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:

@@ -21,7 +21,8 @@ from ._usage import weighted_anywhere, with_ancestors
     summary="joint drives no vertex and no descendant does",
     options={},
     messages={
-        "unused": "{count} of {total} joints unused: neither they nor their descendants drive a vertex "
+        "unused": "{count} of {total:~joint} unused: neither {count:=it|they} nor {count:=its|their} descendants "
+        "drive a vertex "
         "(first: joint {worst} '{joint}')",
     },
 )

@@ -19,8 +19,8 @@ from rigcheck.rules.skin._stats import row_counts
     summary="more non-zero influences per vertex than the profile allows",
     options={"max-influences": 4},
     messages={
-        "count": "{count:~vertex|vertices} with more than {max} non-zero influences "
-        "(worst: vertex {worst}, {value} influences)",
+        "count": "{count:~vertex|vertices} with more than {max:~non-zero influence} "
+        "(worst: vertex {worst}, {value:~influence})",
     },
 )
 def too_many_influences(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> None:

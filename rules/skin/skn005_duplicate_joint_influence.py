@@ -55,7 +55,7 @@ def _equal_used_slots(j: np.ndarray, used: np.ndarray | None) -> np.ndarray:
     summary="a joint is used twice in one vertex's influences",
     messages={
         "duplicate": "{count:~vertex|vertices} listing the same joint in several weighted slots "
-        "(worst: vertex {worst}, joint {value} in {slots} slots)",
+        "(worst: vertex {worst}, joint {value} in {slots:~slot})",
     },
 )
 def duplicate_joint_influence(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> None:
