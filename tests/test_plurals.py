@@ -96,10 +96,9 @@ def test_word_spec_agrees_with_a_count_written_elsewhere(template, n, expected):
     assert FORMATTER.format(template, count=n, total=n) == expected
 
 
-# Modules whose f-strings are human output: loader messages, inspect, diff, reports, the CLI, the API's notes.
+# Every module whose f-strings can be human output: loader messages, inspect, diff, reports, the CLI, rules.
 OUTPUT_MODULES = [
-    *sorted((ROOT / "rigcheck" / "loaders").glob("*.py")),
-    *(ROOT / "rigcheck" / m for m in ("summary.py", "diff.py", "cli.py", "api.py", "resources.py", "config.py")),
+    *sorted((ROOT / "rigcheck").rglob("*.py")),
     *sorted((ROOT / "reports").glob("*.py")),
     *sorted((ROOT / "rules").rglob("*.py")),
 ]

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..words import plural
 from .gltf_builder import GltfBuilder
 
 
@@ -150,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     root = Path(args[0] if args else "fixtures")
     written = generate(root)
-    print(f"wrote {len(written)} files under {root}")
+    print(f"wrote {plural(len(written), 'file')} under {root}")
     return 0
 
 
