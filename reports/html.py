@@ -199,6 +199,8 @@ def site_html(site: dict[str, Any], data: dict[str, Any]) -> str:
     for key in ("pointer", "path"):
         if key in site:
             parts.append(f"<div><code>{e(site[key] or '/')}</code></div>")
+    if site.get("node"):  # one of several instances of a mesh: whose (as the text line says)
+        parts.append(f'<div class="node">on <code>{e(site["node"])}</code></div>')
     if "line" in site:
         parts.append(f"<div>line {e(site['line'])}</div>")
     if "object" in site:

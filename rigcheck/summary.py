@@ -9,6 +9,7 @@ import numpy as np
 from .engine import issue_diagnostic
 from .loops import loop_reason, loops
 from .model import Asset, Clip
+from .reports.text import site_label
 from .words import plural
 from .xform import joint_depths
 
@@ -106,7 +107,10 @@ def describe(asset: Asset, loop: str | list[str] = "auto", seam_options: Any = N
             {
                 "name": m.name,
                 "site": m.site.pointer or m.site.path or "",
+                "node": m.site.node,
                 "rig": m.rig.name if m.rig is not None else None,
+                "usdskel_unbound": m.usdskel_unbound,
+                "usdskel_baked": m.usdskel_baked,
                 "vertices": m.vertex_count,
                 "triangles": 0 if m.triangles is None else int(len(m.triangles)),
                 "influence_slots": m.influence_slots,
@@ -149,9 +153,21 @@ def render_text(desc: dict[str, Any]) -> str:
             f"pose {_kib(r['pose_bytes'])}/frame"
         )
     for m in desc["meshes"]:
+        site = site_label({"pointer": m["site"], "node": m["node"]}) if m.get("node") else m["site"]
+        if m.get("usdskel_unbound"):  # influences UsdSkel does not skin (SKN012): say why, not "0 slots"
+            baked = m.get("usdskel_baked")
+            after = "its joint influences deform nothing"
+            if baked:
+                what = {"points": "points are", "transform": "transform is"}.get(baked, baked)
+                after = f"its {what} time-sampled (a skinning bake): the joint influences are leftovers"
+            out.append(
+                f"  mesh {m['name']!r} {site}: {plural(m['vertices'], 'vertex')}, not skinned: UsdSkel will not "
+                f"skin it ({m['usdskel_unbound']}); {after}"
+            )
+            continue
         hist = " ".join(f"{k}:{v}" for k, v in m["influence_histogram"].items())
         out.append(
-            f"  mesh {m['name']!r} {m['site']}: {plural(m['vertices'], 'vertex')}, "
+            f"  mesh {m['name']!r} {site}: {plural(m['vertices'], 'vertex')}, "
             f"{plural(m['triangles'], 'triangle')}, "
             f"{plural(m['influence_slots'], 'slot')} ({m['weight_storage']}), influences per vertex {hist or '-'}; "
             f"skin data {_kib(m['skin_bytes'])}" + (" [compressed, not decoded]" if m["compressed"] else "")

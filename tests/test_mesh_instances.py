@@ -134,3 +134,45 @@ def test_instance_without_a_skin_is_told_apart_from_the_skinned_one(tmp_path: Pa
     ]
     lines = render(report).splitlines()
     assert len(set(lines)) == len(lines)
+
+
+def test_inspect_names_each_instance_by_its_node(tmp_path: Path, capsys) -> None:
+    path = _instanced(True, bad=False).write(tmp_path / "a.gltf")
+    assert main(["inspect", str(path)]) == 0
+    meshes = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  mesh ")]
+    assert [line.split(":")[0] for line in meshes] == [
+        "  mesh 'chain_mesh' /meshes/0/primitives/0 (on /nodes/3)",
+        "  mesh 'chain_mesh' /meshes/0/primitives/0 (on /nodes/4)",
+    ]
+    assert len(set(meshes)) == 2  # were two identical lines
+    assert main(["inspect", "--output-format", "json", str(path)]) == 0
+    import json
+
+    desc = json.loads(capsys.readouterr().out)
+    assert [(m["site"], m["node"], m["rig"]) for m in desc["meshes"]] == [
+        ("/meshes/0/primitives/0", "/nodes/3", "chain_skin"),
+        ("/meshes/0/primitives/0", "/nodes/4", "second_skin"),
+    ]
+
+
+def test_inspect_of_a_single_instance_has_no_node(chain_file: Path, capsys) -> None:
+    assert main(["inspect", str(chain_file)]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("  mesh ")]
+    assert "(on " not in line and line.startswith("  mesh 'chain_mesh' /meshes/0/primitives/0: 104 vertices")
+
+
+def test_html_site_column_names_the_instance_node(tmp_path: Path) -> None:
+    from rigcheck.reports import html
+
+    report = lint_files([_instanced(False).write(tmp_path / "a.gltf")], base=tmp_path, isolated=True).to_json()
+    page = html.render(report)
+    cells = [c for c in page.split('<td class="site">')[1:] if "/meshes/0/primitives/0" in c.split("</td>")[0]]
+    sites = [c.split("</td>")[0] for c in cells]
+    assert [("on <code>/nodes/3</code>" in s, "on <code>/nodes/4</code>" in s) for s in sites] == [
+        (True, False),
+        (False, True),
+    ]
+    # a node pointer from the asset is escaped like every asset string
+    report["files"][0]["diagnostics"][0]["site"]["node"] = "<b>x</b>"
+    page = html.render(report)
+    assert "on <code>&lt;b&gt;x&lt;/b&gt;</code>" in page and "<b>x</b>" not in page

@@ -627,7 +627,7 @@ def test_meshes_are_skinned_only_where_usdskel_skins_them(
     assert [x.code for c in others for x in run_rule(c, a)] == []
 
 
-def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path) -> None:
+def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path, capsys) -> None:
     """``UsdSkel.BakeSkinning`` turns the SkelRoot into an Xform and writes the skinned points per frame, keeping
     the skinning primvars: UsdSkel skins nothing any more, the mesh moves by its points. SKN012 says so as an
     info (the leftover influences deform nothing), never an error, and no other rule judges them."""
@@ -649,6 +649,37 @@ def test_a_skinning_bake_leaves_influences_that_are_an_info(tmp_path: Path) -> N
     assert res.files[0].diagnostics[0].message == (
         "UsdSkel does not skin this mesh (no SkelRoot ancestor); its points are time-sampled (a skinning bake): "
         "the joint influences are leftovers that deform nothing"
+    )
+    from rigcheck.cli import main
+
+    assert main(["inspect", str(baked)]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("  mesh ")]
+    assert line == (
+        "  mesh 'Body' /Character/Body: 104 vertices, not skinned: UsdSkel will not skin it (no SkelRoot ancestor); "
+        "its points are time-sampled (a skinning bake): the joint influences are leftovers"
+    )
+
+
+def test_inspect_says_why_usdskel_does_not_skin_a_mesh(tmp_path: Path, capsys) -> None:
+    """``inspect`` on a mesh with joint influences that UsdSkel will not skin: the reason, not "0 slots"."""
+    import json
+
+    from rigcheck.cli import main
+
+    path = tmp_path / "no-api.usda"
+    path.write_text(cases.skn012_bad_usd_no_api(), encoding="utf-8")
+    assert main(["inspect", str(path)]) == 0
+    (line,) = [x for x in capsys.readouterr().out.splitlines() if x.startswith("  mesh ")]
+    assert line == (
+        "  mesh 'Body' /Character/Body: 104 vertices, not skinned: UsdSkel will not skin it "
+        "(SkelBindingAPI is not applied); its joint influences deform nothing"
+    )
+    assert main(["inspect", "--output-format", "json", str(path)]) == 0
+    (m,) = json.loads(capsys.readouterr().out)["meshes"]
+    assert (m["usdskel_unbound"], m["usdskel_baked"], m["influence_slots"]) == (
+        "SkelBindingAPI is not applied",
+        None,
+        0,
     )
 
 
