@@ -270,14 +270,22 @@ def collect_file(p: Path, resolver: ConfigResolver, out: Collection) -> None:
         out.add(p)
 
 
-def collect_glob(raw: str, resolver: ConfigResolver, out: Collection) -> None:
-    """A glob (``**`` recursive), expanded as a shell would: its matches count as named files."""
-    matches = sorted(globlib.glob(raw, recursive=True))
-    files = [Path(m) for m in matches if Path(m).is_file() and is_asset_name(m)]
+def collect_glob(raw: str, resolver: ConfigResolver, out: Collection, notes: list[str] | None = None) -> None:
+    """A glob (``**`` recursive), expanded as a shell would: its matches count as named files, and a
+    matched resource file (``.bin``, an image) stands for the assets that reference it, as a named one
+    does. A glob that matches resource files is not empty, even when no asset references them (each
+    such file is a note, as a named one is)."""
+    matches = [Path(m) for m in sorted(globlib.glob(raw, recursive=True))]
+    matches = [m for m in matches if m.is_file()]
+    files = [m for m in matches if is_asset_name(m.name)]
     kept = [fp for fp in files if not named_excluded(fp, resolver.settings_for(fp))]
     for fp in kept:
         out.add(fp)
-    if not kept:
+    resources = [m for m in matches if is_resource(m) and not is_asset_name(m.name)]
+    for res in resources:
+        for fp in resource_referrers(res, resolver, notes):
+            out.add(fp)
+    if not kept and not resources:
         out.empty[raw] = _left_out_note(len(files)) or "the pattern matches no supported file"
 
 
@@ -295,8 +303,8 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[s
     unless ``force-exclude`` is set (as ruff). A folder or glob that yields no asset is recorded in
     ``Collection.empty`` (``check_found``, run after collection, turns that into exit 2); a path that
     does not exist is a UsageError at once, ``--allow-empty`` or not. A named resource file (``.bin``, an
-    image) stands for the glTF assets that reference it (``rigcheck.resources``); one that none
-    references adds a line to ``notes``.
+    image), or one a glob matches, stands for the glTF assets that reference it (``rigcheck.resources``);
+    one that none references adds a line to ``notes``.
     """
     out = Collection()
     for raw in paths:
@@ -309,7 +317,7 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[s
         elif p.exists():
             collect_file(p, resolver, out)
         elif is_glob(str(raw)):
-            collect_glob(str(raw), resolver, out)
+            collect_glob(str(raw), resolver, out, notes)
         else:
             raise UsageError(f"{raw}: no such file or folder")
     return out

@@ -22,6 +22,7 @@ Two jobs, both outside the loaders (which never judge) and the rules (which neve
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -132,6 +133,20 @@ def references(asset: Path) -> list[Path]:
     return out
 
 
+@functools.lru_cache(maxsize=512)
+def _references_of(path: str, mtime_ns: int, size: int) -> tuple[Path, ...]:
+    """``references`` of one file version: a glob of many resources asks each candidate once."""
+    return tuple(references(Path(path)))
+
+
+def _cached_references(cand: Path) -> tuple[Path, ...]:
+    try:
+        st = cand.stat()
+    except OSError:
+        return ()
+    return _references_of(os.path.abspath(cand), st.st_mtime_ns, st.st_size)
+
+
 def _same(a: Path, b: Path) -> bool:
     try:
         return a.resolve() == b.resolve()
@@ -162,7 +177,7 @@ def referrers(path: Path, bound: Path) -> list[Path]:
                     continue
             except OSError:
                 continue
-            if any(t.name.lower() == path.name.lower() and _same(t, path) for t in references(cand)):
+            if any(t.name.lower() == path.name.lower() and _same(t, path) for t in _cached_references(cand)):
                 out.append(Path(os.path.relpath(cand)) if not shown.is_absolute() else cand)
     return out
 

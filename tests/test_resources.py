@@ -149,6 +149,42 @@ def test_a_resource_no_asset_references_is_a_note_and_exit_0(tmp_path, monkeypat
     assert lint_files(["unused.png"], isolated=True).notes == ["unused.png: no asset references it"]
 
 
+def test_a_glob_of_resources_lints_the_assets_that_reference_them(tmp_path, monkeypatch, capsys):
+    """``rigcheck lint 'assets/*.bin'``: the glob's resource files stand for their referencing assets, as a
+    named .bin does (it said "the pattern matches no supported file" and exited 2)."""
+    monkeypatch.chdir(tmp_path)
+    write_chain(tmp_path / "assets" / "hero.gltf", "hero.bin", bad_weights=True)
+    write_chain(tmp_path / "assets" / "clean.gltf", "clean.bin")
+    write_chain(tmp_path / "assets" / "both.gltf", "clean.bin")  # a second asset on the same buffer
+    assert main(["lint", "--isolated", "--select", "SKN001", "assets/*.bin"]) == 1
+    out = capsys.readouterr()
+    lines = out.out.splitlines()
+    assert lines[0] == "assets/hero.gltf:/meshes/0/primitives/0: SKN001 [E] 1 vertex with a weight sum off 1 " + (
+        "(worst: vertex 0, sum 0.5)"
+    )
+    assert lines[-1] == "Found 1 issue in 3 files: 1 error, 0 warnings, 0 infos."
+    assert out.err == ""
+    result = lint_files(["assets/*.bin"], isolated=True)
+    assert sorted(f.path for f in result.files) == ["assets/both.gltf", "assets/clean.gltf", "assets/hero.gltf"]
+    # a recursive glob of images and buffers, together with an asset it also reaches: each asset once
+    result = lint_files(["**/*.bin", "assets/hero.gltf"], isolated=True)
+    assert sorted(f.path for f in result.files) == ["assets/both.gltf", "assets/clean.gltf", "assets/hero.gltf"]
+
+
+def test_a_glob_of_unreferenced_resources_is_a_note_not_an_empty_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    write_chain(tmp_path / "hero.gltf", "hero.bin")
+    (tmp_path / "textures").mkdir()
+    (tmp_path / "textures" / "unused.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    assert main(["lint", "--isolated", "textures/*.png"]) == 0
+    out = capsys.readouterr()
+    assert out.err == "rigcheck: note: textures/unused.png: no asset references it\n"
+    assert out.out.startswith("All checks passed! (0 files checked)")
+    # a glob that matches neither an asset nor a resource is still an empty run: exit 2
+    assert main(["lint", "--isolated", "textures/*.bin"]) == 2
+    assert "the pattern matches no supported file" in capsys.readouterr().err
+
+
 def test_an_excluded_referrer_is_not_linted(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "rigcheck.toml").write_text('exclude = ["third_party/*"]\n')
