@@ -84,6 +84,8 @@ def describe(asset: Asset, loop: str | list[str] = "auto", seam_options: Any = N
 
     ``loop`` is the ``loop`` setting that decides which clips loop; looping clips get CLP006's verdict.
     """
+    from rigcheck.rules.rig._graph import real_roots  # the rules' one definition of a root
+
     rigs = []
     for r in asset.rigs:
         depth = joint_depths(r.parents) if r.joint_count else np.zeros(0, np.int64)
@@ -92,7 +94,7 @@ def describe(asset: Asset, loop: str | list[str] = "auto", seam_options: Any = N
                 "name": r.name,
                 "site": r.site.pointer or r.site.path or "",
                 "joints": r.joint_count,
-                "roots": [r.joint_names[i] for i in np.flatnonzero(r.parents < 0)],
+                "roots": [r.joint_names[i] for i in real_roots(r)],  # RIG004's roots: none on a loop
                 "depth": int(depth.max()) + 1 if depth.size else 0,
                 "pose_bytes": r.joint_count * POSE_BYTES_PER_JOINT,
             }

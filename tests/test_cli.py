@@ -133,6 +133,13 @@ def test_inspect_reports_joints_and_influences(chain_file, capsys):
     assert desc["meshes"][0]["vertices"] == 104 and desc["meshes"][0]["triangles"] == 192
 
 
+def test_inspect_roots_leave_loops_out(capsys):
+    """The roots inspect prints are RIG004's: joint2, whose only parent is itself, is none (RIG001's)."""
+    fixture = Path(__file__).parent.parent / "fixtures" / "rig003" / "bad-with-cycle.gltf"
+    assert main(["inspect", "--output-format", "json", str(fixture)]) == 0
+    assert json.loads(capsys.readouterr().out)["rigs"][0]["roots"] == ["joint0", "prop"]
+
+
 def test_console_script_runs_on_a_tiny_file(chain_file):
     p = run("lint", "--isolated", str(chain_file))
     assert p.returncode == 0, p.stderr

@@ -122,6 +122,10 @@ VALID: dict[str, list[Case]] = {
         Case("one-root", lambda: chain(4)),
         Case("branching", branch_rig),
         Case("empty", lambda: make_rig([])),
+        # A root only because the loader broke a loop there is RIG001's: one real root is left.
+        Case("self-loop-root-left-to-rig001", lambda: graph_rig([[1], [], [2]], [0, 1, 2], [-1, 0, -1])),
+        Case("cycle-root-left-to-rig001", lambda: graph_rig([[1], [], [3], [2]], [0, 1, 2, 3], [-1, 0, -1, 2])),
+        Case("below-cycle-left-to-rig001", lambda: graph_rig([[1], [], [3], [2, 4], []], [0, 4], [-1, -1])),
     ],
     "RIG005": [
         Case("unique", lambda: chain(3)),
@@ -294,6 +298,16 @@ INVALID: dict[str, list[Case]] = {
             "unnamed-roots",
             lambda: make_rig([-1, -1, -1], names=["", "", "c"]),
             expect=[{"kind": "roots", "count": 3, "names": ["#0", "#1", "c"], "names_text": "'#0', '#1', 'c'"}],
+        ),
+        Case(
+            "real-roots-beside-a-loop",  # node 2 loops on itself (RIG001); nodes 0 and 3 are real roots
+            lambda: graph_rig([[1], [], [2], []], [0, 1, 2, 3], [-1, 0, -1, -1]),
+            expect=[{"kind": "roots", "count": 2, "joints": [0, 3], "names": ["joint0", "joint3"]}],
+        ),
+        Case(
+            "roots-under-armature",  # the real roots' tops are a node that is no joint
+            lambda: graph_rig([[1, 2], [], []], [1, 2], [-1, -1]),
+            expect=[{"kind": "roots", "count": 2, "joints": [0, 1]}],
         ),
     ],
     "RIG005": [

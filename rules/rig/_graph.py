@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rigcheck.model import NodeGraph
+from rigcheck.model import NodeGraph, Rig, cached
 
 
 def graph_edges(graph: NodeGraph) -> tuple[np.ndarray, np.ndarray]:
@@ -61,6 +61,62 @@ def tops(parent: np.ndarray) -> np.ndarray:
     for _ in range(max(1, int(np.ceil(np.log2(n + 1))) + 1)):
         anc = anc[anc]
     return np.where(parent[anc] < 0, anc, -1)
+
+
+def first_parents(graph: NodeGraph) -> np.ndarray:
+    """``(N,)`` int64: each node's first parent in node order (-1 for none), as the loader picks it.
+
+    A node listing itself is not its own parent here (RIG001 reports the self-loop)."""
+    par, chi = graph_edges(graph)  # sorted by parent, so the first hit per child is its first parent
+    keep = par != chi
+    par, chi = par[keep], chi[keep]
+    out = np.full(graph.count, -1, np.int64)
+    if chi.size:
+        kids, first = np.unique(chi, return_index=True)
+        out[kids] = par[first]
+    return out
+
+
+def way_up_tops(graph: NodeGraph) -> np.ndarray:
+    """``(N,)`` int64: the top of each node's way up (its first parents, as the loader keeps them),
+    -1 when that way up runs into a loop: a cycle, or a top that lists itself as its child.
+
+    The one definition of "a real root" the RIG rules share (RIG003's trees, RIG004's roots, the
+    roots ``inspect`` prints): a node whose way up ends in a loop has no root; RIG001 reports it.
+    Cached on the graph."""
+
+    def compute() -> np.ndarray:
+        top = tops(first_parents(graph))
+        par, chi = graph_edges(graph)
+        loops = par[par == chi]
+        if loops.size:
+            top = np.where(np.isin(top, loops), -1, top)
+        return top
+
+    return cached(graph, "rig.way_up_tops", compute)
+
+
+def joint_tops(rig: Rig) -> np.ndarray | None:
+    """``(J,)`` int64: :func:`way_up_tops` of each joint's node (-1 for a joint whose way up runs into
+    a loop, or whose node is out of range), or None when the rig has no node graph (USD: UsdSkel's
+    topology is built from paths and has no loops)."""
+    graph = rig.graph
+    if graph is None or rig.nodes is None or graph.count == 0:
+        return None
+    nodes = np.asarray(rig.nodes, np.int64)
+    inside = (nodes >= 0) & (nodes < graph.count)
+    return np.where(inside, way_up_tops(graph)[np.where(inside, nodes, 0)], -1)
+
+
+def real_roots(rig: Rig) -> np.ndarray:
+    """Indices of the rig's root joints: present joints with no joint ancestor whose way up ends at a
+    real top, not in a loop. A joint that is a root only because the loader broke a cycle there (or
+    whose only parent is itself) is RIG001's, not a root."""
+    roots = (np.asarray(rig.parents) < 0) & rig.present  # placeholders: IO007
+    jt = joint_tops(rig)
+    if jt is not None and len(jt) == len(roots):
+        roots &= jt >= 0
+    return np.flatnonzero(roots)
 
 
 def has_cycle(graph: NodeGraph) -> bool:

@@ -7,23 +7,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import MAX_INDICES, Reporter, rule
-from rigcheck.model import ERROR, NodeGraph, Rig
+from rigcheck.model import ERROR, Rig
 
-from ._graph import graph_edges, tops
-
-
-def first_parents(graph: NodeGraph) -> np.ndarray:
-    """``(N,)`` int64: each node's first parent in node order (-1 for none), as the loader picks it.
-
-    A node listing itself is not its own parent here (RIG001 reports the self-loop)."""
-    par, chi = graph_edges(graph)  # sorted by parent, so the first hit per child is its first parent
-    keep = par != chi
-    par, chi = par[keep], chi[keep]
-    out = np.full(graph.count, -1, np.int64)
-    if chi.size:
-        kids, first = np.unique(chi, return_index=True)
-        out[kids] = par[first]
-    return out
+from ._graph import first_parents, joint_tops, way_up_tops
 
 
 def lifting(parent: np.ndarray) -> list[np.ndarray]:
@@ -105,15 +91,8 @@ def no_common_root(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     n = graph.count
     nodes = np.asarray(rig.nodes, np.int64)
     parent = first_parents(graph)
-    top = tops(parent)
-    # A node at the top of a way up that lists itself as its child is no root: that way up ends
-    # in a loop (RIG001's), like one that runs into a longer cycle (top -1).
-    par, chi = graph_edges(graph)
-    loops = par[par == chi]
-    if loops.size:
-        top = np.where(np.isin(top, loops), -1, top)
-    inside = (nodes >= 0) & (nodes < n)
-    jt = np.where(inside, top[np.where(inside, nodes, 0)], -1)
+    top = way_up_tops(graph)  # -1 where the way up runs into a loop (RIG001's)
+    jt = joint_tops(rig)
     judged = jt >= 0
     if not judged.any():
         return

@@ -9,6 +9,8 @@ import numpy as np
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.model import WARNING, Rig
 
+from ._graph import real_roots
+
 
 @rule(
     code="RIG004",
@@ -26,6 +28,11 @@ def multiple_roots(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     Counts the rig's root joints: joints whose nearest joint ancestor does not exist
     (in glTF, joints with no ancestor node that is also a joint of the same skin).
     More than one is reported, with their names.
+
+    A joint whose way up runs into a loop (a cycle, or a node whose only parent is itself) is no
+    root: the loader breaks the loop somewhere to build a tree, but which joint that makes a root
+    is arbitrary, and RIG001 reports the loop. RIG003 leaves such joints out of its trees the same
+    way (one definition, ``rules/rig/_graph.real_roots``).
 
     The glTF specification allows it as long as the joints share a common root node
     (checked by RIG003): several top-level bones under one armature node.
@@ -49,7 +56,7 @@ def multiple_roots(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     ## Options
     None.
     """
-    roots = np.flatnonzero((np.asarray(rig.parents) < 0) & rig.present)  # placeholders: IO007
+    roots = real_roots(rig)
     if roots.size > 1:
         names = [rig.joint_names[i] or f"#{i}" for i in roots[:MAX_INDICES]]
         text = ", ".join(f"'{x}'" for x in names[:5]) + (", ..." if roots.size > 5 else "")
