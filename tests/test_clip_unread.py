@@ -2,7 +2,8 @@
 
 Channels the loader does not read (a load problem its IO diagnostic reports, wherever in the file; a
 target an extension defines: no ``target.node``) are counted in ``Clip.unread``; a clip with unread
-channels is not judged by CLP014 at all (its duration is unknown).
+channels is not judged by CLP014 nor CLP013 at all (its duration and time range are unknown); CLP006
+judges the seam of the channels read, which does not depend on the clip's duration.
 """
 
 from __future__ import annotations
@@ -124,3 +125,37 @@ def test_usd_animation_whose_attribute_is_not_read_is_not_called_empty(tmp_path:
     assert [(d["code"], d["message"]) for d in f["diagnostics"]] == [
         ("CLP014", "the clip has no channels: it animates nothing")
     ]
+
+
+def test_clp013_leaves_a_clip_with_unread_channels_alone(tmp_path: Path) -> None:
+    """Joint1 turns over 0-1 s, joint2 over 0-0.5 s: CLP013, until a third channel is not read (its
+    range, hence the clip's, is unknown). CLP014 and CLP013 agree."""
+    b = _chain_with()
+    half = b.add_accessor(np.array([0.0, 0.5], np.float32), minmax=True)
+    anim = b.doc["animations"][0]
+    anim["samplers"].append({"input": half, "output": anim["samplers"][0]["output"]})
+    anim["channels"].append({"sampler": 1, "target": {"node": 2, "path": "rotation"}})
+    assert [(c, p) for c, p, _ in _lint(b, tmp_path)] == [("CLP013", "/animations/0/channels/1")]
+    anim["channels"].append({"sampler": 0, "target": {"path": "EXT_x"}})
+    assert _lint(b, tmp_path) == []
+    anim["channels"][-1] = {"sampler": 7, "target": {"node": 2, "path": "translation"}}
+    assert [c for c, _, _ in _lint(b, tmp_path)] == ["IO007"]
+
+
+def test_clp006_judges_the_seam_of_the_channels_read(tmp_path: Path) -> None:
+    """A looping clip whose read channel turns 2 degrees a key and ends 10 degrees from where it starts:
+    each channel's seam is measured at its own first and last keys (what it holds before and after
+    them), not at the clip's duration, so a channel that was not read does not change it; CLP006
+    reports the same seam."""
+    b = _chain_with({"name": "walk"})
+    half = np.radians(np.arange(6) * 2.0) / 2
+    quats = np.stack([np.zeros(6), np.zeros(6), np.sin(half), np.cos(half)], axis=1).astype(np.float32)
+    sampler = b.doc["animations"][0]["samplers"][0]
+    sampler["input"] = b.add_accessor((np.arange(6) * 0.25).astype(np.float32), minmax=True)
+    sampler["output"] = b.add_accessor(quats)
+    before = [(c, p, m) for c, p, m in _lint(b, tmp_path) if c == "CLP006"]
+    assert [(c, p) for c, p, _ in before] == [("CLP006", "/animations/0/channels/0")]
+    b.doc["animations"][0]["channels"].append({"sampler": 0, "target": {"path": "EXT_x"}})
+    assert [d for d in _lint(b, tmp_path) if d[0] == "CLP006"] == before
+    (c,) = load(tmp_path / "a.gltf", "a.gltf").clips
+    assert c.unread == {"extension": 1}

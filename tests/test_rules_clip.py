@@ -220,6 +220,12 @@ VALID: dict[str, list[Case]] = {
         Case("tolerance-option", lambda: clip(rot(), rot(node=2, t=times(5) * 0.9)), {"tolerance": 0.2}),
         Case("one-channel", lambda: clip(rot())),
         Case("no-channels", lambda: clip()),
+        # Its range is unknown: the unread channel may cover 0-1 s as the first does, or more.
+        Case("ends-early-beside-an-unread-channel", lambda: unread_clip("load", rot(), rot(node=2, t=times(5) / 2))),
+        Case(
+            "starts-late-beside-an-extension-target",
+            lambda: unread_clip("extension", rot(), rot(node=2, t=times(5) + 0.5)),
+        ),
     ],
     "CLP014": [
         Case("one-second", lambda: clip(rot())),

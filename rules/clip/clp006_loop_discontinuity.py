@@ -319,6 +319,12 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     channels without two usable keys are not judged; scale is CLP005's. glTF-Validator has no
     notion of loops.
 
+    A clip some of whose channels were not read (``Clip.unread``: a load problem, or a target an
+    extension defines) is judged on the channels read. Unlike CLP013 and CLP014, this needs no
+    clip duration: each channel's seam is taken at its own first and last keys, and a channel holds
+    those values before and after them, so the poses it meets at the seam are the same whatever
+    the unread channels make the clip's length. The channels not read are not judged.
+
     ## Why is this bad?
     A looping clip plays its last pose and then its first: any difference is a pop every cycle (a
     head that snaps back, a foot that jumps), and a joint that turns back or changes speed at the

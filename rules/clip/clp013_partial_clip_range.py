@@ -37,6 +37,11 @@ def partial_clip_range(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     their range, so they neither define the clip's range nor are reported. NaN and
     infinite times (CLP010) are ignored.
 
+    A clip some of whose channels were not read (``Clip.unread``: channels dropped by a load
+    problem, which its IO diagnostic reports, or whose target an extension defines) is not judged,
+    as CLP014 does not judge it: its time range is unknown, since an unread channel may start
+    earlier or end later than every channel read.
+
     ## Why is this bad?
     Outside its keys a channel holds its first or last value, so a channel that ends
     early freezes that part of the body while the rest moves on, which is sometimes meant
@@ -52,6 +57,8 @@ def partial_clip_range(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     ## Options
     - ``tolerance`` (float, 1e-4): allowed difference in seconds between a channel's first or last key and the clip's.
     """
+    if clip.unread:
+        return  # the clip's range is unknown: some channels were not read
     store: dict[Any, Any] = {}
     ranges: dict[int, tuple[float, float]] = {}
     for i, ch in enumerate(clip.channels):

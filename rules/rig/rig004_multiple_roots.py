@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-import numpy as np
-
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.model import WARNING, Rig
 
