@@ -191,7 +191,11 @@ class _Capture:
     """Traps USD diagnostics (``Tf.DiagnosticTrap``) and redirects file descriptor 2 to a temporary
     file while open: nothing USD emits reaches the terminal. ``drain()`` returns what was trapped
     since the last call as ``(kind, commentary, source function)``; ``close()`` adds the lines
-    printed directly to fd 2."""
+    printed directly to fd 2.
+
+    fd 2 is always given back: ``open()`` undoes its own redirect when it fails (``ImportError`` of
+    pxr, an exception or Ctrl-C in the middle), and ``close()`` restores it even when what it does
+    first fails; it may be called again (then it returns nothing)."""
 
     def __init__(self) -> None:
         self._saved: int | None = None
@@ -205,15 +209,19 @@ class _Capture:
         except Exception:  # a closed or odd stderr: nothing to flush
             pass
         try:
-            self._tmp = tempfile.TemporaryFile()
-            self._saved = os.dup(2)
-            os.dup2(self._tmp.fileno(), 2)
-        except OSError:  # no fd 2 to redirect: the trap alone still catches USD's diagnostics
-            self._restore()
-        from pxr import Tf
+            try:
+                self._tmp = tempfile.TemporaryFile()
+                self._saved = os.dup(2)
+                os.dup2(self._tmp.fileno(), 2)
+            except OSError:  # no fd 2 to redirect: the trap alone still catches USD's diagnostics
+                self._restore()
+            from pxr import Tf
 
-        self._trap = Tf.DiagnosticTrap()  # must stay referenced: a dropped trap stops trapping
-        self._ctx = self._trap.__enter__()
+            self._trap = Tf.DiagnosticTrap()  # must stay referenced: a dropped trap stops trapping
+            self._ctx = self._trap.__enter__()
+        except BaseException:  # ImportError, a pxr failure, Ctrl-C: fd 2 back before it propagates
+            self.close()
+            raise
 
     def drain(self) -> list[tuple[str, str, str]]:
         out: list[tuple[str, str, str]] = []
@@ -228,36 +236,42 @@ class _Capture:
 
     def _restore(self) -> None:
         if self._saved is not None:
+            saved, self._saved = self._saved, None
             try:
-                os.dup2(self._saved, 2)
+                os.dup2(saved, 2)
             finally:
-                os.close(self._saved)
-                self._saved = None
+                os.close(saved)
 
     def close(self) -> list[tuple[str, str, str]]:
-        out = self.drain()
-        if self._trap is not None:
+        out: list[tuple[str, str, str]] = []
+        try:
+            out = self.drain()
+        finally:
             try:
-                self._trap.__exit__(None, None, None)
+                if self._trap is not None:
+                    trap, self._trap, self._ctx = self._trap, None, None
+                    trap.__exit__(None, None, None)
             finally:
-                self._trap = self._ctx = None
-        self._restore()
-        if self._tmp is not None:
-            try:
-                self._tmp.seek(0)
-                text = self._tmp.read(_MAX_STDERR).decode("utf-8", "replace")
-            finally:
-                self._tmp.close()
-                self._tmp = None
-            for line in text.splitlines():
-                line = line.strip()
-                if line and not _BANNER_RE.match(line):
-                    kind = (
-                        "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
-                    )
-                    m = _STDERR_RE.match(line)
-                    out.append((kind, line[m.end() :] if m else line, f"stderr {m.group(1)}" if m else "stderr"))
+                self._restore()  # fd 2 back whatever failed above
+                text = self._read_stderr()
+        for line in text.splitlines():
+            line = line.strip()
+            if line and not _BANNER_RE.match(line):
+                kind = "error" if line.startswith(("Error", "Coding Error", "Runtime Error", "Fatal")) else "warning"
+                m = _STDERR_RE.match(line)
+                out.append((kind, line[m.end() :] if m else line, f"stderr {m.group(1)}" if m else "stderr"))
         return out
+
+    def _read_stderr(self) -> str:
+        """What was printed to fd 2 while redirected (at most ``_MAX_STDERR`` bytes); the file closed."""
+        tmp, self._tmp = self._tmp, None
+        if tmp is None:
+            return ""
+        try:
+            tmp.seek(0)
+            return tmp.read(_MAX_STDERR).decode("utf-8", "replace")
+        finally:
+            tmp.close()
 
 
 class _Refused(Exception):
@@ -365,13 +379,12 @@ class _UsdLoader:
             return
         if self.asset.format == "usdz" and not self._check_usdz(size):
             return
-        try:
-            self.capture.open()
-        except ImportError as e:
-            self.capture.close()
-            self.issue("IO002", f"USD files need usd-core (the pxr package), which cannot be imported: {e}")
-            return
-        try:
+        try:  # open() inside: fd 2 is restored however this is left (an exception, Ctrl-C)
+            try:
+                self.capture.open()
+            except ImportError as e:  # open() has already undone its redirect
+                self.issue("IO002", f"USD files need usd-core (the pxr package), which cannot be imported: {e}")
+                return
             self._load()
         finally:
             self.diagnostics(self.capture.close())
