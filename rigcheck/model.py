@@ -197,6 +197,11 @@ class SkinnedMesh:
     - ``bind_shape (4,4)``: geometry bind transform (identity in glTF).
     - ``skinning_method``: ``"lbs"`` or ``"dqs"`` when the file declares one (USD
       ``primvars:skel:skinningMethod``), None when the format has no such setting (glTF: LBS).
+    - ``engine_normalizes``: whether the format's reference player divides each vertex's weights by
+      the sum of their magnitudes before skinning. True for glTF (three.js's ``GLTFLoader`` calls
+      ``SkinnedMesh.normalizeSkinWeights``), False for USD (UsdSkel skins the weights as authored:
+      ``UsdSkelBakeSkinning`` moves a vertex whose weights sum to 0.5 half way to the origin). The
+      pictures follow it (``rigcheck.skinning.skin_influences``).
     - ``rigid``: the file gives one set of influences for the whole prim (USD ``constant``
       interpolation); ``joints``/``weights`` are then that set broadcast to every vertex
       (read-only, stride 0).
@@ -227,6 +232,7 @@ class SkinnedMesh:
     site: Site = field(default_factory=Site)
     compressed: bool = False
     skinning_method: str | None = None
+    engine_normalizes: bool = True
     rigid: bool = False
     usdskel_bound: bool | None = None
     usdskel_unbound: str | None = None

@@ -692,9 +692,12 @@ class _Scene:
 
     def pose(self, clip: Clip | None, t: float, method: str = "lbs") -> np.ndarray:
         """Every mesh skinned (``rigcheck.skinning`` LBS or DQS, points only) at time ``t`` of ``clip``
-        (None: the rest pose), concatenated; a mesh without a rig stays in bind space."""
+        (None: the rest pose), concatenated; a mesh without a rig stays in bind space. Each mesh is
+        skinned with the influences its format's player uses (``skinning.skin_influences``: glTF
+        weights normalized per vertex as three.js does, USD's as UsdSkel skins them), as
+        ``skinning.pose_mesh`` does."""
         from .pose import final_pose
-        from .skinning import bind_space, dqs, lbs
+        from .skinning import bind_space, dqs, lbs, skin_influences
 
         fn = lbs if method == "lbs" else dqs if method == "dqs" else None
         if fn is None:
@@ -709,7 +712,8 @@ class _Scene:
                 continue
             if id(m.rig) not in finals:
                 finals[id(m.rig)] = final_pose(m.rig, clip, np.array([float(t)]))[0]
-            out[o0:o1] = fn(self.bind[i], m.joints, m.weights, finals[id(m.rig)])[0]
+            xf = finals[id(m.rig)]
+            out[o0:o1] = fn(self.bind[i], *skin_influences(m, len(xf)), xf)[0]
         if self.up == "Z":
             out = np.stack([out[:, 0], out[:, 2], -out[:, 1]], axis=1)
         return out

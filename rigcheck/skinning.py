@@ -28,7 +28,8 @@ the whole call on one bad index and propagates NaN weights):
   its bind-space position and normal. UsdSkel's LBS would move it to the origin (and its DQS
   too when a joint has scale): the SKN rules report such vertices; the pictures and VIS001
   must not turn them into spikes. Weights that sum to anything else, zero included when they
-  cancel (``+0.5, -0.5``), are used as they are — what an engine does;
+  cancel (``+0.5, -0.5``), are used by ``lbs``/``dqs`` as they are — what UsdSkel does (``skin_mesh``
+  first normalizes them where the format's player does: see "Which weights" below);
 - a joint whose 3×3 cannot be factored for DQS (``|det| < 1e-10``) contributes the zero dual
   quaternion and identity scale (UsdSkel's fallback); for normals a singular 3×3 gets a huge
   uniform inverse (UsdSkel: ``FLT_MAX · I``, here ``1e18 · I`` so that float32 cannot
@@ -37,6 +38,14 @@ the whole call on one bad index and propagates NaN weights):
 
 Arguments that are not arrays of the documented shapes raise ``ValueError`` (a caller's bug);
 ``skin_mesh`` and ``pose_mesh`` accept whatever a loader made of a broken file.
+
+**Which weights.** ``lbs`` and ``dqs`` skin the weights they are given, as UsdSkel's kernels do
+(UsdSkel never renormalizes at skinning time). ``skin_mesh`` and ``pose_mesh`` — what every picture
+poses through — skin a mesh as its format's reference player does (``skin_influences``): glTF
+weights normalized per vertex (``normalize_weights``, three.js's ``normalizeSkinWeights``), USD
+weights as authored (``SkinnedMesh.engine_normalizes`` is False), unless ``raw=True`` asks for the
+stored weights. VIS001 judges a collapse on normalized weights whatever the format: weights that do
+not sum to 1 are SKN001's, not a blend that collapses.
 
 Cost: chunks of ``CHUNK`` vertices, a Python loop over the K influence slots only. Per-joint
 tables (with a zero row J that ignored slots point at) are gathered with ``np.take`` in 16-
@@ -53,7 +62,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .model import Clip, SkinnedMesh
+from .model import Clip, SkinnedMesh, cached
 
 CHUNK = 8192
 """Vertices per chunk: the gather buffers of one chunk stay in the L2 cache."""
@@ -121,26 +130,30 @@ def dqs(
     return out, _normalized(_run_dqs(nrm, jidx, w, ok, quat, None, nscale), nrm)
 
 
-def skin_mesh(mesh: SkinnedMesh, xforms: np.ndarray, method: str = "lbs") -> tuple[np.ndarray, np.ndarray | None]:
+def skin_mesh(
+    mesh: SkinnedMesh, xforms: np.ndarray, method: str = "lbs", raw: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Skin ``mesh`` with final transforms ``xforms (J,4,4)``: ``mesh.bind_shape`` (the geometry
-    bind transform) first, then ``lbs`` or ``dqs`` (``method``). Returns points and normals
-    (None when the mesh has none), float64."""
+    bind transform) first, then ``lbs`` or ``dqs`` (``method``) of the influences its format's player
+    skins (``skin_influences``; ``raw``: the stored weights). Returns points and normals (None when
+    the mesh has none), float64."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     pts, nrm = bind_space(mesh)
-    joints, weights = _mesh_influences(mesh, len(pts))
     xf = np.asarray(xforms, np.float64)
     if xf.ndim != 3 or xf.shape[1:] != (4, 4):
         xf = np.zeros((0, 4, 4))
+    joints, weights = skin_influences(mesh, len(xf), raw)
     fn = lbs if method == "lbs" else dqs
     return fn(pts, joints, weights, xf, nrm)
 
 
 def pose_mesh(
-    mesh: SkinnedMesh, clip: Clip | None, t: float, method: str = "lbs"
+    mesh: SkinnedMesh, clip: Clip | None, t: float, method: str = "lbs", raw: bool = False
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """``skin_mesh`` at time ``t`` of ``clip`` (None: the rest pose) on the mesh's rig; a mesh
-    without a rig is returned in bind space (``bind_space``)."""
+    without a rig is returned in bind space (``bind_space``). ``raw``: skin the stored weights, not
+    the ones the format's player skins (``skin_influences``)."""
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if mesh.rig is None:
@@ -148,7 +161,53 @@ def pose_mesh(
         return pts, None if nrm is None else _normalized(nrm, nrm.copy())
     from .pose import final_pose
 
-    return skin_mesh(mesh, final_pose(mesh.rig, clip, np.array([float(t)]))[0], method)
+    return skin_mesh(mesh, final_pose(mesh.rig, clip, np.array([float(t)]))[0], method, raw)
+
+
+NORMALIZE_TOLERANCE = 1e-6
+"""A vertex whose weight magnitudes sum to within this of 1 is skinned as stored: dividing would
+change its points by less than the float32 arithmetic of the kernels."""
+
+
+def normalize_weights(joints: np.ndarray, weights: np.ndarray, joint_count: int) -> np.ndarray:
+    """``(V,K)``: ``weights`` as engines skin them: each vertex's weights divided by the sum of their
+    magnitudes (three.js's ``SkinnedMesh.normalizeSkinWeights``, which ``GLTFLoader`` calls), over
+    the slots the kernels use (a joint index outside ``[0, joint_count)`` or a weight that is not
+    finite counts 0, and is set to 0 in a vertex that is divided).
+
+    Vertices whose sum is within ``NORMALIZE_TOLERANCE`` of 1 are left as they are, and so are
+    vertices without any weight (they keep their bind position; three.js would give them all to
+    their first joint). ``weights`` itself is returned when no vertex changes (no copy); otherwise
+    a new float array with only the vertices off 1 rewritten. Vectorized: no loop over vertices."""
+    w = np.asarray(weights)
+    j = np.asarray(joints)
+    if w.ndim != 2 or j.shape != w.shape or not w.size or w.dtype.kind != "f":
+        return w
+    with np.errstate(invalid="ignore"):
+        used = np.isfinite(w) & (j >= 0) & (j < joint_count)
+        mag = np.where(used, np.abs(w), 0.0).sum(axis=1)
+    rows = np.flatnonzero((np.abs(mag - 1.0) > NORMALIZE_TOLERANCE) & (mag > 0))
+    if not rows.size:
+        return w
+    out = np.array(w)  # a writable copy: the mesh's arrays are read-only views of the file
+    out[rows] = np.where(used[rows], w[rows], 0.0) / mag[rows, None]
+    return out
+
+
+def skin_influences(
+    mesh: SkinnedMesh, joint_count: int | None = None, raw: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``(V,K)`` joints and weights ``mesh`` is skinned with, one row per point (``_mesh_influences``:
+    whatever a broken file gave): the weights normalized per vertex (``normalize_weights``) where the
+    format's player does it (``mesh.engine_normalizes``: glTF), as stored for USD (UsdSkel) or when
+    ``raw``. ``joint_count``: the transforms the kernels get (default: the rig's joints). Memoized on
+    the mesh."""
+    v = int(np.asarray(mesh.positions).size // 3)
+    joints, weights = _mesh_influences(mesh, v)
+    if raw or not mesh.engine_normalizes:
+        return joints, weights
+    jn = int(joint_count if joint_count is not None else (mesh.rig.joint_count if mesh.rig is not None else 0))
+    return joints, cached(mesh, f"skinning.normalized.{jn}", lambda: normalize_weights(joints, weights, jn))
 
 
 def _mesh_influences(mesh: SkinnedMesh, v: int) -> tuple[np.ndarray, np.ndarray]:

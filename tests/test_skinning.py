@@ -92,7 +92,7 @@ def _bake(corpus: Path, scene: str) -> dict[str, dict[str, float]]:
                     nrm = geom.GetNormalsAttr().Get(t)
                     to_gprim = col(skel_l2w * xfc.GetLocalToWorldTransform(prim).GetInverse())
                     mesh = SkinnedMesh(prim.GetName(), None, pts, ji, jw.astype(np.float32), bind_shape=bind)
-                    p, _ = skinning.skin_mesh(mesh, xforms, method)
+                    p, _ = skinning.skin_mesh(mesh, xforms, method, raw=True)  # UsdSkel's weights as authored
                     p = p @ to_gprim[:3, :3].T + to_gprim[:3, 3]
                     res["points"] = max(res.get("points", 0.0), float(np.abs(p - np.array(battr.Get(t))).max()))
                     if nrm is not None and len(nrm):
@@ -105,7 +105,7 @@ def _bake(corpus: Path, scene: str) -> dict[str, dict[str, float]]:
                         nmesh = SkinnedMesh(
                             "n", None, pts_n, ji_n, jw_n.astype(np.float32), normals=nrm, bind_shape=bind
                         )
-                        _, n = skinning.skin_mesh(nmesh, xforms, method)
+                        _, n = skinning.skin_mesh(nmesh, xforms, method, raw=True)
                         n = n @ np.linalg.inv(to_gprim[:3, :3])  # row form of n * inverse transpose
                         want = np.array(bprim.GetAttribute("normals").Get(t), dtype=np.float64)
                         res["normals"] = max(res.get("normals", 0.0), float(np.abs(n - want).max()))

@@ -1032,6 +1032,7 @@ class _UsdLoader:
             bind_shape=bind_shape,
             site=Site(path=ppath, object=obj),
             skinning_method=method,
+            engine_normalizes=False,  # UsdSkel skins the weights as authored
             rigid=rigid,
             usdskel_bound=bool(query is not None and query.HasJointInfluences()),
         )
@@ -1088,6 +1089,7 @@ class _UsdLoader:
             joints=_readonly(np.zeros((nv, 0), np.int32)),
             weights=_readonly(np.zeros((nv, 0), np.float32)),
             site=Site(path=ppath, object=obj),
+            engine_normalizes=False,
             usdskel_bound=False,
             usdskel_unbound="; ".join(reasons),
             usdskel_skeleton=skel_path or None,

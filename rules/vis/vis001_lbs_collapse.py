@@ -70,8 +70,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     methods); rigid meshes (one influence per vertex) cannot collapse, and meshes the file says
     are skinned with DQS (USD ``skel:skinningMethod = "dualQuaternion"``) are not judged. Weights
     are normalized per vertex first, as engines do (three.js's ``GLTFLoader`` calls
-    ``SkinnedMesh.normalizeSkinWeights``: each weight divided by the sum of their magnitudes), so
-    weights that do not sum to 1 (SKN001's) are not taken for a collapse; triangles with a vertex
+    ``SkinnedMesh.normalizeSkinWeights``: each weight divided by the sum of their magnitudes;
+    ``rigcheck.skinning.normalize_weights``, which the glTF thumbnails skin with too), so
+    weights that do not sum to 1 (SKN001's) are not taken for a collapse — on USD as well, although
+    UsdSkel skins them as authored (and its pictures show that): the shrink is then the weights',
+    not a blend that collapses; triangles with a vertex
     whose weights are all zero (SKN006) are not judged. Skinning is
     ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
     ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
@@ -104,7 +107,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     if not poses:
         return
     from rigcheck.pose import final_pose
-    from rigcheck.skinning import dqs, lbs
+    from rigcheck.skinning import dqs, lbs, normalize_weights
 
     jn = rig.joint_count
     blended = mesh.influences_per_vertex() >= 2
@@ -123,12 +126,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     jv = np.asarray(mesh.joints)[verts]
     wv = np.asarray(mesh.weights)[verts].astype(np.float64)
     wv[~np.isfinite(wv) | (jv < 0) | (jv >= jn)] = 0.0
-    # Engines skin normalized weights (three.js's GLTFLoader calls SkinnedMesh.normalizeSkinWeights:
-    # each vertex's weights divided by the sum of their magnitudes). Weights that do not sum to 1 are
-    # SKN001's; unnormalized they scale LBS (not DQS) and would read as a collapse.
-    wsum = np.abs(wv).sum(axis=1)
-    weighted = wsum > 0  # all-zero vertices (SKN006): their triangles are not judged
-    wv[weighted] /= wsum[weighted, None]
+    # Judged on normalized weights whatever the format (skinning.normalize_weights, as three.js does;
+    # the glTF pictures skin the same): weights that do not sum to 1 are SKN001's, and unnormalized
+    # they scale LBS (not DQS) and would read as a collapse.
+    wv = normalize_weights(jv, wv, jn)
+    weighted = np.abs(wv).sum(axis=1) > 0  # all-zero vertices (SKN006): their triangles are not judged
     # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
     tw = wv[local]  # (F,3,K)
     tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
