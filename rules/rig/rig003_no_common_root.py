@@ -93,6 +93,8 @@ def no_common_root(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     parent = first_parents(graph)
     top = way_up_tops(graph)  # -1 where the way up runs into a loop (RIG001's)
     jt = joint_tops(rig)
+    if jt is None:
+        return
     judged = jt >= 0
     if not judged.any():
         return
