@@ -25,13 +25,12 @@ from __future__ import annotations
 import functools
 import json
 import os
-import re
 import shutil
 import struct
 import subprocess
 from pathlib import Path, PurePosixPath
-from urllib.parse import unquote
 
+from .loaders._uri import split_uri
 from .model import Asset, LoadIssue
 
 ASSET_EXTENSIONS = (".gltf", ".glb")  # formats whose references ``referrers`` reads
@@ -39,7 +38,6 @@ ASSET_EXTENSIONS = (".gltf", ".glb")  # formats whose references ``referrers`` r
 # and its texture extensions use (PNG, JPEG; EXT_texture_webp, KHR_texture_basisu's KTX2,
 # MSFT_texture_dds, EXT_texture_avif). Keep ``.pre-commit-hooks.yaml`` in step (a test checks it).
 RESOURCE_EXTENSIONS = (".bin", ".png", ".jpg", ".jpeg", ".webp", ".ktx2", ".dds", ".avif")
-_SCHEME_RE = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*):")  # as rigcheck.loaders.gltf reads URIs
 _MAX_JSON = 64 << 20  # a candidate whose JSON is larger is not parsed (it would not be a cheap look)
 
 
@@ -75,23 +73,11 @@ def search_bound(path: Path, config_root: Path | None) -> Path:
 
 
 def uri_target(base_dir: Path, uri: str) -> Path | None:
-    """The file a relative URI names, resolved as the glTF loader does; None for ``data:``, remote,
-    absolute or folder-escaping URIs (which it never reads)."""
-    if not isinstance(uri, str) or not uri or _SCHEME_RE.match(uri):
+    """The file a relative URI names, resolved as the glTF loader does (``loaders._uri.split_uri``);
+    None for ``data:``, remote, absolute or folder-escaping URIs (which it never reads)."""
+    if not isinstance(uri, str) or not uri:
         return None
-    rel = unquote(uri).replace("\\", "/")
-    if rel.startswith("/") or "\x00" in rel:
-        return None
-    parts: list[str] = []
-    for seg in rel.split("/"):
-        if seg in ("", "."):
-            continue
-        if seg == "..":
-            if not parts:
-                return None
-            parts.pop()
-        else:
-            parts.append(seg)
+    parts, _ = split_uri(uri)
     return base_dir.joinpath(*parts) if parts else None
 
 

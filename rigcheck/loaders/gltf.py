@@ -45,6 +45,7 @@ from ..xform import first_parents, global_transforms, joint_depths, matrix_to_tr
 from ._glb import GLB_MAGIC, parse_glb
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
+from ._uri import split_uri
 
 SINGULAR = {"indices": "index", "values": "value"}  # of the sparse accessor's parts, in messages
 COMPONENT_DTYPES = {
@@ -82,7 +83,6 @@ TRIANGLES = 4
 DRACO = "KHR_draco_mesh_compression"
 MESHOPT = "EXT_meshopt_compression"
 INFLUENCE_RE = re.compile(r"^(JOINTS|WEIGHTS)_(\d+)$")
-SCHEME_RE = re.compile(r"^([A-Za-z][A-Za-z0-9+.\-]*):")
 MISSING = object()
 UNBACKED_ALLOWANCE = 1 << 20  # bytes of zeros an accessor without bufferView may always declare
 COMPRESSED = object()  # an accessor whose data is in a compressed (undecoded) buffer view
@@ -480,41 +480,24 @@ class _Loader:
     # -- buffers and resources ------------------------------------------------------
     def _resolve_uri(self, uri: str, pointer: str) -> Path | None:
         """A relative file URI -> path inside the asset's folder; else IO004 (never read)."""
-        m = SCHEME_RE.match(uri)
-        if m:
-            if len(m.group(1)) == 1:
-                self.issue("IO004", pointer, f"absolute path {_short(uri)!r} is not read", uri=_short(uri))
-            else:
-                self.issue(
-                    "IO004",
-                    pointer,
-                    f"{_short(m.group(1), 20)}: URI {_short(uri)!r} is not read (only relative paths)",
-                    uri=_short(uri),
-                )
-            return None
-        from urllib.parse import unquote
-
-        rel = unquote(uri).replace("\\", "/")
-        if rel.startswith("/"):
+        parts, why = split_uri(uri)
+        if parts:
+            return self.base_dir.joinpath(*parts)
+        if why in ("drive", "absolute"):
             self.issue("IO004", pointer, f"absolute path {_short(uri)!r} is not read", uri=_short(uri))
-            return None
-        parts: list[str] = []
-        for seg in rel.split("/"):
-            if seg in ("", "."):
-                continue
-            if seg == "..":
-                if not parts:
-                    self.issue(
-                        "IO004", pointer, f"URI {_short(uri)!r} escapes the asset's folder: not read", uri=_short(uri)
-                    )
-                    return None
-                parts.pop()
-            else:
-                parts.append(seg)
-        if not parts or "\x00" in rel:
+        elif why.startswith("scheme:"):
+            scheme = why.split(":", 1)[1]
+            self.issue(
+                "IO004",
+                pointer,
+                f"{_short(scheme, 20)}: URI {_short(uri)!r} is not read (only relative paths)",
+                uri=_short(uri),
+            )
+        elif why == "escapes":
+            self.issue("IO004", pointer, f"URI {_short(uri)!r} escapes the asset's folder: not read", uri=_short(uri))
+        else:
             self.issue("IO001", pointer, f"URI {_short(uri)!r} names no file")
-            return None
-        return self.base_dir.joinpath(*parts)
+        return None
 
     def _file_size(self, path: Path, pointer: str, uri: str, what: str) -> int | None:
         """The size of an external file the asset names (recorded in ``Asset.resources``), or None
