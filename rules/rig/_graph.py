@@ -8,7 +8,12 @@ from rigcheck.model import NodeGraph, Rig, cached
 
 
 def graph_edges(graph: NodeGraph) -> tuple[np.ndarray, np.ndarray]:
-    """The graph's ``(parent, child)`` edges as two int64 arrays: in range, each pair once."""
+    """The graph's ``(parent, child)`` edges as two read-only int64 arrays: in range, each pair once.
+    Computed once per graph (every rig of a file shares it: RecursiveSkeletons has 84)."""
+    return cached(graph, "graph_edges", lambda: _graph_edges(graph))
+
+
+def _graph_edges(graph: NodeGraph) -> tuple[np.ndarray, np.ndarray]:
     n = graph.count
     counts = [len(c) for c in graph.children]
     par = np.repeat(np.arange(n, dtype=np.int64), counts)
@@ -22,6 +27,8 @@ def graph_edges(graph: NodeGraph) -> tuple[np.ndarray, np.ndarray]:
         np.not_equal(code[1:], code[:-1], out=keep[1:])
         code = code[keep]
         par, chi = code // n, code % n
+    par.setflags(write=False)
+    chi.setflags(write=False)
     return par, chi
 
 
