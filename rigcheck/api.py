@@ -17,7 +17,16 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from . import __version__, interrupt
-from .config import Compiled, ConfigResolver, Overrides, Settings, is_excluded, is_excluded_entry, relative_to_root
+from .config import (
+    Compiled,
+    ConfigResolver,
+    Overrides,
+    Settings,
+    is_excluded,
+    is_excluded_entry,
+    real_path,
+    relative_to_root,
+)
 from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
@@ -185,7 +194,7 @@ class LintResult:
 
 def display_path(path: Path, base: Path) -> str:
     try:
-        rel = os.path.relpath(path.resolve(), base.resolve())
+        rel = os.path.relpath(real_path(path), real_path(base))
     except ValueError:  # another drive on Windows
         return PurePosixPath(path).as_posix()
     if rel.startswith(".."):
@@ -203,7 +212,7 @@ class Collection:
     _seen: set[Path] = field(default_factory=set)
 
     def add(self, p: Path) -> bool:
-        key = p.resolve()
+        key = real_path(p)
         if key in self._seen:
             return False
         self._seen.add(key)

@@ -9,6 +9,7 @@ options are applied on top. Unknown keys, codes, profiles and options are errors
 from __future__ import annotations
 
 import fnmatch
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
@@ -346,9 +347,16 @@ class ConfigResolver:
         return self._compiled[key]
 
 
+def real_path(path: Path) -> Path:
+    """``path`` absolute with its symlinks resolved, as ``Path.resolve()``, but a symlink loop (``a.gltf
+    -> a.gltf``) is kept as it stands instead of raising RuntimeError (Python < 3.13): the loader then
+    says it cannot read the file."""
+    return Path(os.path.realpath(path))
+
+
 def relative_to_root(path: Path, root: Path) -> str:
     try:
-        return PurePosixPath(path.resolve().relative_to(root.resolve())).as_posix()
+        return PurePosixPath(real_path(path).relative_to(real_path(root))).as_posix()
     except ValueError:
         return path.as_posix()
 

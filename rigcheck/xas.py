@@ -513,7 +513,7 @@ class CrossAssetPass:
 
     def add(self, asset: Asset, path: Path, compiled: Compiled) -> int:
         """Summarize one linted file (call after its rules ran; keep no reference to ``asset``)."""
-        from .config import relative_to_root, rig_groups
+        from .config import real_path, relative_to_root, rig_groups
 
         try:
             s = compiled.settings
@@ -522,7 +522,7 @@ class CrossAssetPass:
             if s.rigs:
                 groups = frozenset((str(s.source), g) for g in rig_groups(s, relative_to_root(path, s.root)))
             try:
-                folder = Path(path).resolve().parent.parts
+                folder = real_path(Path(path)).parent.parts
             except OSError:
                 folder = Path(path).parent.parts
             summary = summarize(asset, folder, groups, compiled if rules else None, with_clips=bool(rules))

@@ -202,3 +202,26 @@ def test_linked_worktree_reads_the_common_info_exclude(tmp_path, chain_file):
         (wt / name).write_bytes(chain_file.read_bytes())
     res = lint_files([wt], base=wt, isolated=True)
     assert [f.path for f in res.files] == ["open.glb"]
+
+
+def test_a_symlink_loop_in_a_folder_is_io001_not_an_internal_error(tmp_path):
+    """``a.gltf -> a.gltf``: Path.resolve() raises RuntimeError on Python < 3.13 (collect's de-duplication,
+    display paths, exclude matching, the cross-asset pass); the file is one that cannot be read."""
+    if not hasattr(Path, "symlink_to"):
+        pytest.skip("no symlinks")
+    b, _ = skinned_chain()
+    b.write(tmp_path / "good.gltf")
+    (tmp_path / "loop.gltf").symlink_to("loop.gltf")
+    p = subprocess.run(
+        [sys.executable, "-m", "rigcheck", "lint", "--isolated", "--output-format", "json", "."],
+        capture_output=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert p.returncode == 1, p.stderr
+    assert p.stderr == b""
+    report = json.loads(p.stdout)
+    assert [(f["path"], [d["code"] for d in f["diagnostics"]]) for f in report["files"]] == [
+        ("good.gltf", []),
+        ("loop.gltf", ["IO001"]),
+    ]
