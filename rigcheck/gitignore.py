@@ -17,6 +17,7 @@ follow the ``.gitignore`` files inside it), as is a file named on the command li
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,7 +38,20 @@ def _read_spec(path: Path) -> GitIgnoreSpec | None:
     except OSError:
         return None
     lines = text.splitlines()
-    return GitIgnoreSpec.from_lines(lines) if any(ln.strip() for ln in lines) else None
+    if not any(ln.strip() for ln in lines):
+        return None
+    try:
+        return GitIgnoreSpec.from_lines(lines)
+    except (ValueError, re.error):  # a pattern git cannot use (a lone "\\", "[z-a]"): git skips it, so do we
+        return GitIgnoreSpec.from_lines([ln for ln in lines if _valid(ln)])
+
+
+def _valid(line: str) -> bool:
+    try:
+        GitIgnoreSpec.from_lines([line])
+    except (ValueError, re.error):
+        return False
+    return True
 
 
 def git_dir(folder: Path) -> Path | None:

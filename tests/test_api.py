@@ -146,6 +146,27 @@ def test_gitignore_outside_a_repository_is_read_from_the_walked_folder_down(tmp_
     assert [f.path for f in res.files] == ["sub/b.glb"]
 
 
+@pytest.mark.parametrize("git", [True, False], ids=["git-init", "no-git"])
+def test_gitignore_patterns_git_cannot_use_are_skipped_as_git_skips_them(tmp_path, chain_file, git):
+    """A lone backslash or a reversed range ("[z-a]") made pathspec raise: an internal error, exit 2."""
+    if git and shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    root = tmp_path / "repo"
+    (root / "sub").mkdir(parents=True)
+    for rel in ("a.glb", "sub/b.glb", "c.glb"):
+        (root / rel).write_bytes(chain_file.read_bytes())
+    if git:
+        subprocess.run(["git", "init", "-q", str(root)], check=True)
+    (root / ".gitignore").write_text("\\\n[z-a]\n!\nc.glb\n")
+    (root / "sub" / ".gitignore").write_text("[z-a]\n")
+    assert selected(root) == ["a.glb", "sub/b.glb"]
+    if git:  # git agrees: only c.glb is ignored
+        p = subprocess.run(
+            ["git", "ls-files", "--others", "--exclude-standard"], cwd=root, capture_output=True, text=True, check=True
+        )
+        assert sorted(line for line in p.stdout.splitlines() if line.endswith(".glb")) == ["a.glb", "sub/b.glb"]
+
+
 def test_an_ignored_folder_named_explicitly_is_walked(tmp_path, chain_file):
     root = tmp_path / "repo"
     make_tree(root, chain_file.read_bytes(), git=False)
