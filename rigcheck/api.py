@@ -193,13 +193,25 @@ class LintResult:
 
 
 def display_path(path: Path, base: Path) -> str:
+    """How reports name ``path``: relative to ``base`` when below it, ``/``-separated, always text
+    (``printable_path``)."""
     try:
         rel = os.path.relpath(real_path(path), real_path(base))
     except ValueError:  # another drive on Windows
-        return PurePosixPath(path).as_posix()
+        return printable_path(PurePosixPath(path).as_posix())
     if rel.startswith(".."):
-        return path.as_posix()
-    return PurePosixPath(Path(rel)).as_posix()
+        return printable_path(path.as_posix())
+    return printable_path(PurePosixPath(Path(rel)).as_posix())
+
+
+def printable_path(name: str) -> str:
+    """A file name as text every report can encode: bytes that are not UTF-8 (``os.fsdecode`` keeps them
+    as lone surrogates, which no UTF-8 writer accepts) are written ``\\xe9``, as git quotes them."""
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        return os.fsencode(name).decode("utf-8", "backslashreplace")
+    return name
 
 
 @dataclass

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -246,3 +247,29 @@ def test_a_symlink_loop_in_a_folder_is_io001_not_an_internal_error(tmp_path):
         ("good.gltf", []),
         ("loop.gltf", ["IO001"]),
     ]
+
+
+def test_a_file_name_that_is_not_utf8_reaches_every_report(tmp_path):
+    """``caf\\xe9.gltf`` (Latin-1 bytes): the display path held a lone surrogate, and writing any report
+    to -o (or to a stdout that is strict, as under en_US.UTF-8) was an internal error, exit 2."""
+    b, _ = skinned_chain()
+    b.doc["nodes"][2]["name"] = " spine"  # leading blank: RIG013
+    path = Path(os.fsdecode(os.fsencode(tmp_path) + b"/caf\xe9.gltf"))
+    try:
+        b.write(path)
+    except (OSError, UnicodeEncodeError):
+        pytest.skip("this file system takes UTF-8 names only")
+    env = {**os.environ, "PYTHONIOENCODING": "utf-8"}  # a strict stdout, as a UTF-8 locale other than C gives
+    for fmt in ("text", "json", "html"):
+        for out in (None, tmp_path / "out" / f"report.{fmt}"):
+            cmd = [sys.executable, "-m", "rigcheck", "lint", "--isolated", "--output-format", fmt, "."]
+            p = subprocess.run(
+                cmd + (["-o", str(out)] if out else []), capture_output=True, timeout=120, cwd=tmp_path, env=env
+            )
+            assert p.returncode == 1, p.stderr
+            assert p.stderr == b""
+            text = p.stdout.decode("utf-8") if out is None else out.read_text(encoding="utf-8")
+            shown = "caf\\\\xe9.gltf" if fmt == "json" else "caf\\xe9.gltf"  # JSON escapes the backslash
+            assert shown in text and "RIG013" in text
+    report = json.loads((tmp_path / "out" / "report.json").read_text(encoding="utf-8"))
+    assert [f["path"] for f in report["files"]] == ["caf\\xe9.gltf"]
