@@ -97,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
         "diff",
         help="compare two versions of an asset",
         description="Diagnostics new, fixed and unchanged, and the thumbnails of both versions compared. "
-        "Exit 1 when a new diagnostic fails or a view differs beyond the thresholds (a CI gate).",
+        "Exit 1 when a new diagnostic fails or a view differs beyond the thresholds (a CI gate); 2 when a rule "
+        "crashed on either version.",
     )
     dif.add_argument("old", type=Path)
     dif.add_argument("new", type=Path)
@@ -348,6 +349,10 @@ def cmd_diff(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(result.to_json(), indent=2) + "\n")
     else:
         sys.stdout.write(render_text(result))
+    for err in result.internal_errors:  # a rule crashed: the comparison misses its findings
+        print(f"rigcheck: {err}", file=sys.stderr)
+    if result.internal_errors:
+        return 2
     return 1 if result.failed else 0
 
 

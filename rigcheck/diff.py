@@ -13,14 +13,16 @@ Two parts, both in one ``DiffResult``:
   ``max_changed``; a view present in one version only differs too.
 
 It is the CI gate for a pull request that changes an asset: ``failed`` when a new diagnostic is at or
-above the fail level of NEW's configuration, or when a view differs. Files are only read; pictures are
-written only into ``out_dir`` when one is given (else a temporary folder that is removed).
+above the fail level of NEW's configuration, or when a view differs. A rule that crashed on either
+version (``internal_errors``) makes the comparison unknowable: the command exits 2, as ``lint`` does.
+Both files are linted as named (``force-exclude`` does not leave them out). Files are only read;
+pictures are written only into ``out_dir`` when one is given (else a temporary folder that is removed).
 """
 
 from __future__ import annotations
 
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +67,8 @@ class DiffResult:
     images: list[ImageChange] = field(default_factory=list)
     fails_new: bool = False
     notes: list[str] = field(default_factory=list)
+    # rules that crashed on OLD or NEW: their findings are missing from the comparison (exit 2)
+    internal_errors: list[str] = field(default_factory=list)
 
     @property
     def changed(self) -> list[tuple[Diagnostic, Diagnostic]]:
@@ -92,6 +96,7 @@ class DiffResult:
             "changed": [{"old": a.to_dict(), "new": b.to_dict()} for a, b in self.changed],
             "images": [i.to_json() for i in self.images],
             "notes": list(self.notes),
+            "internal_errors": list(self.internal_errors),
         }
 
 
@@ -174,14 +179,19 @@ def diff_files(
     max_changed: float = DEFAULT_MAX_CHANGED,
 ) -> DiffResult:
     """Lint both versions and compare their diagnostics and (``pictures``) their thumbnails."""
-    from .api import display_path, lint_files
+    from .api import UsageError, display_path, lint_files
     from .config import ConfigResolver
+    from .resources import is_resource
 
+    for p in (old, new):
+        if is_resource(Path(p)):  # lint_files would lint the assets that reference it instead
+            raise UsageError(f"{p}: a resource file, not an asset: diff the .gltf/.glb that uses it")
     cwd = Path.cwd()
+    overrides = replace(overrides or Overrides(), force_exclude=False)  # two files named: both are compared
     res_old = lint_files([old], base=cwd, overrides=overrides, isolated=isolated)
     res_new = lint_files([new], base=cwd, overrides=overrides, isolated=isolated)
     fo, fn = res_old.files[0], res_new.files[0]
-    result = DiffResult(old=fo.path, new=fn.path)
+    result = DiffResult(old=fo.path, new=fn.path, internal_errors=res_old.internal_errors + res_new.internal_errors)
     result.new_diagnostics, result.fixed, result.unchanged = compare_diagnostics(fo.diagnostics, fn.diagnostics)
     resolver = ConfigResolver(overrides, isolated=isolated)
     compiled_new = resolver.compiled_for(new)

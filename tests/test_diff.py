@@ -121,3 +121,48 @@ def test_cli_diff_with_pictures(tmp_path, capsys):
     assert "clip-middle-diff.png" in diffs and "rest-diff.png" not in diffs
     assert {p.name for p in (out / "edit").iterdir() if p.is_dir()} == {"old", "new"}
     assert main(["diff", str(old), str(tmp_path / "missing.glb")]) == 2
+
+
+def test_a_rule_that_crashes_on_new_is_exit_2_not_a_fix(tmp_path, monkeypatch, capsys):
+    """The gate must not pass because a rule crashed: OLD's SKN001 is not 'fixed' when SKN001 crashed on NEW."""
+    from rigcheck.cli import main
+    from rigcheck.engine import REGISTRY
+
+    old = _bad_weights(tmp_path / "old.glb")
+    new = _bad_weights(tmp_path / "new.glb")
+    real = REGISTRY["SKN001"].func
+    calls = []
+
+    def crash_on_new(obj, opts, report):  # one skinned mesh per file: OLD's call works, NEW's crashes
+        calls.append(1)
+        if len(calls) % 2 == 0:
+            raise ValueError("kaput")
+        return real(obj, opts, report)
+
+    monkeypatch.setattr(REGISTRY["SKN001"], "func", crash_on_new)
+    res = diff_files(old, new, isolated=True, pictures=False)
+    assert [d.code for d in res.fixed] == ["SKN001"]  # what NEW's missing finding looks like
+    assert [e.split(": ", 1)[1] for e in res.internal_errors] == [
+        "internal error in SKN001 (non-normalized-weights): ValueError: kaput"
+    ]
+    assert res.to_json()["internal_errors"] == res.internal_errors
+    assert main(["diff", str(old), str(new), "--isolated", "--no-pictures"]) == 2
+    assert "internal error in SKN001" in capsys.readouterr().err
+
+
+def test_both_files_are_compared_under_force_exclude_and_a_resource_is_refused(tmp_path, capsys):
+    """force-exclude leaving NEW out was an IndexError (internal error); a .bin silently diffed a referrer."""
+    from rigcheck.cli import main
+
+    good = skinned_chain()[0].write(tmp_path / "good.glb")
+    bad = _bad_weights(tmp_path / "bad.glb")
+    (tmp_path / "rigcheck.toml").write_text('exclude = ["*.glb"]\nforce-exclude = true\n')
+    res = diff_files(good, bad, pictures=False)
+    assert [d.code for d in res.new_diagnostics] == ["SKN001"] and res.failed
+    assert main(["diff", str(good), str(bad), "--no-pictures"]) == 1
+    capsys.readouterr()
+    chain = skinned_chain()[0].write(tmp_path / "ext.gltf", external_bin=True)
+    bins = sorted(tmp_path.glob("*.bin"))
+    assert bins, "the external buffer"
+    assert main(["diff", str(chain), str(bins[0]), "--no-pictures"]) == 2
+    assert "a resource file, not an asset" in capsys.readouterr().err
