@@ -346,16 +346,22 @@ def collect(paths: Iterable[str | Path], resolver: ConfigResolver, notes: list[s
 
 def resource_referrers(path: Path, resolver: ConfigResolver, notes: list[str] | None = None) -> list[Path]:
     """The glTF assets that reference the resource file ``path``, not excluded by their configuration
-    (searched up to ``resources.search_bound``); none adds ``"<path>: no asset references it"`` to ``notes``."""
+    (searched up to ``resources.search_bound``); none adds a line to ``notes``: ``"<path>: no asset
+    references it"``, or which excluded assets alone do."""
     settings = resolver.settings_for(path)
     bound = search_bound(path, settings.root if settings.source is not None else None)
-    found = [
-        fp
-        for fp in referrers(path, bound)
-        if not is_excluded(relative_to_root(fp, resolver.settings_for(fp).root), resolver.settings_for(fp).exclude)
-    ]
+    found, left_out = [], []
+    for fp in referrers(path, bound):
+        s = resolver.settings_for(fp)
+        (left_out if is_excluded(relative_to_root(fp, s.root), s.exclude) else found).append(fp)
     if not found and notes is not None:
-        notes.append(f"{path.as_posix()}: no asset references it")
+        if left_out:
+            names = ", ".join(printable_path(fp.as_posix()) for fp in left_out)
+            notes.append(
+                f"{printable_path(path.as_posix())}: only assets that exclude leaves out reference it ({names})"
+            )
+        else:
+            notes.append(f"{printable_path(path.as_posix())}: no asset references it")
     return found
 
 

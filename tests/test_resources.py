@@ -190,7 +190,9 @@ def test_an_excluded_referrer_is_not_linted(tmp_path, monkeypatch):
     (tmp_path / "rigcheck.toml").write_text('exclude = ["third_party/*"]\n')
     write_chain(tmp_path / "third_party" / "hero.gltf", "hero.bin")
     result = lint_files(["third_party/hero.bin"])
-    assert result.files == [] and result.notes == ["third_party/hero.bin: no asset references it"]
+    assert result.files == [] and result.notes == [
+        "third_party/hero.bin: only assets that exclude leaves out reference it (third_party/hero.gltf)"
+    ]  # not "no asset references it": one does, and exclude leaves it out
 
 
 # -- IO008 untracked-resource --------------------------------------------------------------
