@@ -221,6 +221,8 @@ class Collection:
     files: list[Path] = field(default_factory=list)
     # folders / globs that hold no asset to lint -> why ("" or what left their assets out)
     empty: dict[str, str] = field(default_factory=dict)
+    # folders a walk could not list (permissions): their assets are not linted, and the run says so
+    unreadable: list[str] = field(default_factory=list)
     _seen: set[Path] = field(default_factory=set)
 
     def add(self, p: Path) -> bool:
@@ -257,7 +259,13 @@ def collect_folder(top: Path, raw: str, resolver: ConfigResolver, out: Collectio
         ignore.start(top)
     found: list[Path] = []
     skipped = 0
-    for dirpath, dirnames, filenames in os.walk(top):
+    before = len(out.unreadable)
+
+    def unreadable(exc: OSError) -> None:
+        where = printable_path(Path(exc.filename).as_posix()) if exc.filename else raw
+        out.unreadable.append(f"{where}: folder not read ({exc.strerror or exc}): its assets are not linted")
+
+    for dirpath, dirnames, filenames in os.walk(top, onerror=unreadable):
         here = Path(dirpath)
         real = here.resolve()
         local = resolver.settings_for(here / "_")
@@ -274,7 +282,10 @@ def collect_folder(top: Path, raw: str, resolver: ConfigResolver, out: Collectio
     for fp in sorted(found, key=lambda x: x.as_posix()):
         out.add(fp)
     if not found:
-        out.empty[raw] = _left_out_note(skipped)
+        why = [_left_out_note(skipped)] if skipped else []
+        if len(out.unreadable) > before:
+            why.append(f"{plural(len(out.unreadable) - before, 'folder')} not read")
+        out.empty[raw] = "; ".join(why)
 
 
 def _left_out(here: Path, real: Path, name: str, is_dir: bool, local: Settings, ignore: GitIgnore | None) -> bool:
@@ -418,6 +429,7 @@ def lint_files(
     base_p = Path(base) if base is not None else Path.cwd()
     result = LintResult(files=[])
     found = collect(paths, resolver, result.notes)
+    result.warnings.extend(found.unreadable)
     check_found(found, allow_empty)
     files = found.files
     git = GitIndex()  # IO008: which referenced files git tracks, asked once per work tree

@@ -273,3 +273,34 @@ def test_a_file_name_that_is_not_utf8_reaches_every_report(tmp_path):
             assert shown in text and "RIG013" in text
     report = json.loads((tmp_path / "out" / "report.json").read_text(encoding="utf-8"))
     assert [f["path"] for f in report["files"]] == ["caf\\xe9.gltf"]
+
+
+def test_a_folder_the_walk_cannot_read_is_a_warning_not_silence(tmp_path, chain_file, monkeypatch, capsys):
+    """os.walk skipped an unreadable folder without a word: its assets were not linted and the run passed."""
+    from rigcheck.cli import main
+
+    root = tmp_path / "tree"
+    (root / "locked").mkdir(parents=True)
+    (root / "locked" / "hero.glb").write_bytes(chain_file.read_bytes())
+    (root / "open.glb").write_bytes(chain_file.read_bytes())
+    real_scandir = os.scandir
+
+    def scandir(path="."):  # what a folder without read permission does (tests may run as root)
+        if Path(os.fsdecode(path)).name == "locked":
+            raise PermissionError(13, "Permission denied", os.fsdecode(path))
+        return real_scandir(path)
+
+    monkeypatch.setattr(os, "scandir", scandir)
+    monkeypatch.chdir(root)
+    res = lint_files(["."], isolated=True)
+    assert [f.path for f in res.files] == ["open.glb"]
+    assert res.warnings == ["locked: folder not read (Permission denied): its assets are not linted"]
+    assert main(["lint", "--isolated", "."]) == 0
+    assert capsys.readouterr().err == (
+        "rigcheck: warning: locked: folder not read (Permission denied): its assets are not linted\n"
+    )
+    assert main(["lint", "--isolated", "locked"]) == 2  # nothing else: the empty run says why
+    assert capsys.readouterr().err.endswith(
+        "rigcheck: error: no asset found in locked (1 folder not read); looked for .gltf, .glb, .usd, .usda, "
+        ".usdc, .usdz; pass --allow-empty to accept an empty run\n"
+    )
