@@ -27,9 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     lint = sub.add_parser("lint", help="check files, folders or globs", description="Check assets against the rules.")
     lint.add_argument("paths", nargs="*", default=["."], metavar="PATH", help="files, folders or globs (default: .)")
-    lint.add_argument("--select", type=_codes, help="comma-separated codes or prefixes to check (replaces config)")
-    lint.add_argument("--extend-select", type=_codes, default=[], help="codes or prefixes to add to the selection")
-    lint.add_argument("--ignore", type=_codes, default=[], help="codes or prefixes to leave out")
+    lint.add_argument(
+        "--select", type=_codes, help="comma-separated codes, prefixes or rule names to check (replaces config)"
+    )
+    lint.add_argument(
+        "--extend-select", type=_codes, default=[], help="codes, prefixes or rule names to add to the selection"
+    )
+    lint.add_argument("--ignore", type=_codes, default=[], help="codes, prefixes or rule names to leave out")
     lint.add_argument("--profile", help="target profile: rigid, mobile, default, desktop, unity, unreal, godot, three")
     lint.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
     lint.add_argument("--isolated", action="store_true", help="ignore all configuration files")

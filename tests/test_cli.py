@@ -544,3 +544,13 @@ def test_ctrl_c_that_a_library_swallows_still_stops_the_run(bad_weights_file, tm
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # main put Python's handler back
     monkeypatch.undo()
     assert api.lint_files([bad_weights_file], isolated=True).files  # and forgot the signal once done
+
+
+def test_lint_help_says_selection_takes_rule_names():
+    """--select/--extend-select/--ignore take rule names (item 24); their help said codes or prefixes only."""
+    from rigcheck.cli import build_parser
+
+    lint = next(a for a in build_parser()._subparsers._group_actions[0].choices.values() if a.prog.endswith("lint"))
+    helps = {a.dest: a.help for a in lint._actions}
+    for dest in ("select", "extend_select", "ignore"):
+        assert "rule names" in helps[dest], dest
