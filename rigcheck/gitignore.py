@@ -83,11 +83,16 @@ def _info_exclude(gd: Path) -> Path:
     return gd / "info" / "exclude"
 
 
-def work_tree_root(folder: Path) -> Path | None:
-    """The nearest folder at or above ``folder`` that is the root of a git work tree."""
-    for d in (folder, *folder.parents):
-        if (d / ".git").exists():
-            return d
+def find_worktree(folder: Path) -> Path | None:
+    """The nearest folder at or above ``folder`` (absolute, not resolved) holding a ``.git`` entry: the
+    root of its git work tree (``resources`` asks it too)."""
+    d = Path(os.path.abspath(folder))
+    for cand in (d, *d.parents):
+        try:
+            if os.path.lexists(cand / ".git"):
+                return cand
+        except (OSError, ValueError):  # a folder we may not look into: no work tree there for us
+            continue
     return None
 
 
@@ -113,7 +118,7 @@ class GitIgnore:
         """Prepare a walk of ``top`` (resolved): the layers of its work tree above it, unless they
         ignore ``top`` itself (a folder named explicitly is walked)."""
         top = top.resolve()
-        root = work_tree_root(top) or top
+        root = find_worktree(top) or top
         chain = [root] + [root / p for p in reversed(_prefixes(top, root))]
         layers: tuple[Layer, ...] = ()
         for folder in chain[:-1]:

@@ -30,6 +30,7 @@ import struct
 import subprocess
 from pathlib import Path, PurePosixPath
 
+from .gitignore import find_worktree
 from .loaders._uri import split_uri
 from .model import Asset, LoadIssue
 
@@ -44,18 +45,6 @@ _MAX_JSON = 64 << 20  # a candidate whose JSON is larger is not parsed (it would
 def is_resource(path: Path) -> bool:
     """A file of a resource type (``.bin``, an image), not an asset."""
     return path.suffix.lower() in RESOURCE_EXTENSIONS
-
-
-def find_worktree(folder: Path) -> Path | None:
-    """The nearest folder at or above ``folder`` (absolute, not resolved) holding a ``.git`` entry."""
-    d = Path(os.path.abspath(folder))
-    for cand in (d, *d.parents):
-        try:
-            if os.path.lexists(cand / ".git"):
-                return cand
-        except (OSError, ValueError):  # a folder we may not look into: no work tree there for us
-            continue
-    return None
 
 
 def search_bound(path: Path, config_root: Path | None) -> Path:
