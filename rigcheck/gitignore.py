@@ -34,9 +34,13 @@ class Layer:
 
 def _read_spec(path: Path) -> GitIgnoreSpec | None:
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        raw = path.read_bytes()
     except OSError:
         return None
+    try:  # decoded as os.walk decodes file names, so that a Latin-1 pattern matches the Latin-1 name
+        text = os.fsdecode(raw)
+    except UnicodeDecodeError:
+        text = raw.decode("utf-8", "replace")
     lines = text.splitlines()
     if not any(ln.strip() for ln in lines):
         return None

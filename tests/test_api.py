@@ -304,3 +304,25 @@ def test_a_folder_the_walk_cannot_read_is_a_warning_not_silence(tmp_path, chain_
         "rigcheck: error: no asset found in locked (1 folder not read); looked for .gltf, .glb, .usd, .usda, "
         ".usdc, .usdz; pass --allow-empty to accept an empty run\n"
     )
+
+
+@pytest.mark.parametrize("git", [True, False], ids=["git-init", "no-git"])
+def test_a_gitignore_pattern_that_is_not_utf8_matches_the_name_git_matches(tmp_path, chain_file, git):
+    """A Latin-1 .gitignore line 'caf\\xe9.glb' ignores the Latin-1 file for git; decoded with 'replace' it
+    matched nothing and the ignored file was linted."""
+    if git and shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    root = tmp_path / "repo"
+    root.mkdir()
+    latin = Path(os.fsdecode(os.fsencode(root) + b"/caf\xe9.glb"))
+    try:
+        latin.write_bytes(chain_file.read_bytes())
+    except (OSError, UnicodeEncodeError):
+        pytest.skip("this file system takes UTF-8 names only")
+    (root / "ok.glb").write_bytes(chain_file.read_bytes())
+    (root / ".gitignore").write_bytes(b"caf\xe9.glb\n")
+    if git:
+        subprocess.run(["git", "init", "-q", str(root)], check=True)
+        p = subprocess.run(["git", "ls-files", "-z", "--others", "--exclude-standard"], cwd=root, capture_output=True)
+        assert sorted(p.stdout.split(b"\0")) == [b"", b".gitignore", b"ok.glb"]  # git ignores it
+    assert selected(root) == ["ok.glb"]
