@@ -299,6 +299,27 @@ def test_accessor_past_the_end_of_its_buffer_view(tmp_path: Path) -> None:
     assert a.meshes == []
 
 
+def test_triangle_indices_beyond_the_vertices_are_left_out(tmp_path: Path) -> None:
+    """Index values past the vertex count (IO007, the triangles dropped), never an IndexError in VIS001
+    or the pictures, which index positions with them."""
+    from rigcheck import api
+
+    b, parts = chain()
+    _anim(b, parts)
+    prim = b.doc["meshes"][parts["mesh"]]["primitives"][0]
+    nv = int(b.doc["accessors"][prim["attributes"]["POSITION"]]["count"])
+    tris = np.array([[0, 1, 2], [0, nv, 1], [65535, 0, 1], [3, 4, 5]], np.uint16)
+    prim["indices"] = b.add_accessor(tris.ravel())
+    path = b.write(tmp_path / "x.glb")
+    a = load_quick(path)
+    assert found(a) == [("IO007", "/meshes/0/primitives/0/indices")]
+    assert a.issues[0].message == f"2 triangles use vertex indices outside the {nv} vertices: left out"
+    assert a.meshes[0].triangles.tolist() == [[0, 1, 2], [3, 4, 5]]
+    result = api.lint_files([path])
+    assert result.internal_errors == []
+    assert [d.code for d in result.files[0].diagnostics] == ["IO007", "CLP008"]  # _anim's clip is constant
+
+
 def test_buffer_view_past_the_end_of_its_buffer(tmp_path: Path) -> None:
     b, _ = chain()
     b.doc["bufferViews"][3]["byteLength"] += 4096

@@ -1452,7 +1452,19 @@ class _Loader:
                 f"accessor {k} is {acc.type} {COMPONENT_NAMES[acc.ctype]}, expected SCALAR of unsigned integers",
             )
             return None
-        return arr[: len(arr) // 3 * 3].reshape(-1, 3)
+        tri = arr[: len(arr) // 3 * 3].reshape(-1, 3)
+        bad = np.any(tri >= v, axis=1)  # unsigned: never negative
+        if bad.any():  # glTF-Validator: ACCESSOR_INDEX_OOB; the pictures and VIS001 index positions with them
+            n = int(np.count_nonzero(bad))
+            self.issue(
+                "IO007",
+                f"{ptr}/indices",
+                f"{plural(n, 'triangle uses', 'triangles use')} vertex indices outside the "
+                f"{plural(v, 'vertex', 'vertices')}: left out",
+                count=n,
+            )
+            tri = tri[~bad]
+        return tri
 
     # -- animations -----------------------------------------------------------------
     def _read_animations(self) -> None:

@@ -11,7 +11,8 @@ or ``skin``, a skin's ``joints``, ``skeleton`` or ``inverseBindMatrices``, a pri
 attribute accessors, an accessor's ``bufferView``, a buffer view's ``buffer``, an animation
 channel's ``sampler`` or target ``node``), and data ranges past the end of what they slice:
 an accessor past the end of its buffer view, a buffer view past the end of its buffer,
-sparse indices beyond the accessor's count. The message gives the JSON pointer.
+sparse indices beyond the accessor's count, triangle indices beyond the primitive's vertices (those
+triangles are left out; USD: ``faceVertexIndices`` beyond the points). The message gives the JSON pointer.
 
 ## Why is this bad?
 Importers crash or read unrelated bytes. A dangling index is typically left by a tool that
