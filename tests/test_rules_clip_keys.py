@@ -597,6 +597,39 @@ def test_fixture_cases_lint_as_described(case: Any, form: str, tmp_path: Path) -
         assert diags[0].data[key] == want, key
 
 
+def _scaled_helper(amplitude: float, tmp_path: Path) -> Path:
+    """The x100 Armature chain of the CLP004 fixtures with an ``ik_target`` node (no joint) below the Armature,
+    its translation keyed in 13 keys along a sine of ``amplitude`` local units (x100 in the world); joint2 turns."""
+    from rigcheck.testing.cases.clip_motion import CYCLE, PHASE, Z, _quats, _scaled_armature
+
+    b, nodes = _scaled_armature()
+    arm = next(i for i, n in enumerate(b.doc["nodes"]) if n.get("name") == "Armature")
+    ik = b.add_node("ik_target", translation=[0.0, 0.05, 0.0])
+    b.doc["nodes"][arm]["children"].append(ik)
+    keys = np.c_[amplitude * np.sin(PHASE), np.full(len(PHASE), 0.05), np.zeros(len(PHASE))].astype(np.float32)
+    turn = (nodes[2], "rotation", CYCLE, _quats(Z, 0.4 * np.sin(PHASE)), "LINEAR")
+    b.add_animation("idle", [turn, (ik, "translation", CYCLE, keys, "LINEAR")])
+    return b.write(tmp_path / "helper.glb")
+
+
+def test_translation_tolerance_in_the_local_units_of_a_helper_node_below_a_scaled_armature(tmp_path: Path) -> None:
+    """The rig-size tolerance (7 x 1e-4 world) is converted into the units of every animated node, not only of the
+    clip's joints: the helper's keys leave the line between their neighbours by up to 1.4e-4 local = 0.014 world,
+    20 times the tolerance, and none can go. Before the fix its tolerance stayed 7e-4 in local units (0.07 world):
+    6 of its 11 interior keys were counted removable."""
+    path = _scaled_helper(0.001, tmp_path)
+    assert [(d.code, d.message) for d in lint_files([path], isolated=True).files[0].diagnostics] == []
+    # The same sine 100 times smaller (1.4e-6 local off the line, under the 7e-6 local tolerance): 6 keys can go.
+    (d,) = lint_files([_scaled_helper(1e-5, tmp_path)], isolated=True).files[0].diagnostics
+    assert (d.code, d.site.pointer, d.data["worst"], d.data["worst_keys"]) == (
+        "CLP009",
+        "/animations/0/channels/1",
+        1,
+        6,
+    )
+    assert d.data["tolerance"] == pytest.approx(7e-4 / 100)
+
+
 def test_corpus_has_no_unknown_target_and_redundant_keys_match_the_reference(corpus: Path) -> None:
     """CLP007 finds nothing on the corpus (its only non-joint targets are BrainStem's node above the skeleton,
     RecursiveSkeletons' joints of other skins and props of skinless files); CLP009's counts on two small files

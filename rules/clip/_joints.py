@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from rigcheck.model import Asset, Clip, Rig, cached
+from rigcheck.model import Asset, Clip, NodeGraph, Rig, cached
 from rigcheck.pose import graph_plan, joint_offsets
 from rigcheck.rules.rig._usage import weighted_anywhere
-from rigcheck.xform import joint_depths
+from rigcheck.xform import first_parents, global_transforms, joint_depths
 
 
 def deforming(rig: Rig, asset: Asset | None) -> np.ndarray | None:
@@ -115,6 +115,29 @@ def local_units(rig: Rig) -> np.ndarray:
     return cached(rig, "clip.local_units", compute)
 
 
+def node_units(graph: NodeGraph) -> np.ndarray:
+    """``(N,)``: ``local_units`` for every node of a glTF node graph, joint or not (a helper or IK target
+    below an ``Armature`` node scaled x100 translates in hundredths of world lengths too): the cube root
+    of ``|det|`` of the linear part of its parent node's rest global (1 for a scene root, and where that
+    is 0 or not finite). Parents are each node's first declared parent, as the loader and ``pose`` take
+    them. Read-only, memoized on ``graph.cache``."""
+
+    def compute() -> np.ndarray:
+        n = graph.count
+        u = np.ones(n)
+        if n and np.shape(graph.local) == (n, 4, 4) and len(graph.children) == n:
+            parent = first_parents(graph.children)
+            with np.errstate(all="ignore"):
+                world = global_transforms(graph.local, parent)
+                has = parent >= 0
+                u[has] = np.cbrt(np.abs(np.linalg.det(world[parent[has], :3, :3])))
+            u = np.where(np.isfinite(u) & (u > 0), u, 1.0)
+        u.flags.writeable = False
+        return u
+
+    return cached(graph, "clip.node_units", compute)
+
+
 def clip_rigs(clip: Clip, asset: Asset | None) -> list[tuple[Rig, list[tuple[int, int]]]]:
     """Every rig the clip animates, with the TRS channels judged against it: ``[(rig, [(channel, joint),
     ...]), ...]``, ``clip.rig`` first (always; its channels by ``Channel.joint``), then the asset's other rigs in
@@ -158,4 +181,4 @@ def clip_rigs(clip: Clip, asset: Asset | None) -> list[tuple[Rig, list[tuple[int
     return cached(clip, f"clip.rigs.{id(asset)}", compute)
 
 
-__all__ = ["basis_joints", "clip_rigs", "deforming", "local_units", "parent_frames"]
+__all__ = ["basis_joints", "clip_rigs", "deforming", "local_units", "node_units", "parent_frames"]

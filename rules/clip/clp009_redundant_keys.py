@@ -11,7 +11,7 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import INFO, Clip
 
-from ._joints import local_units
+from ._joints import local_units, node_units
 from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
@@ -200,8 +200,9 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
 
     The first and last keys are never counted. Tolerances: translation distance
     ``translation-tolerance`` times the size of the clip's rig (the diagonal of its rest joint
-    positions' box, a world length, converted into each joint's local units by the scale of its
-    parent's frame at rest, so that an ``Armature`` node scaled x100 changes nothing) when the clip
+    positions' box, a world length, converted into the local units of each animated node by the scale
+    of its parent's frame at rest, whether the node is a joint of the clip's rig, of another skin or of
+    none, so that an ``Armature`` node scaled x100 changes nothing) when the clip
     animates a rig, in file units otherwise; rotation angle
     ``rotation-tolerance`` in degrees; scale ``scale-tolerance`` per component. Channels that CLP008
     reports as constant (with its default tolerance) are left to it, and so are channels with NaN or
@@ -238,7 +239,11 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         "scale": opts.scale_tolerance,
     }
     rig = clip.rig
-    units = local_units(rig) if rig is not None else None  # the rig size is a world length, keys are local
+    # The rig size is a world length, keys are local: per node with a node graph (any node, joint or not,
+    # of any skin), else per joint of the clip's rig (USD).
+    graph = report.asset.graph if report.asset is not None and rig is not None else None
+    units = local_units(rig) if rig is not None else None
+    nunits = node_units(graph) if graph is not None else None
     store: dict[Any, Any] = {}
     groups: dict[tuple[str, str, float], list[int]] = {}
     tol_of: dict[int, float] = {}
@@ -254,7 +259,9 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         if is_constant(ch, CONSTANT_TOLERANCE, store) or not finite_values(ch, store):
             continue
         tol = tols[ch.path]
-        if ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
+        if ch.path == "translation" and nunits is not None and 0 <= ch.node < len(nunits):
+            tol /= float(nunits[ch.node])
+        elif ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
             tol /= float(units[ch.joint])
         tol_of[i] = tol
         groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
