@@ -485,6 +485,68 @@ def test_animation_sample_of_the_wrong_size(tmp_path: Path) -> None:
     assert a.clips[0].rig is a.rigs[0]  # bound by shared joint tokens (no animationSource)
 
 
+_TYPED_ANIM = """def SkelAnimation "A" {
+            uniform JOINTS joints = ["Hip", "Hip/Knee"]
+            TRANSLATIONS translations = [(0, 0, 0), (0, 1, 0)]
+            ROTATIONS rotations.timeSamples = {0: [(1, 0, 0, 0), (1, 0, 0, 0)], 1: [(1, 0, 0, 0), (0, 0, 0, 1)]}
+            SCALES scales = [(1, 1, 1), (1, 1, 1)]
+        }"""
+_SCHEMA_TYPES = {"JOINTS": "token[]", "TRANSLATIONS": "float3[]", "ROTATIONS": "quatf[]", "SCALES": "half3[]"}
+
+
+@pytest.mark.parametrize(
+    ("slot", "authored"),
+    [
+        (None, None),
+        ("TRANSLATIONS", "vector3f[]"),  # the same value type as float3[] (a role): UsdSkel reads it
+        ("TRANSLATIONS", "double3[]"),
+        ("TRANSLATIONS", "half3[]"),
+        ("ROTATIONS", "quatd[]"),
+        ("ROTATIONS", "quath[]"),
+        ("ROTATIONS", "float4[]"),
+        ("SCALES", "float3[]"),
+        ("JOINTS", "string[]"),
+    ],
+)
+def test_animation_attributes_of_a_type_usdskel_does_not_read(tmp_path: Path, slot: str | None, authored: str) -> None:
+    """UsdSkel reads a SkelAnimation's joints, translations, rotations and scales only as the schema types them
+    (``VtTokenArray``, ``VtVec3fArray``, ``VtQuatfArray``, ``VtVec3hArray``); one authored as another type and
+    the animation plays nothing (UsdSkel itself is the oracle here). Such an attribute is an IO001 and the clip
+    has no channel; before, rigcheck read ``quatd[]`` rotations as if they played and the file passed."""
+    from pxr import Usd, UsdSkel
+
+    anim = _TYPED_ANIM
+    for k, v in _SCHEMA_TYPES.items():
+        anim = anim.replace(k, authored if k == slot else v)
+    path = write(tmp_path, "a.usda", skinned_chain(skel_extra=anim))
+    stage = Usd.Stage.Open(str(path))
+    cache = UsdSkel.Cache()  # kept alive while the query is used
+    query = cache.GetAnimQuery(UsdSkel.Animation(stage.GetPrimAtPath("/Root/Skel/A")))
+    plays = len(query.GetJointOrder()) == 2 and len(query.ComputeJointLocalTransforms(1.0)) == 2
+    a = load(path, "a.usda")
+    if plays:
+        assert slot in (None, "TRANSLATIONS") and authored in (None, "vector3f[]")
+        assert a.issues == []
+        assert sorted(ch.path for ch in a.clips[0].channels) == ["rotation"] * 2 + ["scale"] * 2 + ["translation"] * 2
+        return
+    attr = {"JOINTS": "joints", "TRANSLATIONS": "translations", "ROTATIONS": "rotations", "SCALES": "scales"}[slot]
+    assert [(i.code, i.site.path) for i in a.issues] == [("IO001", f"/Root/Skel/A.{attr}")]
+    assert f"{attr} is authored as {authored}; UsdSkel reads {_SCHEMA_TYPES[slot]} only" in a.issues[0].message
+    # unread: one channel per joint and attribute (one per attribute when the joints themselves are not read)
+    assert a.clips[0].channels == [] and a.clips[0].unread == {"load": 3 if slot == "JOINTS" else 6}
+
+
+def test_skeleton_joints_of_a_type_usdskel_does_not_read(tmp_path: Path) -> None:
+    """``string[]`` joints: UsdSkel's skeleton has no joints (and says its bind and rest arrays do not match)."""
+    text = skinned_chain().replace('uniform token[] joints = ["Hip"', 'uniform string[] joints = ["Hip"')
+    a = load(write(tmp_path, "a.usda", text), "a.usda")
+    assert [(i.code, i.site.path) for i in a.issues][0] == ("IO001", "/Root/Skel.joints")
+    assert (
+        "joints is authored as string[]; UsdSkel reads token[] only: the skeleton has no joints" in a.issues[0].message
+    )
+    assert a.rigs[0].joint_count == 0
+
+
 def test_lint_end_to_end_on_usd(tmp_path: Path) -> None:
     good = write(tmp_path, "good.usda", skinned_chain())
     bad_infl = """

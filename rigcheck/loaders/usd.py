@@ -122,8 +122,30 @@ _SUPERSEDED = (
 _SKEL_PHASE_SUPERSEDED = ("::SdfPath",)
 _METHODS = {"classicLinear": "lbs", "dualQuaternion": "dqs"}
 _ANIM_ATTRS = (("translation", "translations", 3), ("rotation", "rotations", 4), ("scale", "scales", 3))
+# The value types UsdSkel reads (``UsdSkelAnimQuery`` gets ``VtVec3fArray``, ``VtQuatfArray``, ``VtVec3hArray``;
+# ``UsdSkelSkeleton``/``UsdSkelAnimation`` joints ``VtTokenArray``): an attribute authored with another type
+# (``quatd[]``, ``double3[]``, ``float3[]`` scales, ``string[]`` joints) is not read by UsdSkel at all.
+_USDSKEL_VALUE_TYPES = {
+    "translations": ("Vec3fArray", "float3[]"),
+    "rotations": ("QuatfArray", "quatf[]"),
+    "scales": ("Vec3hArray", "half3[]"),
+    "joints": ("TokenArray", "token[]"),
+}
 _MAX_MESSAGE = 400
 _MAX_STDERR = 1 << 16
+
+
+def _usdskel_type_error(attr_name: str, value: Any) -> str | None:
+    """The authored type of ``value`` when UsdSkel cannot read ``attr_name`` of that type, else None."""
+    want = _USDSKEL_VALUE_TYPES.get(attr_name)
+    if want is None or value is None or type(value).__name__ == want[0]:
+        return None
+    from pxr import Sdf
+
+    try:
+        return str(Sdf.GetValueTypeNameForValue(value)) or type(value).__name__
+    except Exception:  # noqa: BLE001 - a value pxr cannot name: say its Python type
+        return type(value).__name__
 
 
 def _short(text: str, n: int = 80) -> str:
@@ -828,6 +850,15 @@ class _UsdLoader:
         name = prim.GetName()
         obj = f"skeleton '{name}'"
         raw = skel.GetJointsAttr().Get()
+        bad_type = _usdskel_type_error("joints", raw)
+        if bad_type is not None:
+            self.issue(
+                "IO001",
+                f"joints is authored as {bad_type}; UsdSkel reads token[] only: the skeleton has no joints",
+                path=f"{spath}.joints",
+                obj=obj,
+            )
+            raw = None
         tokens = [str(t) for t in raw] if raw is not None else []
         jn = len(tokens)
         if jn > self.max_nodes:
@@ -1327,6 +1358,16 @@ class _UsdLoader:
         name = prim.GetName()
         obj = f"animation '{name}'"
         raw = anim.GetJointsAttr().Get()
+        bad_type = _usdskel_type_error("joints", raw)
+        if bad_type is not None:
+            self.issue(
+                "IO001",
+                f"joints is authored as {bad_type}; UsdSkel reads token[] only: the animation animates no joint",
+                f"{apath}.joints",
+                obj,
+            )
+            raw = None
+        joints_unread = bad_type is not None  # then no value is read either (this IO001 says why)
         tokens = [str(t) for t in raw] if raw is not None else []
         ja = len(tokens)
         if ja > self.max_nodes:
@@ -1345,9 +1386,31 @@ class _UsdLoader:
         data: list[tuple[str, str, np.ndarray, np.ndarray]] = []
         sampled_times: list[float] = []
         unread = 0  # channels (one per joint and attribute) not read, each attribute with an IO diagnostic
+        # UsdSkel gets translations, rotations and scales together: one of a type it cannot read and it
+        # computes no joint transform of the animation (the skeleton stays at rest), so none is read.
+        mistyped: dict[str, str] = {}
+        for _, attr_name, _ in _ANIM_ATTRS:
+            attr = prim.GetAttribute(attr_name)
+            if attr and attr.HasAuthoredValue():
+                ts = attr.GetTimeSamples()
+                bad_type = _usdskel_type_error(attr_name, attr.Get(ts[0]) if ts else attr.Get())
+                if bad_type is not None:
+                    mistyped[attr_name] = bad_type
+        for attr_name, bad_type in mistyped.items():
+            want = _USDSKEL_VALUE_TYPES[attr_name][1]
+            self.issue(
+                "IO001",
+                f"{attr_name} is authored as {bad_type}; UsdSkel reads {want} only and plays none of the "
+                "animation's joint transforms: not read",
+                f"{apath}.{attr_name}",
+                obj,
+            )
         for path, attr_name, width in _ANIM_ATTRS:
             attr = prim.GetAttribute(attr_name)
             if not attr or not attr.HasAuthoredValue():
+                continue
+            if mistyped or joints_unread:
+                unread += max(ja, 1)
                 continue
             times = [float(t) for t in attr.GetTimeSamples()]
             if len(times) * max(ja, 1) > self.max_elements:

@@ -17,6 +17,12 @@ An integer property written as an integral number (``"count": 3.0``, ``"node": 1
 integer, as the Khronos glTF-Validator reads it: JavaScript writers cannot tell ``3`` from ``3.0``.
 Fractions, ``true``/``false``, NaN and numbers beyond 2^53 are not.
 
+On USD, an attribute UsdSkel reads only with its schema type but authored with another is IO001
+too, since UsdSkel then ignores it: a Skeleton's or SkelAnimation's ``joints`` that are not
+``token[]``, or a SkelAnimation's ``translations``/``rotations``/``scales`` that are not
+``float3[]``/``quatf[]``/``half3[]`` (``quatd[]`` rotations: UsdSkel plays none of the animation's
+joint transforms, so none is read).
+
 Whatever could still be read is loaded and checked by the other rules.
 
 ## Why is this bad?
