@@ -320,6 +320,42 @@ def test_triangle_indices_beyond_the_vertices_are_left_out(tmp_path: Path) -> No
     assert [d.code for d in result.files[0].diagnostics] == ["IO007", "CLP008"]  # _anim's clip is constant
 
 
+@pytest.mark.parametrize(
+    ("key", "value", "bad"),
+    [("translation", [float("nan"), 0.0, 0.0], "nan"), ("scale", [1.0, float("inf"), 1.0], "inf")],
+)
+@pytest.mark.parametrize("where", ["ancestor", "joint"])
+def test_non_finite_node_trs_is_io001_and_not_used(
+    tmp_path: Path, key: str, value: list[float], bad: str, where: str
+) -> None:
+    """NaN/Infinity (not JSON, but Python's parser takes them; 1e400 reads as inf) in a node's TRS: an IO001
+    and the property's default. Before, the NaN went into the rig and the posed node graph, every posing
+    rule skipped the non-finite poses and the file passed with no diagnostic at all."""
+    from rigcheck import api
+
+    b, parts = chain()
+    doc = json.loads(b.gltf_bytes("x.bin"))
+    (tmp_path / "x.bin").write_bytes(bytes(b.bin))
+    j0 = parts["joint_nodes"][0]
+    if where == "ancestor":  # an Armature node above the skeleton
+        doc["nodes"].append({"name": "Armature", "children": [j0]})
+        doc["scenes"][0]["nodes"] = [len(doc["nodes"]) - 1 if n == j0 else n for n in doc["scenes"][0]["nodes"]]
+    node = len(doc["nodes"]) - 1 if where == "ancestor" else parts["joint_nodes"][1]
+    doc["nodes"][node][key] = value
+    path = tmp_path / "x.gltf"
+    path.write_text(json.dumps(doc))  # writes NaN / Infinity
+    a = load_quick(path)
+    assert found(a) == [("IO001", f"/nodes/{node}/{key}")]
+    assert (
+        a.issues[0].message
+        == f"expected 3 finite numbers, got {value[0] if key == 'translation' else value[1]!r}: not used"
+    )
+    assert getattr(a.graph, key)[node].tolist() == ([0.0] * 3 if key == "translation" else [1.0] * 3)  # glTF's default
+    assert np.all(np.isfinite(a.rigs[0].rest_world))
+    codes = [d.code for d in api.lint_files([path]).files[0].diagnostics]
+    assert codes[0] == "IO001" and "IO001" not in codes[1:]
+
+
 def test_buffer_view_past_the_end_of_its_buffer(tmp_path: Path) -> None:
     b, _ = chain()
     b.doc["bufferViews"][3]["byteLength"] += 4096

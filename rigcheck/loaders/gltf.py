@@ -317,10 +317,15 @@ class _Loader:
             self.issue("IO001", f"{ptr}/{key}", f"expected an array of {plural(n, 'number')}, got {got}")
             return None
         try:
-            return [float(x) for x in v]
+            out = [float(x) for x in v]
         except OverflowError:
             self.issue("IO001", f"{ptr}/{key}", "a number is too large for a 64-bit float")
             return None
+        if not all(math.isfinite(x) for x in out):  # NaN/Infinity (not JSON, but Python parses them), 1e400
+            bad = next(x for x in out if not math.isfinite(x))
+            self.issue("IO001", f"{ptr}/{key}", f"expected {plural(n, 'finite number')}, got {bad!r}: not used")
+            return None
+        return out
 
     def get_ref(self, obj: dict[str, Any], key: str, ptr: str, coll: str, what: str) -> int | None:
         """An index into a top-level array: wrong type -> IO001, out of range -> IO007."""

@@ -9,7 +9,7 @@ DOC = """## What it does
 Reports a file that cannot be parsed: an empty or truncated GLB, a GLB whose header or chunk
 lengths do not match the file, JSON with a syntax error, a document that is not a JSON object,
 or properties of the wrong JSON type (a string where an index is expected, a ``translation``
-with two numbers, an index of ``3.5``). The message names the byte offset, chunk or JSON pointer. A
+with two numbers or a ``NaN``, an index of ``3.5``). The message names the byte offset, chunk or JSON pointer. A
 Git LFS pointer in place of the asset (a clone made without ``git lfs``, or with
 ``GIT_LFS_SKIP_SMUDGE=1``) is said as such: "is a Git LFS pointer, not the asset (run `git lfs pull`)".
 
