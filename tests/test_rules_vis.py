@@ -99,3 +99,29 @@ def test_weights_that_do_not_sum_to_one_are_normalized_first(tmp_path):
     (d,) = run_rule("VIS001", loaded(b, tmp_path))
     (n,) = normal
     assert (d.site, d.vertices, d.data["ratio"]) == (n.site, n.vertices, pytest.approx(n.data["ratio"], abs=1e-9))
+
+
+@pytest.mark.parametrize("where", ["joint", "armature"])
+def test_a_joint_scaled_to_zero_is_not_a_collapse(tmp_path, where):
+    """A joint scaled to 0 (hiding a part by scale, as game clips do) or a skeleton below a node scaled 0: DQS
+    cannot factor a singular joint (zero dual quaternion, identity scale, UsdSkel's fallback) and keeps the
+    triangles while LBS shrinks them as the file says. Before, that read as a collapse (joint2 in clip 'hide',
+    59% kept at 0.5 s); the scale is CLP005's. The candy-wrapper next to a hidden joint is still found."""
+    b, parts = skinned_chain()
+    nodes = parts["joint_nodes"]
+    t = np.array([0.0, 0.5, 1.0], np.float32)
+    zero = np.array([[1, 1, 1], [0, 0, 0], [0, 0, 0]], np.float32)
+    if where == "joint":
+        b.add_animation("hide", [(nodes[2], "scale", t, zero, "LINEAR")])
+    else:
+        arm = b.add_node("Armature", children=[nodes[0]])
+        b.doc["scenes"][0]["nodes"] = [arm if n == nodes[0] else n for n in b.doc["scenes"][0]["nodes"]]
+        b.add_animation("hide", [(arm, "scale", t, zero, "LINEAR")])
+    assert run_rule("VIS001", loaded(b, tmp_path)) == []
+
+    (n,) = run_rule("VIS001", loaded(vis.bad(), tmp_path))  # joint1 twists 150 degrees at 0.5 s
+    b = vis.bad()
+    joint2 = next(i for i, node in enumerate(b.doc["nodes"]) if node.get("name") == "joint2")
+    b.add_animation("hide", [(joint2, "scale", t, zero, "LINEAR")])  # joint2 hidden in another clip
+    (d,) = run_rule("VIS001", loaded(b, tmp_path))
+    assert (d.site, d.data["clip"], d.vertices) == (n.site, "twist", n.vertices)

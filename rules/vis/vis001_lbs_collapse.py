@@ -75,7 +75,10 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     weights that do not sum to 1 (SKN001's) are not taken for a collapse — on USD as well, although
     UsdSkel skins them as authored (and its pictures show that): the shrink is then the weights',
     not a blend that collapses; triangles with a vertex
-    whose weights are all zero (SKN006) are not judged. Skinning is
+    whose weights are all zero (SKN006) are not judged, nor, at a pose, triangles weighted on a joint
+    scaled to (near) zero there (``|det| < 1e-10``: a part hidden by scale, or a skeleton below a node
+    scaled 0): DQS cannot factor such a joint and keeps its triangles (UsdSkel's fallback) while LBS
+    shrinks them as the file says, which is the scale (CLP005's), not a blend. Skinning is
     ``rigcheck.skinning`` (the numbers of UsdSkel's kernels); areas are computed in numpy as
     ``trimesh.triangles.area`` does (importing trimesh would cost every lint run its start-up).
 
@@ -107,7 +110,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     if not poses:
         return
     from rigcheck.pose import final_pose
-    from rigcheck.skinning import dqs, lbs, normalize_weights
+    from rigcheck.skinning import _FACTOR_EPS, dqs, lbs, normalize_weights
 
     jn = rig.joint_count
     blended = mesh.influences_per_vertex() >= 2
@@ -145,6 +148,8 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     key = np.where(ew >= 0.1 * total, depth[ej] + ew / (1.0 + total), -1.0)
     owner = ej[np.arange(len(tri)), key.argmax(axis=1)]
     tri_weighted = weighted[local].all(axis=1)
+    # (F,) rows into each pose's per-joint flags: the in-range joints weighing on each triangle's vertices
+    tri_joints = np.where(tw != 0, tj, jn).reshape(len(tri), -1)  # jn: a slot that weighs nothing
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     min_area = _EPS_AREA * size * size
     best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
@@ -161,7 +166,12 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
                 pd, _ = dqs(pts, jv, wv, finals[k])
                 al, ad = _areas(pl, local), _areas(pd, local)
                 ratio = np.where(ad > min_area, al / np.where(ad > min_area, ad, 1.0), 1.0)
+            # A joint scaled to (near) zero (hidden by scale, or below a node scaled 0) has no rotation DQS can
+            # factor: DQS keeps its triangles unscaled (UsdSkel's fallback) while LBS shrinks them as the file
+            # says, which is the scale (CLP005's, RIG008's), not a blend that collapses: not judged.
+            singular = np.append(~(np.abs(np.linalg.det(finals[k][:, :3, :3])) >= _FACTOR_EPS), False)
             ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area) & tri_weighted
+            ok &= ~singular[tri_joints].any(axis=1)
             n_j = np.bincount(owner[ok], minlength=jn)
             la = np.bincount(owner[ok], al[ok], minlength=jn)
             da = np.bincount(owner[ok], ad[ok], minlength=jn)
