@@ -125,3 +125,55 @@ def test_a_joint_scaled_to_zero_is_not_a_collapse(tmp_path, where):
     b.add_animation("hide", [(joint2, "scale", t, zero, "LINEAR")])  # joint2 hidden in another clip
     (d,) = run_rule("VIS001", loaded(b, tmp_path))
     assert (d.site, d.data["clip"], d.vertices) == (n.site, "twist", n.vertices)
+
+
+def test_a_rig_without_joints_is_not_judged(tmp_path):
+    """A USD Skeleton with no (readable) ``joints`` bound to a mesh with two influences per point, with a clip:
+    nothing to pose. VIS001 raised ValueError (reshape to (triangles, 0)) there: an internal error, exit 2."""
+    pytest.importorskip("pxr")  # as tests/test_rules_usd.py: usd-core is a test extra
+    from rigcheck.api import lint_files
+
+    text = """#usda 1.0
+(
+    startTimeCode = 0
+    endTimeCode = 10
+)
+def SkelRoot "Root" (prepend apiSchemas = ["SkelBindingAPI"])
+{
+    rel skel:skeleton = </Root/Skel>
+    rel skel:animationSource = </Root/Skel/Anim>
+    def Skeleton "Skel" (prepend apiSchemas = ["SkelBindingAPI"])
+    {
+        rel skel:animationSource = </Root/Skel/Anim>
+        def SkelAnimation "Anim"
+        {
+            uniform token[] joints = ["a", "a/b"]
+            float3[] translations = [(0, 0, 0), (0, 1, 0)]
+            quatf[] rotations.timeSamples = {0: [(1, 0, 0, 0), (1, 0, 0, 0)], 10: [(1, 0, 0, 0), (0.7, 0, 0, 0.7)]}
+            half3[] scales = [(1, 1, 1), (1, 1, 1)]
+        }
+    }
+    def Mesh "M" (prepend apiSchemas = ["SkelBindingAPI"])
+    {
+        int[] faceVertexCounts = [3, 3]
+        int[] faceVertexIndices = [0, 1, 2, 1, 3, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 2, 0), (1, 2, 0)]
+        int[] primvars:skel:jointIndices = [0, 1, 0, 1, 0, 1, 0, 1] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [0.5, 0.5, 0.5, 0.5, 0.2, 0.8, 0.2, 0.8] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        rel skel:skeleton = </Root/Skel>
+    }
+}
+"""
+    path = tmp_path / "nojoints.usda"
+    path.write_text(text)
+    asset = load(path, path.name)
+    assert asset.meshes[0].rig is not None and asset.meshes[0].rig.joint_count == 0
+    assert run_rule("VIS001", asset) == []
+    result = lint_files([path], isolated=True)
+    assert result.internal_errors == []

@@ -104,7 +104,9 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     tri = mesh.triangles
     if getattr(mesh, "skinning_method", None) == "dqs":  # the file asks for DQS (USD skel:skinningMethod)
         return
-    if rig is None or tri is None or not len(tri) or mesh.weights.ndim != 2 or mesh.weights.shape[1] < 2:
+    if rig is None or not rig.joint_count or tri is None or not len(tri):
+        return  # no joint to pose (a USD Skeleton without readable joints: IO001)
+    if mesh.weights.ndim != 2 or mesh.weights.shape[1] < 2:
         return
     poses = _poses(mesh, report.asset.clips if report.asset is not None else [], max(opts.poses, 1), opts.max_poses)
     if not poses:
