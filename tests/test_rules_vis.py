@@ -99,3 +99,81 @@ def test_weights_that_do_not_sum_to_one_are_normalized_first(tmp_path):
     (d,) = run_rule("VIS001", loaded(b, tmp_path))
     (n,) = normal
     assert (d.site, d.vertices, d.data["ratio"]) == (n.site, n.vertices, pytest.approx(n.data["ratio"], abs=1e-9))
+
+
+@pytest.mark.parametrize("where", ["joint", "armature"])
+def test_a_joint_scaled_to_zero_is_not_a_collapse(tmp_path, where):
+    """A joint scaled to 0 (hiding a part by scale, as game clips do) or a skeleton below a node scaled 0: DQS
+    cannot factor a singular joint (zero dual quaternion, identity scale, UsdSkel's fallback) and keeps the
+    triangles while LBS shrinks them as the file says. Before, that read as a collapse (joint2 in clip 'hide',
+    59% kept at 0.5 s); the scale is CLP005's. The candy-wrapper next to a hidden joint is still found."""
+    b, parts = skinned_chain()
+    nodes = parts["joint_nodes"]
+    t = np.array([0.0, 0.5, 1.0], np.float32)
+    zero = np.array([[1, 1, 1], [0, 0, 0], [0, 0, 0]], np.float32)
+    if where == "joint":
+        b.add_animation("hide", [(nodes[2], "scale", t, zero, "LINEAR")])
+    else:
+        arm = b.add_node("Armature", children=[nodes[0]])
+        b.doc["scenes"][0]["nodes"] = [arm if n == nodes[0] else n for n in b.doc["scenes"][0]["nodes"]]
+        b.add_animation("hide", [(arm, "scale", t, zero, "LINEAR")])
+    assert run_rule("VIS001", loaded(b, tmp_path)) == []
+
+    (n,) = run_rule("VIS001", loaded(vis.bad(), tmp_path))  # joint1 twists 150 degrees at 0.5 s
+    b = vis.bad()
+    joint2 = next(i for i, node in enumerate(b.doc["nodes"]) if node.get("name") == "joint2")
+    b.add_animation("hide", [(joint2, "scale", t, zero, "LINEAR")])  # joint2 hidden in another clip
+    (d,) = run_rule("VIS001", loaded(b, tmp_path))
+    assert (d.site, d.data["clip"], d.vertices) == (n.site, "twist", n.vertices)
+
+
+def test_a_rig_without_joints_is_not_judged(tmp_path):
+    """A USD Skeleton with no (readable) ``joints`` bound to a mesh with two influences per point, with a clip:
+    nothing to pose. VIS001 raised ValueError (reshape to (triangles, 0)) there: an internal error, exit 2."""
+    pytest.importorskip("pxr")  # as tests/test_rules_usd.py: usd-core is a test extra
+    from rigcheck.api import lint_files
+
+    text = """#usda 1.0
+(
+    startTimeCode = 0
+    endTimeCode = 10
+)
+def SkelRoot "Root" (prepend apiSchemas = ["SkelBindingAPI"])
+{
+    rel skel:skeleton = </Root/Skel>
+    rel skel:animationSource = </Root/Skel/Anim>
+    def Skeleton "Skel" (prepend apiSchemas = ["SkelBindingAPI"])
+    {
+        rel skel:animationSource = </Root/Skel/Anim>
+        def SkelAnimation "Anim"
+        {
+            uniform token[] joints = ["a", "a/b"]
+            float3[] translations = [(0, 0, 0), (0, 1, 0)]
+            quatf[] rotations.timeSamples = {0: [(1, 0, 0, 0), (1, 0, 0, 0)], 10: [(1, 0, 0, 0), (0.7, 0, 0, 0.7)]}
+            half3[] scales = [(1, 1, 1), (1, 1, 1)]
+        }
+    }
+    def Mesh "M" (prepend apiSchemas = ["SkelBindingAPI"])
+    {
+        int[] faceVertexCounts = [3, 3]
+        int[] faceVertexIndices = [0, 1, 2, 1, 3, 2]
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 2, 0), (1, 2, 0)]
+        int[] primvars:skel:jointIndices = [0, 1, 0, 1, 0, 1, 0, 1] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [0.5, 0.5, 0.5, 0.5, 0.2, 0.8, 0.2, 0.8] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        rel skel:skeleton = </Root/Skel>
+    }
+}
+"""
+    path = tmp_path / "nojoints.usda"
+    path.write_text(text)
+    asset = load(path, path.name)
+    assert asset.meshes[0].rig is not None and asset.meshes[0].rig.joint_count == 0
+    assert run_rule("VIS001", asset) == []
+    result = lint_files([path], isolated=True)
+    assert result.internal_errors == []

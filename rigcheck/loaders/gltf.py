@@ -317,10 +317,15 @@ class _Loader:
             self.issue("IO001", f"{ptr}/{key}", f"expected an array of {plural(n, 'number')}, got {got}")
             return None
         try:
-            return [float(x) for x in v]
+            out = [float(x) for x in v]
         except OverflowError:
             self.issue("IO001", f"{ptr}/{key}", "a number is too large for a 64-bit float")
             return None
+        if not all(math.isfinite(x) for x in out):  # NaN/Infinity (not JSON, but Python parses them), 1e400
+            bad = next(x for x in out if not math.isfinite(x))
+            self.issue("IO001", f"{ptr}/{key}", f"expected {plural(n, 'finite number')}, got {bad!r}: not used")
+            return None
+        return out
 
     def get_ref(self, obj: dict[str, Any], key: str, ptr: str, coll: str, what: str) -> int | None:
         """An index into a top-level array: wrong type -> IO001, out of range -> IO007."""
@@ -1452,7 +1457,19 @@ class _Loader:
                 f"accessor {k} is {acc.type} {COMPONENT_NAMES[acc.ctype]}, expected SCALAR of unsigned integers",
             )
             return None
-        return arr[: len(arr) // 3 * 3].reshape(-1, 3)
+        tri = arr[: len(arr) // 3 * 3].reshape(-1, 3)
+        bad = np.any(tri >= v, axis=1)  # unsigned: never negative
+        if bad.any():  # glTF-Validator: ACCESSOR_INDEX_OOB; the pictures and VIS001 index positions with them
+            n = int(np.count_nonzero(bad))
+            self.issue(
+                "IO007",
+                f"{ptr}/indices",
+                f"{plural(n, 'triangle uses', 'triangles use')} vertex indices outside the "
+                f"{plural(v, 'vertex', 'vertices')}: left out",
+                count=n,
+            )
+            tri = tri[~bad]
+        return tri
 
     # -- animations -----------------------------------------------------------------
     def _read_animations(self) -> None:

@@ -9,13 +9,19 @@ DOC = """## What it does
 Reports a file that cannot be parsed: an empty or truncated GLB, a GLB whose header or chunk
 lengths do not match the file, JSON with a syntax error, a document that is not a JSON object,
 or properties of the wrong JSON type (a string where an index is expected, a ``translation``
-with two numbers, an index of ``3.5``). The message names the byte offset, chunk or JSON pointer. A
+with two numbers or a ``NaN``, an index of ``3.5``). The message names the byte offset, chunk or JSON pointer. A
 Git LFS pointer in place of the asset (a clone made without ``git lfs``, or with
 ``GIT_LFS_SKIP_SMUDGE=1``) is said as such: "is a Git LFS pointer, not the asset (run `git lfs pull`)".
 
 An integer property written as an integral number (``"count": 3.0``, ``"node": 1e0``) is an
 integer, as the Khronos glTF-Validator reads it: JavaScript writers cannot tell ``3`` from ``3.0``.
 Fractions, ``true``/``false``, NaN and numbers beyond 2^53 are not.
+
+On USD, an attribute UsdSkel reads only with its schema type but authored with another is IO001
+too, since UsdSkel then ignores it: a Skeleton's or SkelAnimation's ``joints`` that are not
+``token[]``, or a SkelAnimation's ``translations``/``rotations``/``scales`` that are not
+``float3[]``/``quatf[]``/``half3[]`` (``quatd[]`` rotations: UsdSkel plays none of the animation's
+joint transforms, so none is read).
 
 Whatever could still be read is loaded and checked by the other rules.
 
