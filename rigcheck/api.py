@@ -27,7 +27,7 @@ from .config import (
     real_path,
     relative_to_root,
 )
-from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, run_rules
+from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
@@ -439,14 +439,16 @@ def lint_files(
     for index, path in enumerate(files):
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
-        asset = load_asset(path, display, compiled)
+        with quiet_numpy():
+            asset = load_asset(path, display, compiled)
         if "IO008" in compiled.codes:
             asset.issues.extend(git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         result.internal_errors.extend(run.internal_errors)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
         if thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
-            entry.thumbnails, entry.thumbnail_titles = thumbs.render(asset, index, path, display)
+            with quiet_numpy():
+                entry.thumbnails, entry.thumbnail_titles = thumbs.render(asset, index, path, display)
         xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
         entries.append((entry, compiled))
         del asset, run
@@ -454,7 +456,8 @@ def lint_files(
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
-    extra, errors = xas.run()
+    with quiet_numpy():
+        extra, errors = xas.run()
     result.internal_errors.extend(errors)
     limits: list[int | None] = []
     for i, (entry, compiled) in enumerate(entries):

@@ -385,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str] | None) -> int:
     from .api import UsageError
-    from .engine import RuleError
+    from .engine import RuleError, quiet_numpy
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -398,7 +398,8 @@ def _run(argv: list[str] | None) -> int:
         "diff": cmd_diff,
     }
     try:
-        return handlers[args.command](args)
+        with quiet_numpy():  # render, diff and inspect pose hostile values too
+            return handlers[args.command](args)
     except (UsageError, RuleError) as exc:
         print(f"rigcheck: error: {exc}", file=sys.stderr)
         return 2

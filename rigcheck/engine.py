@@ -336,6 +336,12 @@ def issue_diagnostic(issue: LoadIssue, severity: str | None = None) -> Diagnosti
     )
 
 
+def quiet_numpy() -> np.errstate:
+    """Floating-point overflow, NaN and division warnings off: a hostile file's values (a 1e308 scale,
+    NaN keys) are judged by the rules, never printed by numpy as RuntimeWarnings on stderr."""
+    return np.errstate(all="ignore")
+
+
 def run_rules(
     asset: Asset,
     rules: list[Rule],
@@ -363,7 +369,8 @@ def run_rules(
         rep = Reporter(r, severities.get(r.code, r.severity), asset, diags)
         for obj in TARGETS[r.target](asset):
             try:
-                r.func(obj, options[r.code], rep)
+                with quiet_numpy():
+                    r.func(obj, options[r.code], rep)
             except Exception as exc:  # a rule bug must not hide the other findings
                 errors.append(f"{asset.path}: internal error in {r.code} ({r.name}): {type(exc).__name__}: {exc}")
     return RunResult(diags, errors)

@@ -76,3 +76,30 @@ def test_bad_input_gives_its_code_and_exit_1(tmp_path: Path, case, name, data, c
     if pointer is not None:
         assert pointer in [d["site"].get("pointer") for d in diags if d["code"] == code]
     assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing written beside the asset
+
+
+@pytest.mark.parametrize("scale", [1e308, -1e308, 1e-300])
+def test_extreme_values_are_judged_never_printed_as_numpy_warnings(tmp_path: Path, scale):
+    """A joint scaled 1e308 overflows every product it enters (det, dot, float32 casts): lint (with
+    thumbnails), render and inspect judge or draw what they can and print no RuntimeWarning."""
+    b, _ = skinned_chain()
+    b.doc["nodes"][1]["scale"] = [scale, scale, scale]  # joint1, below the root: RIG008 judges its scale
+    path = b.write(tmp_path / "extreme.gltf")
+    runs = {
+        "lint": ["lint", "--isolated", "--output-format", "json", "--report-dir", str(tmp_path / "rep"), str(path)],
+        "render": ["render", str(path), "--out", str(tmp_path / "png")],
+        "inspect": ["inspect", str(path)],
+    }
+    for name, argv in runs.items():
+        p = subprocess.run([sys.executable, "-m", "rigcheck", *argv], capture_output=True, text=True, timeout=120)
+        assert p.returncode in (0, 1), (name, p.stderr)
+        assert "Warning" not in p.stderr and "Traceback" not in p.stderr, (name, p.stderr)
+    report = json.loads(
+        subprocess.run(
+            [sys.executable, "-m", "rigcheck", "lint", "--isolated", "--output-format", "json", str(path)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        ).stdout
+    )
+    assert "RIG008" in [d["code"] for d in report["files"][0]["diagnostics"]]  # the scale itself is judged
