@@ -20,8 +20,10 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from pathspec import GitIgnoreSpec
+if TYPE_CHECKING:  # pathspec is imported when a .gitignore is read (22 ms): not for runs on named files
+    from pathspec import GitIgnoreSpec
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,8 @@ def _read_spec(path: Path) -> GitIgnoreSpec | None:
     lines = text.splitlines()
     if not any(ln.strip() for ln in lines):
         return None
+    from pathspec import GitIgnoreSpec
+
     try:
         return GitIgnoreSpec.from_lines(lines)
     except (ValueError, re.error):  # a pattern git cannot use (a lone "\\", "[z-a]"): git skips it, so do we
@@ -51,6 +55,8 @@ def _read_spec(path: Path) -> GitIgnoreSpec | None:
 
 
 def _valid(line: str) -> bool:
+    from pathspec import GitIgnoreSpec
+
     try:
         GitIgnoreSpec.from_lines([line])
     except (ValueError, re.error):

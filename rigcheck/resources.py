@@ -27,7 +27,6 @@ import json
 import os
 import shutil
 import struct
-import subprocess
 from pathlib import Path, PurePosixPath
 
 from .gitignore import find_worktree
@@ -171,6 +170,8 @@ class GitIndex:
         return self._tops[folder]
 
     def _run(self, top: Path, *args: str, stdin: bytes | None = None) -> bytes | None:
+        import subprocess  # only where IO008 asks git
+
         assert self.git is not None
         try:
             done = subprocess.run(
