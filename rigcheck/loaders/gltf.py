@@ -1458,8 +1458,9 @@ class _Loader:
             )
             return None
         tri = arr[: len(arr) // 3 * 3].reshape(-1, 3)
-        bad = np.any(tri >= v, axis=1)  # unsigned: never negative
-        if bad.any():  # glTF-Validator: ACCESSOR_INDEX_OOB; the pictures and VIS001 index positions with them
+        # unsigned: never negative. One max() pass first (3 ms on 6M indices; the per-triangle mask costs 45)
+        if tri.size and int(tri.max()) >= v:  # glTF-Validator: ACCESSOR_INDEX_OOB; pictures and VIS001 index with them
+            bad = np.any(tri >= v, axis=1)
             n = int(np.count_nonzero(bad))
             self.issue(
                 "IO007",
