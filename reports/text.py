@@ -4,13 +4,16 @@
 exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``).
 ``statistics=True`` prints only the per-rule table (ruff's ``--statistics``). ``color=True`` marks
 severities and codes with ANSI colours (the CLI decides: a terminal, ``--color``, ``NO_COLOR``).
+Every string from the report (path, site, message, internal error) goes through ``words.printable``
+before it is painted: an asset's ESC, newline or bidi override is written as ``\\x1b``, ``\\n``,
+``\\u202e``, so one diagnostic is one line and the only escape sequences are the writer's colours.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from rigcheck.words import plural
+from rigcheck.words import plural, printable
 
 SEVERITY_TAG = {"error": "E", "warning": "W", "info": "I"}
 # ANSI SGR: bold red, yellow, cyan; bold for paths.
@@ -43,7 +46,7 @@ def statistics_lines(report: dict[str, Any]) -> list[str]:
                 seen.setdefault(d["code"], {"code": d["code"], "name": d["name"], "count": 0})["count"] += 1
         rules = list(seen.values())
     rows = sorted(rules, key=lambda r: (-r["count"], r["code"]))
-    return [f"{r['count']:>6}  {r['code']:<7} {r['name']}" for r in rows]
+    return [printable(f"{r['count']:>6}  {r['code']:<7} {r['name']}") for r in rows]
 
 
 def hidden_line(s: dict[str, Any]) -> str | None:
@@ -68,11 +71,11 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
         for f in report["files"]:
             for d in f["diagnostics"]:
                 label = site_label(d["site"])
-                where = f"{f['path']}:{label}" if label else f["path"]
+                where = printable(f"{f['path']}:{label}" if label else f["path"])
                 sev = d["severity"]
                 code = paint(d["code"], COLORS[sev], color)
                 tag = paint(f"[{SEVERITY_TAG[sev]}]", COLORS[sev], color)
-                lines.append(f"{paint(where, BOLD, color)}: {code} {tag} {d['message']}")
+                lines.append(f"{paint(where, BOLD, color)}: {code} {tag} {printable(d['message'])}")
         s = report["summary"]
         total = s["errors"] + s["warnings"] + s["infos"]
         if lines:
@@ -89,5 +92,5 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
         if hidden:
             lines.append(hidden)
     for err in report.get("internal_errors", []):
-        lines.append(f"rigcheck: {err}")
+        lines.append(f"rigcheck: {printable(err)}")
     return "\n".join(lines) + ("\n" if lines else "")

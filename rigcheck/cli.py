@@ -135,6 +135,14 @@ def _emit(text: str, output_file: Path | None) -> None:
             raise UsageError(f"--output-file {output_file}: {exc.strerror or exc}") from exc
 
 
+def _stderr(line: str) -> None:
+    """One ``rigcheck: ...`` line on stderr; what it quotes (file, joint and clip names, an exception's
+    text) escaped by ``words.printable``, so a name cannot forge a line or drive the terminal."""
+    from .words import printable
+
+    print(printable(line), file=sys.stderr)
+
+
 def use_color(choice: str, stream: Any) -> bool:
     """``--color``: ``always`` / ``never``; ``auto`` colours a terminal unless ``NO_COLOR`` is set to
     anything non-empty (https://no-color.org); ``FORCE_COLOR`` (non-empty) colours even a pipe."""
@@ -188,9 +196,9 @@ def cmd_lint(args: argparse.Namespace) -> int:
 
         html.write(report, args.report_dir, notes=result.warnings)
     for note in result.notes:
-        print(f"rigcheck: note: {note}", file=sys.stderr)
+        _stderr(f"rigcheck: note: {note}")
     for warning in result.warnings:
-        print(f"rigcheck: warning: {warning}", file=sys.stderr)
+        _stderr(f"rigcheck: warning: {warning}")
     if args.output_format == "json":
         from .reports import json as json_report
 
@@ -210,7 +218,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
             color = True
         _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
     for err in result.internal_errors:
-        print(f"rigcheck: {err}", file=sys.stderr)
+        _stderr(f"rigcheck: {err}")
     return result.exit_code(args.exit_zero)
 
 
@@ -313,13 +321,15 @@ def cmd_render(args: argparse.Namespace) -> int:
     except ValueError as exc:  # an unknown --clip or --joint
         raise UsageError(str(exc)) from None
     for err in errors:
-        print(f"rigcheck: warning: {display}: {err}", file=sys.stderr)
+        _stderr(f"rigcheck: warning: {display}: {err}")
     if not made:
         why = "; ".join(f"{i.code} {i.message}" for i in asset.issues[:3]) or "no skinned mesh with triangles"
-        print(f"rigcheck: {display}: nothing to render ({why})", file=sys.stderr)
+        _stderr(f"rigcheck: {display}: nothing to render ({why})")
         return 1
-    for t in made:
-        sys.stdout.write(f"{(args.out / t.path).as_posix()}  {t.title}\n")
+    from .words import printable
+
+    for t in made:  # the file name and a clip's or joint's name in the title: escaped, one line each
+        sys.stdout.write(printable(f"{(args.out / t.path).as_posix()}  {t.title}") + "\n")
     return 0
 
 
@@ -354,7 +364,7 @@ def cmd_diff(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(render_text(result))
     for err in result.internal_errors:  # a rule crashed: the comparison misses its findings
-        print(f"rigcheck: {err}", file=sys.stderr)
+        _stderr(f"rigcheck: {err}")
     if result.internal_errors:
         return 2
     return 1 if result.failed else 0
@@ -401,17 +411,14 @@ def _run(argv: list[str] | None) -> int:
         with quiet_numpy():  # render, diff and inspect pose hostile values too
             return handlers[args.command](args)
     except (UsageError, RuleError) as exc:
-        print(f"rigcheck: error: {exc}", file=sys.stderr)
+        _stderr(f"rigcheck: error: {exc}")
         return 2
     except BrokenPipeError:
         return 2
     except Exception as exc:  # never a traceback for the user; RIGCHECK_DEBUG=1 shows it
         if os.environ.get("RIGCHECK_DEBUG"):
             raise
-        print(
-            f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)",
-            file=sys.stderr,
-        )
+        _stderr(f"rigcheck: internal error: {type(exc).__name__}: {exc} (set RIGCHECK_DEBUG=1 for details)")
         return 2
 
 

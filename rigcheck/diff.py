@@ -29,6 +29,7 @@ from typing import Any
 from .config import Overrides
 from .engine import Diagnostic
 from .reports.text import site_label
+from .words import printable
 
 DEFAULT_PIXEL_THRESHOLD = 0.1
 """A pixel has changed when one of its channels differs by more than this (0..1)."""
@@ -215,6 +216,7 @@ def diff_files(
 
 
 def render_text(result: DiffResult) -> str:
+    """The comparison as text; asset strings escaped by ``words.printable`` (the JSON keeps them)."""
     lines = [f"rigcheck diff {result.old} -> {result.new}"]
     s = result.to_json()["summary"]
     lines.append(
@@ -235,7 +237,7 @@ def render_text(result: DiffResult) -> str:
         )
     lines.extend(f"  note: {n}" for n in result.notes)
     lines.append("  verdict: " + ("FAIL" if result.failed else "pass"))
-    return "\n".join(lines) + "\n"
+    return "\n".join(printable(line) for line in lines) + "\n"  # names, paths, messages: one line each
 
 
 __all__ = ["DiffResult", "ImageChange", "compare_diagnostics", "compare_pictures", "diff_files", "render_text"]

@@ -10,7 +10,7 @@ from .engine import issue_diagnostic
 from .loops import loop_reason, loops
 from .model import Asset, Clip
 from .reports.text import site_label
-from .words import plural
+from .words import plural, printable
 from .xform import joint_depths
 
 POSE_BYTES_PER_JOINT = 64  # one 4x4 float32 skinning matrix per joint and frame
@@ -141,6 +141,7 @@ def _kib(n: int) -> str:
 
 
 def render_text(desc: dict[str, Any]) -> str:
+    """``describe``'s summary as text; asset strings escaped by ``words.printable`` (the JSON keeps them)."""
     out = [f"{desc['path']} ({desc['format']})"]
     info = desc["info"]
     out.append(
@@ -191,4 +192,4 @@ def render_text(desc: dict[str, Any]) -> str:
         )
     for i in desc["issues"]:
         out.append(f"  {i['code']} [{i['severity'][0].upper()}] {i['message']}")
-    return "\n".join(out) + "\n"
+    return "\n".join(printable(line) for line in out) + "\n"  # names, paths, messages: one line each

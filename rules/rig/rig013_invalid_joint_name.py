@@ -9,6 +9,7 @@ import numpy as np
 
 from rigcheck.engine import MAX_INDICES, Reporter, rule
 from rigcheck.model import ERROR, Rig
+from rigcheck.words import printable
 
 # C0 and C1 control characters, DEL, and lone UTF-16 surrogates (not valid text).
 CONTROL_RE = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff]")
@@ -176,5 +177,6 @@ def _ill_formed_paths(rig: Rig, report: Reporter) -> np.ndarray:
 
 
 def escaped(name: str) -> str:
-    """``name`` with control characters and lone surrogates as backslash escapes (printable, UTF-8 safe)."""
-    return CONTROL_RE.sub(lambda m: m.group(0).encode("unicode_escape", "backslashreplace").decode("ascii"), name)
+    """``name`` with control characters, bidi overrides and lone surrogates as backslash escapes (printable,
+    UTF-8 safe): ``words.printable``, the escape of every text output."""
+    return printable(name)
