@@ -22,15 +22,18 @@ The loader never raises on bad input and never judges: each problem becomes a
 ``LoadIssue`` with an ``IO`` code and a JSON pointer, and whatever is readable is loaded.
 All size checks happen before allocating (IO005 limits, accessor ranges against buffer
 views, buffer views against buffers, buffers against the real data). URIs that are
-absolute, remote or escape the asset's folder are never followed (IO004).
+absolute, remote or escape the asset's folder are never followed (IO004), nor is a relative one
+whose real path (symbolic links resolved) lies outside the real path of the asset's folder.
 """
 
 from __future__ import annotations
 
 import binascii
+import errno
 import json
 import math
 import mmap
+import os
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -45,7 +48,7 @@ from ..xform import first_parents, global_transforms, joint_depths, matrix_to_tr
 from ._glb import GLB_MAGIC, parse_glb
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
-from ._uri import split_uri
+from ._uri import real_inside, split_uri
 
 SINGULAR = {"indices": "index", "values": "value"}  # of the sparse accessor's parts, in messages
 COMPONENT_DTYPES = {
@@ -221,6 +224,7 @@ class _Loader:
         self.max_nodes = lim.max_nodes
         self.path = path
         self.base_dir = path.parent
+        self._real_base: str | None = None  # the real path of the asset's folder, on first need
         self.asset = Asset(path=display, format="gltf")
         self._seen: set[tuple[str, str | None, str]] = set()
         self._maps: list[mmap.mmap] = []
@@ -483,11 +487,26 @@ class _Loader:
         return True
 
     # -- buffers and resources ------------------------------------------------------
-    def _resolve_uri(self, uri: str, pointer: str) -> Path | None:
-        """A relative file URI -> path inside the asset's folder; else IO004 (never read)."""
+    def _resolve_uri(self, uri: str, pointer: str) -> tuple[Path, Path] | None:
+        """A relative file URI -> ``(the path it names, its real path)``, both inside the asset's
+        folder; else IO004 (never read). Containment is judged on the real path, every symbolic link
+        followed: a link (or a linked folder) that leads out of the folder is IO004 even when the URI
+        itself stays inside. A link loop is returned as named: ``_file_size`` reports it (IO003)."""
         parts, why = split_uri(uri)
         if parts:
-            return self.base_dir.joinpath(*parts)
+            named = self.base_dir.joinpath(*parts)
+            if self._real_base is None:
+                self._real_base = os.path.realpath(self.base_dir)
+            real, out = real_inside(str(named), self._real_base)
+            if out == "outside":
+                self.issue(
+                    "IO004",
+                    pointer,
+                    f"URI {_short(uri)!r} resolves outside the asset's folder (a link): not read",
+                    uri=_short(uri),
+                )
+                return None
+            return named, Path(real)
         if why in ("drive", "absolute"):
             self.issue("IO004", pointer, f"absolute path {_short(uri)!r} is not read", uri=_short(uri))
         elif why.startswith("scheme:"):
@@ -504,18 +523,23 @@ class _Loader:
             self.issue("IO001", pointer, f"URI {_short(uri)!r} names no file")
         return None
 
-    def _file_size(self, path: Path, pointer: str, uri: str, what: str) -> int | None:
-        """The size of an external file the asset names (recorded in ``Asset.resources``), or None
-        (IO003) when it is missing, not a file, or a Git LFS pointer in place of the data."""
+    def _file_size(self, paths: tuple[Path, Path], pointer: str, uri: str, what: str) -> int | None:
+        """The size of an external file the asset names (recorded in ``Asset.resources`` under the
+        name the asset gives it, which is what git tracks), or None (IO003) when it is missing, a
+        dangling link or a link loop, not a file, or a Git LFS pointer in place of the data. Only the
+        real path (``_resolve_uri``, inside the folder) is ever opened."""
+        named, path = paths
         try:
             st = path.stat()
-        except (OSError, ValueError):
-            self.issue("IO003", pointer, f"{what} {_short(uri)!r} not found beside the asset", uri=_short(uri))
+        except (OSError, ValueError) as e:
+            loop = getattr(e, "errno", None) == errno.ELOOP
+            how = "is a symbolic link loop" if loop else "not found beside the asset"
+            self.issue("IO003", pointer, f"{what} {_short(uri)!r} {how}", uri=_short(uri))
             return None
         if not path.is_file():
             self.issue("IO003", pointer, f"{what} {_short(uri)!r} is not a file", uri=_short(uri))
             return None
-        self.asset.resources.append(Resource(path, Site(pointer=pointer), what, uri))
+        self.asset.resources.append(Resource(named, Site(pointer=pointer), what, uri))
         lfs = file_pointer_size(path, st.st_size)
         if lfs is not None:
             data = "image" if what == "image" else "data"
@@ -587,12 +611,12 @@ class _Loader:
                     )
                 continue
             buf.kind = "file"
-            path = self._resolve_uri(uri, f"{ptr}/uri")
-            if path is None:
+            paths = self._resolve_uri(uri, f"{ptr}/uri")
+            if paths is None:
                 buf.usable = False
                 continue
-            buf.path = path
-            size = self._file_size(path, f"{ptr}/uri", uri, "buffer file")
+            buf.path = paths[1]  # the real path: the one judged inside the folder is the one opened
+            size = self._file_size(paths, f"{ptr}/uri", uri, "buffer file")
             if size is not None and size <= self.max_file:
                 self.backing += size
             if size is None:
@@ -642,9 +666,9 @@ class _Loader:
             uri = self.get_str(img, "uri", f"/images/{i}")
             if uri is None or uri.startswith("data:"):
                 continue
-            path = self._resolve_uri(uri, f"/images/{i}/uri")
-            if path is not None and i in referenced:
-                self._file_size(path, f"/images/{i}/uri", uri, "image")
+            paths = self._resolve_uri(uri, f"/images/{i}/uri")
+            if paths is not None and i in referenced:
+                self._file_size(paths, f"/images/{i}/uri", uri, "image")
 
     def _decode_data_uri(self, buf: _Buffer) -> np.ndarray | None:
         uri = buf.uri or ""
