@@ -52,8 +52,10 @@ name is absolute or climbs out (``..``, IO004), declares more bytes than the arc
 ``max-file-bytes`` (IO001/IO005), is compressed, or uses data descriptors (IO001). Then the root layer
 is opened alone and every composition dependency (sublayers, references, payloads, in every layer,
 breadth first with a visited set, so a reference loop ends) is checked *before composition*: remote,
-absolute, expression and folder-escaping asset paths (IO004) and missing or oversized layers
-(IO003/IO005; a Git LFS pointer in place of a layer is an IO003 that says so) are removed from the
+absolute, expression and folder-escaping asset paths (IO004; judged on the real path, every symbolic
+link followed, so a link or linked folder leading out is refused too; a link loop is IO003) and
+missing or oversized layers (IO003/IO005; a Git LFS pointer in place of a layer is an IO003 that
+says so) are removed from the
 in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``; nothing is ever saved), so the
 stage composes only layers inside the asset's folder. A layer that was already open in the process
 before the load is never edited (the stage is then not composed, IO001).
@@ -94,6 +96,7 @@ from ..words import plural
 from ..xform import global_transforms, matrix_to_trs, trs_to_matrix
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
+from ._uri import real_inside
 
 USD_EXTENSIONS = {".usd", ".usda", ".usdc", ".usdz"}
 ZIP_MAGIC = b"PK\x03\x04"
@@ -319,6 +322,7 @@ class _UsdLoader:
         self.path = path
         self.abs_path = os.path.normpath(os.path.abspath(str(path)))
         self.base = os.path.dirname(self.abs_path)
+        self._real: tuple[str, str] | None = None  # real paths of the asset and its folder, on first need
         self.asset = Asset(path=display, format="usd")
         self._seen: set[tuple[str, str | None, str | None, str]] = set()
         self.layers: dict[str, Any] = {}  # identifier -> Sdf.Layer (kept alive: composition finds them)
@@ -592,6 +596,15 @@ class _UsdLoader:
         layer.UpdateCompositionAssetDependency(dep, "")
         return True
 
+    def _links_out(self, norm: str) -> str:
+        """``real_inside`` of a file path already inside the asset's folder as written: ``""`` when
+        its real path (every symbolic link followed) is inside the real path of the folder (or is the
+        asset's own), ``"outside"`` when a link leads out, ``"loop"`` for a link loop."""
+        if self._real is None:
+            self._real = (os.path.realpath(self.abs_path), os.path.realpath(self.base))
+        real, why = real_inside(norm, self._real[1])
+        return "" if why == "outside" and real == self._real[0] else why
+
     def _classify(self, layer: Any, dep: str, obj: str) -> str | None:
         """The identifier a dependency resolves to inside the asset's folder, or None (reported)."""
         if dep.startswith("`"):
@@ -625,6 +638,18 @@ class _UsdLoader:
             self.issue(
                 "IO004", f"asset path {_short(dep)!r} escapes the asset's folder: not read", obj=obj, asset=_short(dep)
             )
+            return None
+        why = self._links_out(norm)
+        if why == "outside":
+            self.issue(
+                "IO004",
+                f"asset path {_short(dep)!r} resolves outside the asset's folder (a link): not read",
+                obj=obj,
+                asset=_short(dep),
+            )
+            return None
+        if why == "loop":
+            self.issue("IO003", f"layer {_short(dep)!r} is a symbolic link loop", obj=obj, asset=_short(dep))
             return None
         if not inner:
             try:
@@ -814,6 +839,15 @@ class _UsdLoader:
             self.issue(
                 "IO004",
                 f"value clip asset {_short(authored)!r} escapes the asset's folder: not read",
+                ppath,
+                obj,
+                asset=_short(a),
+            )
+            return False
+        if self._links_out(norm) == "outside":
+            self.issue(
+                "IO004",
+                f"value clip asset {_short(authored)!r} resolves outside the asset's folder (a link): not read",
                 ppath,
                 obj,
                 asset=_short(a),

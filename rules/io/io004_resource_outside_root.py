@@ -12,10 +12,11 @@ with ``..``. rigcheck never reads such a resource: the data that depends on it i
 checked.
 
 Containment is judged on the *real* path, every symbolic link resolved: a relative ``uri``
-that names a link (or passes through a linked folder) whose target lies outside the real
-path of the asset's folder is reported too ("resolves outside the asset's folder (a link)")
-and its target is never opened, even when it does not exist. A link that stays inside the
-folder is followed as usual; a dangling one inside is IO003, as is a link loop.
+(or a USD sublayer, reference, payload or value-clip asset path) that names a link, or
+passes through a linked folder, whose target lies outside the real path of the asset's
+folder is reported too ("resolves outside the asset's folder (a link)") and its target is
+never opened, even when it does not exist. A link that stays inside the folder is followed
+as usual; a dangling one inside is IO003, as is a link loop.
 
 ## Why is this bad?
 The asset only works on the machine that exported it, or fetches data from the network
