@@ -55,10 +55,10 @@ breadth first with a visited set, so a reference loop ends) is checked *before c
 absolute, expression and folder-escaping asset paths (IO004; judged on the real path, every symbolic
 link followed, so a link or linked folder leading out is refused too; a link loop is IO003) and
 missing or oversized layers (IO003/IO005; a Git LFS pointer in place of a layer is an IO003 that
-says so) are removed from the
-in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``; nothing is ever saved), so the
-stage composes only layers inside the asset's folder. A layer that was already open in the process
-before the load is never edited (the stage is then not composed, IO001).
+says so) are removed from the in-memory layers (``Sdf.Layer.UpdateCompositionAssetDependency``;
+nothing is ever saved), so the stage composes only layers inside the asset's folder. A layer that
+was already open in the process before the load is never edited (the stage is then not composed,
+IO001).
 Value clips, which USD opens on the first value read, are checked the same way right after
 composition and refused clip sets are disabled in the stage's own session layer. The layer and
 value-clip files found are listed in ``Asset.resources`` (for IO008). USD's own errors
