@@ -135,3 +135,57 @@ def SkelAnimation "A" (
     ]
     assert a.clips[0].channels == []
     assert _never_opened(out)
+
+
+def _clip_user(asset_path: str, manifest: bool) -> str:
+    extra = f"            asset manifestAssetPath = @{asset_path}@\n" if manifest else ""
+    return f"""#usda 1.0
+def SkelAnimation "A" (
+    clips = {{
+        dictionary default = {{
+            asset[] assetPaths = [@{asset_path}@]
+{extra}            string primPath = "/A"
+            double2[] active = [(0, 0)]
+        }}
+    }}
+)
+{{
+    uniform token[] joints = ["a"]
+}}
+"""
+
+
+@pytest.mark.parametrize("manifest", [True, False], ids=["manifest", "no-manifest"])
+@pytest.mark.parametrize(
+    ("authored", "message"),
+    [
+        ("./link.usda", "value clip asset './link.usda' resolves outside the asset's folder (a link): not read"),
+        ("../outside/clip.usda", "value clip asset '../outside/clip.usda' escapes the asset's folder: not read"),
+    ],
+    ids=["link", "dotdot"],
+)
+def test_value_clips_out_are_refused_before_the_stage_opens(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, manifest: bool, authored: str, message: str
+) -> None:
+    """Without a manifest, ``Usd.Stage.Open`` opens every clip layer to build one: a clip set naming a
+    layer outside the folder must already be gone from the in-memory layer when the stage opens."""
+    from pxr import Sdf, Usd
+
+    out = _write(tmp_path / "outside" / "clip.usda", CLIP_LAYER)
+    (tmp_path / "asset").mkdir()
+    os.symlink("../outside/clip.usda", tmp_path / "asset" / "link.usda")
+    main = _write(tmp_path / "asset" / "main.usda", _clip_user(authored, manifest))
+    seen: list[set[str]] = []
+    real_open = Usd.Stage.Open
+
+    def spy(*args: object, **kw: object) -> object:
+        stage = real_open(*args, **kw)
+        seen.append({str(x.realPath) for x in Sdf.Layer.GetLoadedLayers()})
+        return stage
+
+    monkeypatch.setattr(Usd.Stage, "Open", spy)
+    a = load(main, "main.usda")
+    assert [(i.code, i.site.path, i.message) for i in a.issues] == [("IO004", "/A", message)]
+    assert a.clips[0].channels == []
+    assert len(seen) == 1 and str(main) in seen[0]  # the spy saw the stage open
+    assert not {str(out), str(tmp_path / "asset" / "link.usda")} & seen[0]

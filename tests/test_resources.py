@@ -72,7 +72,8 @@ def test_uri_target_agrees_with_the_gltf_loader(tmp_path):
     uris = ["a.bin", "b/c%20d.bin", "b\\c.png", "./x/../y.png", "../up.bin", "%2e%2e/up.bin", "/abs.bin", "C:\\a.bin"]
     uris += ["https://h/a.bin", "data:,x", "file:///a.bin", "", ".", "x/..", "a%00b.bin", "1a:b.bin", "name#frag.bin"]
     for uri in uris:
-        assert uri_target(tmp_path, uri) == loader._resolve_uri(uri, "/buffers/0/uri"), uri
+        got = loader._resolve_uri(uri, "/buffers/0/uri")  # (the path named, its real path) or None
+        assert uri_target(tmp_path, uri) == (got[0] if got else None), uri
 
 
 # -- who references a file ----------------------------------------------------------------

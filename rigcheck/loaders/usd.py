@@ -59,8 +59,10 @@ says so) are removed from the in-memory layers (``Sdf.Layer.UpdateCompositionAss
 nothing is ever saved), so the stage composes only layers inside the asset's folder. A layer that
 was already open in the process before the load is never edited (the stage is then not composed,
 IO001).
-Value clips, which USD opens on the first value read, are checked the same way right after
-composition and refused clip sets are disabled in the stage's own session layer. The layer and
+Value clips, which USD opens to build a manifest when the stage opens (and on the first value
+read), are checked the same way before composition, in every layer's prim specs (a refused clip
+set is removed from the in-memory layer), and again right after composition, where refused clip
+sets are disabled in the stage's own session layer. The layer and
 value-clip files found are listed in ``Asset.resources`` (for IO008). USD's own errors
 and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
 around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
@@ -553,6 +555,8 @@ class _UsdLoader:
         while queue:
             layer = queue.pop(0)
             obj = f"layer '{self._layer_name(layer)}'"
+            if not self._precheck_clips(layer, obj):
+                return False
             for dep in sorted(str(d) for d in layer.GetCompositionAssetDependencies()):
                 if not dep:
                     continue
@@ -581,6 +585,97 @@ class _UsdLoader:
                 if target is None and not self._cut(layer, dep, obj):
                     return False
         return True
+
+    def _precheck_clips(self, layer: Any, layer_obj: str) -> bool:
+        """Value clips authored in ``layer``, judged before composition: ``Usd.Stage.Open`` opens a clip
+        set's layers (to build a manifest when none is authored) before ``_check_value_clips`` can
+        run. A clip set naming a path outside the folder (IO004: absolute, remote, escaping, or a link
+        out) is removed from the in-memory layer (never saved); False when the layer was open before
+        the load and may not be edited (the stage is then not composed)."""
+        from pxr import Sdf
+
+        found: list[Any] = []
+        layer.Traverse(
+            Sdf.Path.absoluteRootPath,
+            lambda p: found.append(p) if p.IsPrimPath() or p.IsPrimVariantSelectionPath() else None,
+        )
+        for sp in found:
+            spec = layer.GetPrimAtPath(sp)
+            if spec is None or not spec.HasInfo("clips"):
+                continue
+            clips = spec.GetInfo("clips")
+            if not isinstance(clips, dict):
+                continue
+            ppath = str(sp.StripAllVariantSelections())
+            obj = f"prim '{sp.name}' value clips"
+            keep = {
+                k: d for k, d in clips.items() if not (isinstance(d, dict) and self._clip_set_out(layer, d, ppath, obj))
+            }
+            if len(keep) == len(clips):
+                continue
+            if str(layer.identifier) in self.foreign or str(layer.realPath) in self.foreign:
+                self.issue(
+                    "IO001",
+                    "the layer is already open in this process and names assets rigcheck does not read: "
+                    "the stage is not composed",
+                    obj=layer_obj,
+                )
+                return False
+            if keep:
+                spec.SetInfo("clips", keep)
+            else:
+                spec.ClearInfo("clips")
+        return True
+
+    def _clip_set_out(self, layer: Any, d: dict[str, Any], ppath: str, obj: str) -> bool:
+        """True (and IO004) when a clip set names an asset or template outside the asset's folder."""
+        out = False
+        aps = list(d.get("assetPaths", []) or [])
+        if d.get("manifestAssetPath"):
+            aps.append(d["manifestAssetPath"])
+        for ap in aps:
+            authored = str(getattr(ap, "path", ap))
+            a = authored.replace("\\", "/")
+            if not a:
+                continue
+            if a.startswith(("/", "`")) or _SCHEME_RE.match(a):
+                self.issue("IO004", f"value clip asset {_short(authored)!r} is not read", ppath, obj, asset=_short(a))
+                out = True
+                continue
+            norm = os.path.normpath(str(layer.ComputeAbsolutePath(authored)).split("[", 1)[0])
+            if not os.path.isabs(norm):
+                continue  # not found: ``_check_value_clips`` says so after composition
+            if not (norm == self.abs_path or norm.startswith(self.base.rstrip(os.sep) + os.sep)):
+                self.issue(
+                    "IO004",
+                    f"value clip asset {_short(authored)!r} escapes the asset's folder: not read",
+                    ppath,
+                    obj,
+                    asset=_short(a),
+                )
+                out = True
+            elif self._links_out(norm) == "outside":
+                self.issue(
+                    "IO004",
+                    f"value clip asset {_short(authored)!r} resolves outside the asset's folder (a link): not read",
+                    ppath,
+                    obj,
+                    asset=_short(a),
+                )
+                out = True
+        template = d.get("templateAssetPath")
+        if template:
+            t = str(template).replace("\\", "/")
+            folder = os.path.dirname(os.path.normpath(str(layer.ComputeAbsolutePath(t)).split("[", 1)[0]))
+            if (
+                _SCHEME_RE.match(t)
+                or t.startswith(("/", "`"))
+                or ".." in t.split("/")
+                or (os.path.isabs(folder) and self._links_out(folder) == "outside")
+            ):
+                self.issue("IO004", f"value clip template {_short(t)!r} is not read", ppath, obj, asset=_short(t))
+                out = True
+        return out
 
     def _cut(self, layer: Any, dep: str, obj: str) -> bool:
         """Remove a refused dependency from the in-memory layer (never saved); False when the layer
