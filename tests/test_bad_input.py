@@ -748,3 +748,35 @@ def test_io_fixture_cases(tmp_path: Path, case: Any) -> None:
     for path in write_case(case, tmp_path):
         asset = load_quick(path)
         assert [i.code for i in asset.issues] == ([case.code] if case.is_bad else []), asset.issues
+
+
+# -- rules on hostile values, through the real loader (issue 10 item 2) ----------------
+def _lint_clean(path: Path) -> list[str]:
+    from rigcheck import api
+
+    result = api.lint_files([path])
+    assert result.internal_errors == []
+    return [d.code for d in result.files[0].diagnostics]
+
+
+def test_float_joints_with_negative_values_and_no_skin(tmp_path: Path) -> None:
+    """Float JOINTS holding -2 in two weighted slots of every vertex (and NaN in one), on a mesh no skin
+    binds: SKN005 keyed -2 like its negative sentinels, counted a duplicate pair and then found no
+    joint >= 0 to name (``argmax of an empty sequence``). A negative index names no joint (SKN004's)."""
+    b, p = chain()
+    j = p["joints"].astype(np.float32)
+    j[:, :2] = -2.0
+    j[0, :2] = np.nan
+    b.doc["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = b.add_accessor(j)
+    del b.doc["nodes"][p["mesh_node"]]["skin"]
+    assert _lint_clean(b.write(tmp_path / "x.glb")) == ["SKN012", "SKN010"]
+
+
+def test_float_joints_with_negative_values_in_a_skin(tmp_path: Path) -> None:
+    """The same float JOINTS on a skinned mesh: every negative index is SKN004's (``in_range`` took
+    float JOINTS for unsigned ones), and SKN005 sees no duplicate among them."""
+    b, p = chain()
+    j = p["joints"].astype(np.float32)
+    j[:, :2] = -2.0
+    b.doc["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = b.add_accessor(j)
+    assert _lint_clean(b.write(tmp_path / "x.glb")) == ["SKN004", "SKN004", "RIG010"]

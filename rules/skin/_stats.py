@@ -46,7 +46,7 @@ def in_range(mesh: SkinnedMesh, count: int) -> bool:
     """True when every joint index is in ``[0, count)`` (a cheap whole-array test)."""
     j = mesh.joints
     lo, hi = joint_range(mesh)
-    return bool(hi < count) and (j.dtype.kind != "i" or bool(lo >= 0))
+    return bool(hi < count) and (j.dtype.kind == "u" or bool(lo >= 0))  # float JOINTS can be negative
 
 
 def row_view(a: np.ndarray) -> np.ndarray | None:

@@ -91,8 +91,13 @@ def duplicate_joint_influence(mesh: SkinnedMesh, opts: SimpleNamespace, report: 
     if rig is not None and not in_range(mesh, rig.joint_count):
         used = np.ones(j.shape, bool) if used is None else used
         used &= j < rig.joint_count
-        if j.dtype.kind == "i":
+        if j.dtype.kind != "u":
             used &= j >= 0
+    elif rig is None and j.dtype.kind != "u" and not in_range(mesh, 2**31):
+        # no rig: a negative (or NaN, or huge float) index names no joint (SKN004's) and would
+        # collide with the negative sentinels below
+        used = np.ones(j.shape, bool) if used is None else used
+        used &= (j >= 0) & (j < 2**31)
     # Unused slots get distinct negative sentinels so that they never compare equal.
     # int32 keys hold every used index (< joint count, or a 16-bit glTF index without a rig)
     kt = np.int32 if rig is not None or j.dtype.itemsize < 4 else np.int64
