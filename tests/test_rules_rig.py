@@ -705,3 +705,27 @@ def test_weighted_joints_cache_follows_the_meshes() -> None:
     second.meshes.append(make_mesh(rig, [[2, 0]], [[1.0, 0.0]]))
     assert run_rule("RIG010", second) == []
     assert weighted_joints(rig, second)[0].tolist() == [False, False, True, True]
+
+
+def test_rig008_overflowing_bind_local_is_not_judged() -> None:
+    """A parent bind scaled 1e-150 under a child bind scaled 1e300: the child's bind relative to its
+    parent overflows to inf (finite inputs), which fed NaN to the SVD ("SVD did not converge" on some
+    LAPACKs, a ``bind scale [nan, nan, nan]`` message on others). That joint is not judged; the parent's
+    own non-uniform scale still is."""
+    b = np.tile(np.eye(4), (3, 1, 1))
+    b[1, :3, :3] = np.diag([1e-150, 1e-150, 10.0])
+    b[2, :3, :3] = np.diag([1e300, 1e300, 1e300])
+    (d,) = run_rule("RIG008", make_rig([-1, 0, 1], bind_global=b))
+    assert (d.data["kind"], d.data["count"], d.data["worst"]) == ("non-uniform", 1, 1)
+    assert d.data["value"] == [10.0, 0.0, 0.0]
+
+
+def test_rig008_bind_near_float_max_keeps_its_scale() -> None:
+    """Entries of 1e308 (finite): judged on the matrix divided by its largest entry, so the singular
+    values are the real ones (a mirror of scale 1.41e308), not an overflow."""
+    b = np.tile(np.eye(4), (3, 1, 1))
+    b[1, :3, :3] = 1e308 * np.array([[1, 1, 0], [1, -1, 0], [0, 0, 1]])
+    diags = run_rule("RIG008", make_rig([-1, 0, 1], bind_global=b))
+    neg = next(d for d in diags if d.data["kind"] == "negative")
+    assert neg.data["worst"] == 1
+    assert neg.data["value"] == pytest.approx([-np.sqrt(2) * 1e308, np.sqrt(2) * 1e308, 1e308])

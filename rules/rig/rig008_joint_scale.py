@@ -44,8 +44,12 @@ def bind_local(rig: Rig, relevant: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     with np.errstate(all="ignore"):
         ok = np.abs(np.linalg.det(pb[:, :3, :3])) > 1e-300
         inv = np.linalg.inv(np.where(ok[:, None, None], pb, np.eye(4)))
-    local = np.where(has_ref[:, None, None], inv @ safe, safe)
-    valid &= ~has_ref | ok
+        local = np.where(has_ref[:, None, None], inv @ safe, safe)
+    # A product of finite matrices can overflow (a parent bind scaled 1e-150 under a child's 1e300):
+    # such a joint is not judged, and its matrix is the identity so that SVD and det get finite input.
+    finite = np.all(np.isfinite(local), axis=(1, 2))
+    valid &= (~has_ref | ok) & finite
+    local = np.where(finite[:, None, None], local, np.eye(4))
     return local, valid, has_ref
 
 
@@ -127,10 +131,18 @@ def joint_scale(rig: Rig, opts: SimpleNamespace, report: Reporter) -> None:
     bl = bind_local(rig, np.ones(n, bool) if used is None else used)
     if bl is not None:
         local, valid, has_ref = bl
-        sv = np.linalg.svd(local[:, :3, :3], compute_uv=False)
-        det = np.linalg.det(local[:, :3, :3])
+        # SVD and det of each 3x3 divided by its largest entry (finite, in [-1, 1]): values near 1e308
+        # overflow LAPACK's norms ("SVD did not converge"); the singular values are scaled back after.
+        m3 = local[:, :3, :3]
+        big = np.abs(m3).max(axis=(1, 2))
+        big = np.where(big > 0, big, 1.0)
+        unit = m3 / big[:, None, None]
+        sv_unit = np.linalg.svd(unit, compute_uv=False)
+        det = np.linalg.det(unit)
+        with np.errstate(over="ignore"):
+            sv = sv_unit * big[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio_bind = np.where(sv[:, 2] > 0, sv[:, 0] / sv[:, 2] - 1.0, np.inf)
+            ratio_bind = np.where(sv_unit[:, 2] > 0, sv_unit[:, 0] / sv_unit[:, 2] - 1.0, np.inf)
         mean_bind = sv.mean(axis=1)
         sv_signed = sv * np.where(det < 0, -1.0, 1.0)[:, None] ** np.array([1, 0, 0])
         neg_bind = valid & (det < 0)
