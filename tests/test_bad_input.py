@@ -780,3 +780,40 @@ def test_float_joints_with_negative_values_in_a_skin(tmp_path: Path) -> None:
     j[:, :2] = -2.0
     b.doc["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = b.add_accessor(j)
     assert _lint_clean(b.write(tmp_path / "x.glb")) == ["SKN004", "SKN004", "RIG010"]
+
+
+def test_one_sampler_on_a_thousand_channels_is_judged_once(tmp_path: Path) -> None:
+    """1,000 rotation channels sharing one sampler (one input/output accessor pair): CLP009 concatenated
+    a float64 copy of the keys per channel (398 MB peak for this 120 KB file); channels on the same
+    arrays now share one judgement, with the same finding."""
+    from rigcheck import api
+
+    b, p = chain()
+    n = 2000
+    ang = np.linspace(0.0, 3.0, n)
+    q = np.stack([np.sin(ang / 2), 0 * ang, 0 * ang, np.cos(ang / 2)], 1).astype(np.float32)
+    ti = b.add_accessor(np.linspace(0, 10, n).astype(np.float32), minmax=True)
+    vi = b.add_accessor(q)
+    extra = [b.add_node(f"n{i}") for i in range(1000)]
+    for node in extra:
+        b.add_child(p["joint_nodes"][-1], node)
+    b.doc["animations"] = [
+        {
+            "name": "walk",
+            "samplers": [{"input": ti, "output": vi, "interpolation": "LINEAR"}],
+            "channels": [{"sampler": 0, "target": {"node": k, "path": "rotation"}} for k in p["joint_nodes"] + extra],
+        }
+    ]
+    path = b.write(tmp_path / "x.glb")
+    api.lint_files([path])  # warm imports
+    gc.collect()
+    tracemalloc.start()
+    try:
+        result = api.lint_files([path])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert result.internal_errors == []
+    (d,) = [d for d in result.files[0].diagnostics if d.code == "CLP009"]
+    assert (d.data["count"], d.data["keys"], d.data["total"]) == (1003, 1003 * 1998, 1003 * 2000)
+    assert peak < 40 * 2**20, peak

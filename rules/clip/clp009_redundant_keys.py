@@ -66,6 +66,21 @@ def _slerp_within(d01: np.ndarray, dq0: np.ndarray, dq1: np.ndarray, u: np.ndarr
     return dot >= w0
 
 
+def _data_key(ch: Any) -> tuple[Any, ...]:
+    """What a channel's keys are: the memory, shape and strides of its times and values arrays."""
+    t, v = np.asarray(ch.times), np.asarray(ch.values)
+    return (
+        t.__array_interface__["data"][0],
+        t.shape,
+        t.strides,
+        t.dtype.str,
+        v.__array_interface__["data"][0],
+        v.shape,
+        v.strides,
+        v.dtype.str,
+    )
+
+
 def _dots(v: np.ndarray, inv: np.ndarray, a: np.ndarray | slice, b: np.ndarray | slice) -> np.ndarray:
     """``(m,)`` dot products of the normalized rows ``a`` and ``b`` of ``v`` (``inv`` its inverse row norms)."""
     return np.einsum("ij,ij->i", v[a], v[b]) * (inv[a] * inv[b])
@@ -269,8 +284,17 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         return
     removable: dict[int, int] = {}
     for (path, interp, tol), idx in groups.items():
-        counts = _Group(path, interp, [clip.channels[i] for i in idx], tol).removable()
-        removable.update({i: int(k) for i, k in zip(idx, counts.tolist(), strict=True) if k})
+        # Channels of one sampler (the same times and values arrays) share their answer: each distinct
+        # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
+        first: dict[tuple[Any, ...], int] = {}
+        rep, reps = [], []
+        for i in idx:
+            r = first.setdefault(_data_key(clip.channels[i]), len(first))
+            if r == len(reps):
+                reps.append(i)
+            rep.append(r)
+        per = _Group(path, interp, [clip.channels[i] for i in reps], tol).removable().tolist()
+        removable.update({i: int(per[r]) for i, r in zip(idx, rep, strict=True) if per[r]})
     if not removable:
         return
     shared = Counter(id(ch.times) for ch in clip.channels)
