@@ -817,3 +817,35 @@ def test_one_sampler_on_a_thousand_channels_is_judged_once(tmp_path: Path) -> No
     (d,) = [d for d in result.files[0].diagnostics if d.code == "CLP009"]
     assert (d.data["count"], d.data["keys"], d.data["total"]) == (1003, 1003 * 1998, 1003 * 2000)
     assert peak < 40 * 2**20, peak
+
+
+_LINT_UNDER_1GB = """
+import json, resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (2**30, 2**30))
+from rigcheck import api
+r = api.lint_files([sys.argv[1]])
+print(json.dumps({"internal": r.internal_errors, "codes": [d.code for d in r.files[0].diagnostics]}))
+"""
+
+
+def test_skin_listing_70000_duplicate_joints_under_1_gb(tmp_path: Path) -> None:
+    """A 236 KB file whose skin lists 70,000 more copies of its root joint, with a twisting clip. VIS001
+    built a dense (triangles x joints) table of summed weights: 3,840 x 70,003 float64, 2.1 GB, a
+    MemoryError under 1 GB (1.6 GB RSS without a limit). It now sums over each triangle's slots and skins
+    only the joints that weigh on the judged vertices. RIG005 reports the duplicates."""
+    import subprocess
+    import sys
+
+    b, p = skinned_chain(rings=20, segments=32)
+    b.doc["skins"][0]["joints"] = p["joint_nodes"] + [p["joint_nodes"][0]] * 70000
+    del b.doc["skins"][0]["inverseBindMatrices"]
+    ang = np.linspace(0.0, 3.0, 30)
+    q = np.stack([0 * ang, np.sin(ang / 2), 0 * ang, np.cos(ang / 2)], 1)  # a twist about the bone
+    b.add_animation("twist", [(p["joint_nodes"][1], "rotation", np.linspace(0, 2, 30), q, "LINEAR")])
+    path = b.write(tmp_path / "dups.glb")
+    assert path.stat().st_size < 250_000
+    run = subprocess.run([sys.executable, "-c", _LINT_UNDER_1GB, str(path)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["internal"] == []
+    assert out["codes"] == ["RIG005", "RIG004", "RIG007", "RIG009", "VIS001", "CLP009", "RIG010"]

@@ -139,19 +139,27 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     # The joint that weighs most on each triangle (summed over its three vertices, in-range joints only).
     tw = wv[local]  # (F,3,K)
     tj = np.clip(jv[local], 0, max(jn - 1, 0))  # (F,3,K)
-    rows = np.broadcast_to(np.arange(len(tri))[:, None, None] * jn, tw.shape)
-    sums = np.bincount((rows + tj).reshape(-1), tw.reshape(-1), minlength=len(tri) * jn).reshape(len(tri), jn)
+    # Each (triangle, joint) pair's summed weight, over the triangle's 3K slots only: a dense
+    # (F, joints) table was 2.1 GB for a skin listing 70,000 (duplicate) joints.
+    ej = tj.reshape(len(tri), -1)  # (F, 3K): each triangle's (vertex, slot) joints
+    pair = (np.arange(len(tri), dtype=np.int64)[:, None] * jn + ej).reshape(-1)
+    _, inverse = np.unique(pair, return_inverse=True)
+    ew = np.bincount(inverse.reshape(-1), tw.reshape(-1))[inverse].reshape(
+        ej.shape
+    )  # the triangle's weight of that joint
+    total = tw.reshape(len(tri), -1).sum(axis=1, keepdims=True)
     # The collapse is the work of the deepest joint that weighs on the triangle (its local turn against
     # the bones above): attribute each triangle to it, among joints with >= 10% of the triangle's weight.
     depth = joint_depths(np.asarray(rig.parents, np.int64)).astype(np.float64)
-    ej = tj.reshape(len(tri), -1)  # (F, 3K): each triangle's (vertex, slot) joints
-    ew = sums[np.arange(len(tri))[:, None], ej]  # the triangle's summed weight of that joint
-    total = sums.sum(axis=1, keepdims=True)
     key = np.where(ew >= 0.1 * total, depth[ej] + ew / (1.0 + total), -1.0)
     owner = ej[np.arange(len(tri)), key.argmax(axis=1)]
     tri_weighted = weighted[local].all(axis=1)
     # (F,) rows into each pose's per-joint flags: the in-range joints weighing on each triangle's vertices
     tri_joints = np.where(tw != 0, tj, jn).reshape(len(tri), -1)  # jn: a slot that weighs nothing
+    # Only the joints that weigh on a judged vertex are skinned (a skin can list 70,000 joints, duplicates
+    # of a few nodes): ``used`` are their rig indices, ``jc`` the influences renumbered into them.
+    used, jc = np.unique(np.where(wv != 0, np.clip(jv, 0, max(jn - 1, 0)), 0), return_inverse=True)
+    jc = jc.reshape(jv.shape)
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if len(pts) else 0.0
     min_area = _EPS_AREA * size * size
     best: dict[int, tuple[int, float, Clip, float, np.ndarray]] = {}  # joint -> (triangles, ratio, clip, t, tris)
@@ -163,15 +171,17 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
         clip = clips[key]
         finals = final_pose(rig, clip, np.asarray(times))
         for k, t in enumerate(times):
+            fk = finals[k][used]
             with np.errstate(all="ignore"):
-                pl, _ = lbs(pts, jv, wv, finals[k])
-                pd, _ = dqs(pts, jv, wv, finals[k])
+                pl, _ = lbs(pts, jc, wv, fk)
+                pd, _ = dqs(pts, jc, wv, fk)
                 al, ad = _areas(pl, local), _areas(pd, local)
                 ratio = np.where(ad > min_area, al / np.where(ad > min_area, ad, 1.0), 1.0)
             # A joint scaled to (near) zero (hidden by scale, or below a node scaled 0) has no rotation DQS can
             # factor: DQS keeps its triangles unscaled (UsdSkel's fallback) while LBS shrinks them as the file
             # says, which is the scale (CLP005's, RIG008's), not a blend that collapses: not judged.
-            singular = np.append(~(np.abs(np.linalg.det(finals[k][:, :3, :3])) >= _FACTOR_EPS), False)
+            singular = np.zeros(jn + 1, bool)  # jn: a slot that weighs nothing
+            singular[used] = ~(np.abs(np.linalg.det(fk[:, :3, :3])) >= _FACTOR_EPS)
             ok = np.isfinite(al) & np.isfinite(ad) & (ad > min_area) & tri_weighted
             ok &= ~singular[tri_joints].any(axis=1)
             n_j = np.bincount(owner[ok], minlength=jn)
