@@ -849,3 +849,68 @@ def test_skin_listing_70000_duplicate_joints_under_1_gb(tmp_path: Path) -> None:
     out = json.loads(run.stdout)
     assert out["internal"] == []
     assert out["codes"] == ["RIG005", "RIG004", "RIG007", "RIG009", "VIS001", "CLP009", "RIG010"]
+
+
+def _shared_sampler_file(path: Path, keys: int, extra: int, shared: bool) -> Path:
+    """A chain whose skin also lists ``extra`` joints, every joint turned by one rotation sampler (``shared``)
+    or by its own copy of it; the keys wander slowly and jump 115 degrees once (a pop, CLP012)."""
+    b, p = chain()
+    rng = np.random.default_rng(0)
+    ang = np.cumsum(rng.normal(0.0, 0.01, keys))
+    ang[keys // 2] += 2.0
+    q = np.stack([np.sin(ang / 2), 0 * ang, 0 * ang, np.cos(ang / 2)], 1).astype(np.float32)
+    t = np.linspace(0.0, keys / 30, keys).astype(np.float32)
+    nodes = [b.add_node(f"n{i}") for i in range(extra)]
+    for node in nodes:
+        b.add_child(p["joint_nodes"][-1], node)
+    targets = p["joint_nodes"] + nodes
+    b.doc["skins"][0]["joints"] = targets
+    del b.doc["skins"][0]["inverseBindMatrices"]
+    samplers = []
+    for _ in range(1 if shared else len(targets)):
+        samplers.append(
+            {"input": b.add_accessor(t, minmax=True), "output": b.add_accessor(q), "interpolation": "LINEAR"}
+        )
+    chans = [{"sampler": 0 if shared else k, "target": {"node": n, "path": "rotation"}} for k, n in enumerate(targets)]
+    b.doc["animations"] = [{"name": "walk", "samplers": samplers, "channels": chans}]
+    return b.write(path)
+
+
+def test_shared_sampler_findings_equal_unshared_copies(tmp_path: Path) -> None:
+    """CLP009 and CLP012 judge channels on one sampler once; the findings (counts, worst, clip-wide typical
+    speed: a percentile counting each channel) are those of the same file with a copy per channel."""
+    from rigcheck import api
+
+    one = api.lint_files([_shared_sampler_file(tmp_path / "one.glb", 300, 20, True)])
+    many = api.lint_files([_shared_sampler_file(tmp_path / "many.glb", 300, 20, False)])
+    assert one.internal_errors == [] and many.internal_errors == []
+
+    def data(result: Any, code: str) -> dict[str, Any]:
+        (d,) = [d for d in result.files[0].diagnostics if d.code == code]
+        return d.data
+
+    assert data(one, "CLP012") == data(many, "CLP012")
+    assert data(one, "CLP012")["count"] == 23
+    d1, dm = data(one, "CLP009"), data(many, "CLP009")
+    assert (d1["count"], d1["keys"], d1["total"]) == (dm["count"], dm["keys"], dm["total"])
+    assert d1["bytes"] < dm["bytes"]  # shared key times are not saved per channel
+
+
+def test_one_sampler_on_a_thousand_joints_stays_small(tmp_path: Path) -> None:
+    """1,003 joints turned by one sampler of 14,000 keys (a 365 KB file): CLP012 stacked a float64 copy of
+    the keys per channel (583 MB peak RSS); with each distinct key set judged once the run stays small."""
+    from rigcheck import api
+
+    path = _shared_sampler_file(tmp_path / "x.glb", 14000, 1000, True)
+    api.lint_files([path])  # warm imports
+    gc.collect()
+    tracemalloc.start()
+    try:
+        result = api.lint_files([path])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert result.internal_errors == []
+    (d,) = [d for d in result.files[0].diagnostics if d.code == "CLP012"]
+    assert (d.data["count"], d.data["keys"]) == (1003, 2006)
+    assert peak < 40 * 2**20, peak

@@ -62,6 +62,24 @@ def all_finite(a: np.ndarray) -> bool:
     return bool(np.isfinite(a).all())
 
 
+def data_key(ch: Channel) -> tuple[Any, ...]:
+    """What a channel's keys are: the memory, shape, strides and type of its times and values arrays.
+
+    Channels of one sampler (one input/output accessor pair) have the same key: rules judge such keys
+    once and share the answer, so that 1,000 channels on one sampler cost one channel's keys."""
+    t, v = np.asarray(ch.times), np.asarray(ch.values)
+    return (
+        t.__array_interface__["data"][0],
+        t.shape,
+        t.strides,
+        t.dtype.str,
+        v.__array_interface__["data"][0],
+        v.shape,
+        v.strides,
+        v.dtype.str,
+    )
+
+
 def memo(store: dict[Any, Any], a: np.ndarray, key: str, compute: Callable[[], Any]) -> Any:
     """``compute()`` once per (array object, key) within one rule call."""
     k = (id(a), key)

@@ -16,6 +16,7 @@ from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
     channel_fields,
+    data_key,
     finite_times,
     finite_values,
     is_constant,
@@ -64,21 +65,6 @@ def _slerp_within(d01: np.ndarray, dq0: np.ndarray, dq1: np.ndarray, u: np.ndarr
     w0 += w1
     w0 *= cos_half * cos_half
     return dot >= w0
-
-
-def _data_key(ch: Any) -> tuple[Any, ...]:
-    """What a channel's keys are: the memory, shape and strides of its times and values arrays."""
-    t, v = np.asarray(ch.times), np.asarray(ch.values)
-    return (
-        t.__array_interface__["data"][0],
-        t.shape,
-        t.strides,
-        t.dtype.str,
-        v.__array_interface__["data"][0],
-        v.shape,
-        v.strides,
-        v.dtype.str,
-    )
 
 
 def _dots(v: np.ndarray, inv: np.ndarray, a: np.ndarray | slice, b: np.ndarray | slice) -> np.ndarray:
@@ -289,7 +275,7 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         first: dict[tuple[Any, ...], int] = {}
         rep, reps = [], []
         for i in idx:
-            r = first.setdefault(_data_key(clip.channels[i]), len(first))
+            r = first.setdefault(data_key(clip.channels[i]), len(first))
             if r == len(reps):
                 reps.append(i)
             rep.append(r)

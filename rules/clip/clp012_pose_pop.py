@@ -10,7 +10,7 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import WARNING, Clip
 
-from ._keys import report_key, rounded, trs_values
+from ._keys import data_key, report_key, rounded, trs_values
 
 STILL = math.radians(1.0)  # rad/s: slower segments are a joint at rest, not motion to compare with
 TYPICAL_PERCENTILE = 75.0
@@ -77,6 +77,17 @@ def _percentile(a: np.ndarray, q: float) -> float:
     return float(part[lo] + (k - lo) * (part[hi] - part[lo]))
 
 
+def _weighted_percentile(a: np.ndarray, w: np.ndarray, q: float) -> float:
+    """``_percentile`` of ``np.repeat(a, w)``, without the repeat (``w`` positive integers)."""
+    order = np.argsort(a, kind="stable")
+    a, cw = a[order], np.cumsum(w[order])
+    k = (int(cw[-1]) - 1) * q / 100.0
+    lo = int(math.floor(k))
+    hi = min(lo + 1, int(cw[-1]) - 1)
+    at = np.searchsorted(cw, [lo, hi], side="right")  # the element holding each rank
+    return float(a[at[0]] + (k - lo) * (a[at[1]] - a[at[0]]))
+
+
 @rule(
     code="CLP012",
     name="pose-pop",
@@ -136,29 +147,42 @@ def pose_pop(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     if rig is None or not rig.joint_count:
         return
     min_angle = math.radians(max(float(opts.min_angle), 0.0))
-    groups: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {}  # key count -> [(channel, values, times)]
+    # key count -> [(channels, values, times)]: channels on the same keys (one sampler) are judged once
+    groups: dict[int, list[tuple[list[int], np.ndarray, np.ndarray]]] = {}
+    seen: dict[tuple[object, ...], list[int]] = {}
     for i, ch in enumerate(clip.channels):
         if ch.path != "rotation" or not 0 <= ch.joint < rig.joint_count:
             continue
         v = trs_values(ch)
         if v is None or len(v) < 2 or len(ch.times) != len(v):
             continue
-        groups.setdefault(len(v), []).append((i, v, ch.times))
-    judged = []  # (channel indices, angles (C, n-1), speeds (C, n-1))
-    moving = []
+        key = data_key(ch)
+        if key in seen:
+            seen[key].append(i)
+            continue
+        seen[key] = [i]
+        groups.setdefault(len(v), []).append((seen[key], v, ch.times))
+    judged = []  # (channel lists, angles (C, n-1), speeds (C, n-1))
+    moving, weight = [], []  # moving speeds of each distinct key set, and how many channels use it
     for n, members in groups.items():
         step = max(1, CHUNK_KEYS // n)  # a few channels at a time: temporaries stay small and warm
         for c in range(0, len(members), step):
             part = members[c : c + step]
             ang, speed = _group_speeds([m[1] for m in part], [m[2] for m in part])
-            moving.append(speed[speed > STILL])  # NaN compares False
+            fast = speed > STILL  # NaN compares False
+            moving.append(speed[fast])
+            weight.append(np.repeat(np.array([len(m[0]) for m in part], np.int64), fast.sum(axis=1)))
             rows = np.flatnonzero((ang >= min_angle).any(axis=1))  # NaN compares False
             if rows.size:  # keep only the channels that turn min-angle somewhere
                 judged.append(([part[r][0] for r in rows.tolist()], ang[rows], speed[rows]))
     allmoving = np.concatenate(moving) if moving else np.zeros(0)
     if not allmoving.size:
         return
-    clip_typical = _percentile(allmoving, TYPICAL_PERCENTILE)
+    allweight = np.concatenate(weight)
+    if bool((allweight == 1).all()):
+        clip_typical = _percentile(allmoving, TYPICAL_PERCENTILE)
+    else:  # the percentile of every channel's speeds, each distinct set counted once per channel using it
+        clip_typical = _weighted_percentile(allmoving, allweight, TYPICAL_PERCENTILE)
     found: list[tuple[int, int, int, float, float, float]] = []  # (channel, pops, worst key, ratio, speed, typical)
     for idx, ang, sp in judged:
         typical = np.maximum(_local(sp), clip_typical)
@@ -169,7 +193,11 @@ def pose_pop(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         worst = np.argmax(ratio, axis=1)
         for r in np.flatnonzero(counts).tolist():
             s = int(worst[r])
-            found.append((idx[r], int(counts[r]), s + 1, float(ratio[r, s]), float(sp[r, s]), float(typical[r, s])))
+            for i in idx[r]:
+                found.append((i, int(counts[r]), s + 1, float(ratio[r, s]), float(sp[r, s]), float(typical[r, s])))
+    # in the order of the channels judged one by one (by key count, then channel)
+    order = {i: k for k, i in enumerate(i for ms in groups.values() for i in sorted(j for m in ms for j in m[0]))}
+    found.sort(key=lambda f: order[f[0]])
     if not found:
         return
     w, _, k, ratio, speed, typical = max(found, key=lambda f: (f[3], -f[0]))
