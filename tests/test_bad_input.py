@@ -748,3 +748,169 @@ def test_io_fixture_cases(tmp_path: Path, case: Any) -> None:
     for path in write_case(case, tmp_path):
         asset = load_quick(path)
         assert [i.code for i in asset.issues] == ([case.code] if case.is_bad else []), asset.issues
+
+
+# -- rules on hostile values, through the real loader (issue 10 item 2) ----------------
+def _lint_clean(path: Path) -> list[str]:
+    from rigcheck import api
+
+    result = api.lint_files([path])
+    assert result.internal_errors == []
+    return [d.code for d in result.files[0].diagnostics]
+
+
+def test_float_joints_with_negative_values_and_no_skin(tmp_path: Path) -> None:
+    """Float JOINTS holding -2 in two weighted slots of every vertex (and NaN in one), on a mesh no skin
+    binds: SKN005 keyed -2 like its negative sentinels, counted a duplicate pair and then found no
+    joint >= 0 to name (``argmax of an empty sequence``). A negative index names no joint (SKN004's)."""
+    b, p = chain()
+    j = p["joints"].astype(np.float32)
+    j[:, :2] = -2.0
+    j[0, :2] = np.nan
+    b.doc["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = b.add_accessor(j)
+    del b.doc["nodes"][p["mesh_node"]]["skin"]
+    assert _lint_clean(b.write(tmp_path / "x.glb")) == ["SKN012", "SKN010"]
+
+
+def test_float_joints_with_negative_values_in_a_skin(tmp_path: Path) -> None:
+    """The same float JOINTS on a skinned mesh: every negative index is SKN004's (``in_range`` took
+    float JOINTS for unsigned ones), and SKN005 sees no duplicate among them."""
+    b, p = chain()
+    j = p["joints"].astype(np.float32)
+    j[:, :2] = -2.0
+    b.doc["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = b.add_accessor(j)
+    assert _lint_clean(b.write(tmp_path / "x.glb")) == ["SKN004", "SKN004", "RIG010"]
+
+
+def test_one_sampler_on_a_thousand_channels_is_judged_once(tmp_path: Path) -> None:
+    """1,000 rotation channels sharing one sampler (one input/output accessor pair): CLP009 concatenated
+    a float64 copy of the keys per channel (398 MB peak for this 120 KB file); channels on the same
+    arrays now share one judgement, with the same finding."""
+    from rigcheck import api
+
+    b, p = chain()
+    n = 2000
+    ang = np.linspace(0.0, 3.0, n)
+    q = np.stack([np.sin(ang / 2), 0 * ang, 0 * ang, np.cos(ang / 2)], 1).astype(np.float32)
+    ti = b.add_accessor(np.linspace(0, 10, n).astype(np.float32), minmax=True)
+    vi = b.add_accessor(q)
+    extra = [b.add_node(f"n{i}") for i in range(1000)]
+    for node in extra:
+        b.add_child(p["joint_nodes"][-1], node)
+    b.doc["animations"] = [
+        {
+            "name": "walk",
+            "samplers": [{"input": ti, "output": vi, "interpolation": "LINEAR"}],
+            "channels": [{"sampler": 0, "target": {"node": k, "path": "rotation"}} for k in p["joint_nodes"] + extra],
+        }
+    ]
+    path = b.write(tmp_path / "x.glb")
+    api.lint_files([path])  # warm imports
+    gc.collect()
+    tracemalloc.start()
+    try:
+        result = api.lint_files([path])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert result.internal_errors == []
+    (d,) = [d for d in result.files[0].diagnostics if d.code == "CLP009"]
+    assert (d.data["count"], d.data["keys"], d.data["total"]) == (1003, 1003 * 1998, 1003 * 2000)
+    assert peak < 40 * 2**20, peak
+
+
+_LINT_UNDER_1GB = """
+import json, resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (2**30, 2**30))
+from rigcheck import api
+r = api.lint_files([sys.argv[1]])
+print(json.dumps({"internal": r.internal_errors, "codes": [d.code for d in r.files[0].diagnostics]}))
+"""
+
+
+def test_skin_listing_70000_duplicate_joints_under_1_gb(tmp_path: Path) -> None:
+    """A 236 KB file whose skin lists 70,000 more copies of its root joint, with a twisting clip. VIS001
+    built a dense (triangles x joints) table of summed weights: 3,840 x 70,003 float64, 2.1 GB, a
+    MemoryError under 1 GB (1.6 GB RSS without a limit). It now sums over each triangle's slots and skins
+    only the joints that weigh on the judged vertices. RIG005 reports the duplicates."""
+    import subprocess
+    import sys
+
+    b, p = skinned_chain(rings=20, segments=32)
+    b.doc["skins"][0]["joints"] = p["joint_nodes"] + [p["joint_nodes"][0]] * 70000
+    del b.doc["skins"][0]["inverseBindMatrices"]
+    ang = np.linspace(0.0, 3.0, 30)
+    q = np.stack([0 * ang, np.sin(ang / 2), 0 * ang, np.cos(ang / 2)], 1)  # a twist about the bone
+    b.add_animation("twist", [(p["joint_nodes"][1], "rotation", np.linspace(0, 2, 30), q, "LINEAR")])
+    path = b.write(tmp_path / "dups.glb")
+    assert path.stat().st_size < 250_000
+    run = subprocess.run([sys.executable, "-c", _LINT_UNDER_1GB, str(path)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["internal"] == []
+    assert out["codes"] == ["RIG005", "RIG004", "RIG007", "RIG009", "VIS001", "CLP009", "RIG010"]
+
+
+def _shared_sampler_file(path: Path, keys: int, extra: int, shared: bool) -> Path:
+    """A chain whose skin also lists ``extra`` joints, every joint turned by one rotation sampler (``shared``)
+    or by its own copy of it; the keys wander slowly and jump 115 degrees once (a pop, CLP012)."""
+    b, p = chain()
+    rng = np.random.default_rng(0)
+    ang = np.cumsum(rng.normal(0.0, 0.01, keys))
+    ang[keys // 2] += 2.0
+    q = np.stack([np.sin(ang / 2), 0 * ang, 0 * ang, np.cos(ang / 2)], 1).astype(np.float32)
+    t = np.linspace(0.0, keys / 30, keys).astype(np.float32)
+    nodes = [b.add_node(f"n{i}") for i in range(extra)]
+    for node in nodes:
+        b.add_child(p["joint_nodes"][-1], node)
+    targets = p["joint_nodes"] + nodes
+    b.doc["skins"][0]["joints"] = targets
+    del b.doc["skins"][0]["inverseBindMatrices"]
+    samplers = []
+    for _ in range(1 if shared else len(targets)):
+        samplers.append(
+            {"input": b.add_accessor(t, minmax=True), "output": b.add_accessor(q), "interpolation": "LINEAR"}
+        )
+    chans = [{"sampler": 0 if shared else k, "target": {"node": n, "path": "rotation"}} for k, n in enumerate(targets)]
+    b.doc["animations"] = [{"name": "walk", "samplers": samplers, "channels": chans}]
+    return b.write(path)
+
+
+def test_shared_sampler_findings_equal_unshared_copies(tmp_path: Path) -> None:
+    """CLP009 and CLP012 judge channels on one sampler once; the findings (counts, worst, clip-wide typical
+    speed: a percentile counting each channel) are those of the same file with a copy per channel."""
+    from rigcheck import api
+
+    one = api.lint_files([_shared_sampler_file(tmp_path / "one.glb", 300, 20, True)])
+    many = api.lint_files([_shared_sampler_file(tmp_path / "many.glb", 300, 20, False)])
+    assert one.internal_errors == [] and many.internal_errors == []
+
+    def data(result: Any, code: str) -> dict[str, Any]:
+        (d,) = [d for d in result.files[0].diagnostics if d.code == code]
+        return d.data
+
+    assert data(one, "CLP012") == data(many, "CLP012")
+    assert data(one, "CLP012")["count"] == 23
+    d1, dm = data(one, "CLP009"), data(many, "CLP009")
+    assert (d1["count"], d1["keys"], d1["total"]) == (dm["count"], dm["keys"], dm["total"])
+    assert d1["bytes"] < dm["bytes"]  # shared key times are not saved per channel
+
+
+def test_one_sampler_on_a_thousand_joints_stays_small(tmp_path: Path) -> None:
+    """1,003 joints turned by one sampler of 14,000 keys (a 365 KB file): CLP012 stacked a float64 copy of
+    the keys per channel (583 MB peak RSS); with each distinct key set judged once the run stays small."""
+    from rigcheck import api
+
+    path = _shared_sampler_file(tmp_path / "x.glb", 14000, 1000, True)
+    api.lint_files([path])  # warm imports
+    gc.collect()
+    tracemalloc.start()
+    try:
+        result = api.lint_files([path])
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert result.internal_errors == []
+    (d,) = [d for d in result.files[0].diagnostics if d.code == "CLP012"]
+    assert (d.data["count"], d.data["keys"]) == (1003, 2006)
+    assert peak < 40 * 2**20, peak

@@ -16,6 +16,7 @@ from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
     channel_fields,
+    data_key,
     finite_times,
     finite_values,
     is_constant,
@@ -269,8 +270,17 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
         return
     removable: dict[int, int] = {}
     for (path, interp, tol), idx in groups.items():
-        counts = _Group(path, interp, [clip.channels[i] for i in idx], tol).removable()
-        removable.update({i: int(k) for i, k in zip(idx, counts.tolist(), strict=True) if k})
+        # Channels of one sampler (the same times and values arrays) share their answer: each distinct
+        # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
+        first: dict[tuple[Any, ...], int] = {}
+        rep, reps = [], []
+        for i in idx:
+            r = first.setdefault(data_key(clip.channels[i]), len(first))
+            if r == len(reps):
+                reps.append(i)
+            rep.append(r)
+        per = _Group(path, interp, [clip.channels[i] for i in reps], tol).removable().tolist()
+        removable.update({i: int(per[r]) for i, r in zip(idx, rep, strict=True) if per[r]})
     if not removable:
         return
     shared = Counter(id(ch.times) for ch in clip.channels)
