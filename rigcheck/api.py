@@ -390,6 +390,26 @@ def check_found(found: Collection, allow_empty: bool = False) -> None:
     )
 
 
+def link_outside(path: Path, resolver: ConfigResolver) -> LoadIssue | None:
+    """IO004 when ``path`` (walked or named) reaches, through a symbolic link, a file outside the
+    folder the run may read for it (``resources.search_bound``: the git work tree, else the
+    configuration's folder or the cwd, else its own folder): a pull request can add
+    ``hero.gltf -> /etc/...``, and what the loader reads it may quote. None for every other file."""
+    absolute = Path(os.path.abspath(path))
+    real = real_path(absolute)
+    if real == absolute:  # no link on the way: the common case costs one realpath
+        return None
+    settings = resolver.settings_for(path)
+    bound = real_path(search_bound(path, settings.root if settings.source is not None else None))
+    if real == bound or bound in real.parents:
+        return None
+    return LoadIssue(
+        "IO004",
+        f"the file is a symbolic link that resolves outside {printable_path(bound.as_posix())!r}: not read",
+        Site(),
+    )
+
+
 def load_asset(path: Path, display: str, compiled: Compiled) -> Asset:
     """Load one file; a loader bug becomes IO001, never a traceback."""
     from .loaders import load
@@ -439,8 +459,12 @@ def lint_files(
     for index, path in enumerate(files):
         compiled = resolver.compiled_for(path)
         display = display_path(path, base_p)
-        with quiet_numpy():
-            asset = load_asset(path, display, compiled)
+        outside = link_outside(path, resolver)
+        if outside is not None:  # a link out of the repository (a PR can add one): never read
+            asset = Asset(path=display, format="unknown", issues=[outside])
+        else:
+            with quiet_numpy():
+                asset = load_asset(path, display, compiled)
         if "IO008" in compiled.codes:
             asset.issues.extend(git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)

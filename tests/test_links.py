@@ -147,3 +147,39 @@ def test_image_link_outside_is_io004_and_never_opened(tmp_path: Path, opened: li
         ("IO004", "/images/1/uri", "URI 'unused.png' resolves outside the asset's folder (a link): not read"),
     ]
     assert _touches(opened, outside) == []
+
+
+# -- the linted file itself is a link ------------------------------------------------------------
+def _linked_assets(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """``repo/`` (the cwd of the run) with ``evil.gltf -> ../outside/secret.gltf`` and
+    ``alias.gltf -> real/hero.gltf`` (a link that stays inside); ``secret.gltf``'s joints are named
+    ``SECRET…`` so that any read of it would show in a message."""
+    repo, outside = tmp_path / "repo", tmp_path / "outside"
+    (repo / "real").mkdir(parents=True)
+    b, _ = skinned_chain()
+    for node in b.doc["nodes"]:
+        node["name"] = "SECRET_" + node.get("name", "node")
+    b.doc["nodes"][1]["scale"] = [2.0, 2.0, 2.0]  # RIG008 would quote the name, were the file read
+    secret = b.write(outside / "secret.gltf")
+    skinned_chain()[0].write(repo / "real" / "hero.gltf")
+    (repo / "evil.gltf").symlink_to(os.path.relpath(secret, repo))
+    (repo / "alias.gltf").symlink_to("real/hero.gltf")
+    return repo, outside, secret
+
+
+@pytest.mark.parametrize("named", [False, True], ids=["walked", "named"])
+def test_an_asset_that_is_a_link_out_of_the_repository_is_io004_and_never_opened(tmp_path, monkeypatch, opened, named):
+    from rigcheck.api import lint_files
+
+    repo, outside, _ = _linked_assets(tmp_path)
+    monkeypatch.chdir(repo)
+    opened.clear()
+    res = lint_files(["evil.gltf", "alias.gltf"] if named else ["."], isolated=True)
+    got = {f.path: [(d.code, d.message) for d in f.diagnostics] for f in res.files}
+    bound = repo.resolve().as_posix()
+    assert got["evil.gltf"] == [("IO004", f"the file is a symbolic link that resolves outside {bound!r}: not read")]
+    assert "SECRET" not in repr(res.to_json())
+    assert not [p for p in opened if str(outside) in os.path.realpath(p)]
+    # alias.gltf -> real/hero.gltf stays inside: read (a walk lints the real file once, by its own name)
+    assert {p: d for p, d in got.items() if p != "evil.gltf"} == {"real/hero.gltf": []}
+    assert res.exit_code() == 1

@@ -16,7 +16,10 @@ Containment is judged on the *real* path, every symbolic link resolved: a relati
 passes through a linked folder, whose target lies outside the real path of the asset's
 folder is reported too ("resolves outside the asset's folder (a link)") and its target is
 never opened, even when it does not exist. A link that stays inside the folder is followed
-as usual; a dangling one inside is IO003, as is a link loop.
+as usual; a dangling one inside is IO003, as is a link loop. The linted file itself, walked or
+named (pre-commit names what a pull request adds), is not read when it is a link whose target lies
+outside the git work tree it is in (else the configuration's folder or the current folder, else its
+own folder): "the file is a symbolic link that resolves outside …".
 
 ## Why is this bad?
 The asset only works on the machine that exported it, or fetches data from the network
