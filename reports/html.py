@@ -31,7 +31,7 @@ PLURAL = {"error": "errors", "warning": "warnings", "info": "infos"}
 INFO_KEYS = (("joints", "joints"), ("skins", "skins"), ("clips", "clips"), ("vertices", "vertices"))
 INFO_KEYS += (("max_influences", "max influences"),)
 INDEX_OPEN_MAX = 50  # the file index starts folded above this many files
-NOTES_OPEN_MAX = 5  # and lists of notes or internal errors above this many
+NOTES_OPEN_MAX = 5  # and lists of notes above this many
 
 CSS = """
 :root { --fg: #1d2127; --muted: #5b6470; --bg: #fff; --panel: #f5f6f8; --line: #d9dde3; --link: #0b57b0;
@@ -61,7 +61,6 @@ h3 { font-size: 15px; margin: 20px 0 8px; }
 .card.info .n { color: var(--info); } .card.ok .n { color: var(--ok); }
 .notes { border: 1px solid var(--warning); background: var(--warning-bg); border-radius: 6px;
   padding: 8px 16px; margin: 12px 0; }
-.notes.internal { border-color: var(--error); background: var(--error-bg); }
 .notes ul { margin: 4px 0; padding-left: 20px; } .notes summary { cursor: pointer; }
 table { border-collapse: collapse; width: 100%; }
 th, td { text-align: left; vertical-align: top; padding: 5px 8px; border-bottom: 1px solid var(--line); }
@@ -379,8 +378,6 @@ def render(
             f'<div class="notes" id="hidden"><strong>Not listed:</strong> {e(hidden)} The counts above are exact.'
             f"{more}</div>"
         )
-    if report.get("internal_errors"):
-        body.append(note_list("notes internal", "Internal errors", report["internal_errors"]))
     if notes:
         body.append(note_list("notes", "Notes", notes))
 

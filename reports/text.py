@@ -4,7 +4,7 @@
 exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``).
 ``statistics=True`` prints only the per-rule table (ruff's ``--statistics``). ``color=True`` marks
 severities and codes with ANSI colours (the CLI decides: a terminal, ``--color``, ``NO_COLOR``).
-Every string from the report (path, site, message, internal error) goes through ``words.printable``
+Every string from the report (path, site, message) goes through ``words.printable``
 before it is painted: an asset's ESC, newline or bidi override is written as ``\\x1b``, ``\\n``,
 ``\\u202e``, so one diagnostic is one line and the only escape sequences are the writer's colours.
 """
@@ -91,6 +91,4 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
         hidden = hidden_line(s)
         if hidden:
             lines.append(hidden)
-    for err in report.get("internal_errors", []):
-        lines.append(f"rigcheck: {printable(err)}")
     return "\n".join(lines) + ("\n" if lines else "")

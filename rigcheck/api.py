@@ -27,7 +27,7 @@ from .config import (
     real_path,
     relative_to_root,
 )
-from .engine import Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
+from .engine import INTERNAL_ERROR, Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
@@ -106,7 +106,6 @@ class FileResult:
 class LintResult:
     files: list[FileResult]
     truncated: bool = False  # max-issues left diagnostics out of the report
-    internal_errors: list[str] = field(default_factory=list)
     # What the run says about its inputs (a named resource that no asset references): the CLI prints
     # them as notes on stderr; they never change the exit code.
     notes: list[str] = field(default_factory=list)
@@ -176,17 +175,18 @@ class LintResult:
             "summary": self.summary(),
             "files": [f.to_json() for f in self.files],
         }
-        if self.internal_errors:
-            out["internal_errors"] = list(self.internal_errors)
         return out
 
     @property
     def failed(self) -> bool:
         return any(f.fails for f in self.files)
 
+    @property
+    def internal_errors(self) -> list[str]:
+        """``path: message`` of every IO010 (a rule that stopped on a file): empty in a healthy run."""
+        return [f"{f.path}: {d.message}" for f in self.files for d in f.diagnostics if d.code == INTERNAL_ERROR]
+
     def exit_code(self, exit_zero: bool = False) -> int:
-        if self.internal_errors:
-            return 2
         if exit_zero:
             return 0
         return 1 if self.failed else 0
@@ -468,7 +468,6 @@ def lint_files(
         if "IO008" in compiled.codes:
             asset.issues.extend(git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
-        result.internal_errors.extend(run.internal_errors)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
         if thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
             with quiet_numpy():
@@ -481,8 +480,7 @@ def lint_files(
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
     with quiet_numpy():
-        extra, errors = xas.run()
-    result.internal_errors.extend(errors)
+        extra = xas.run()
     limits: list[int | None] = []
     for i, (entry, compiled) in enumerate(entries):
         entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))

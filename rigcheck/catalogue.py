@@ -22,6 +22,7 @@ CATALOGUE: dict[str, tuple[str, str, str]] = {
         INFO,
         "a warning of the format library (usd-core) that does not stop rigs, skins or clips being read",
     ),
+    "IO010": ("internal-error", ERROR, "a rule stopped on this file with an internal error: its findings are missing"),
     "RIG001": ("joint-cycle", ERROR, "the joint hierarchy contains a cycle"),
     "RIG002": ("multiple-parents", ERROR, "a node is the child of two parents"),
     "RIG003": ("no-common-root", ERROR, "a skin's joints share no common root / `skeleton` is not an ancestor"),

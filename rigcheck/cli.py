@@ -1,7 +1,8 @@
 """The ``rigcheck`` command line: ``lint``, ``rules``, ``rule CODE``, ``inspect``, ``render``, ``diff``.
 
 Exit codes: 0 nothing at or above the fail level; 1 diagnostics at or above it;
-2 usage, configuration or internal error.
+2 usage or configuration error (or a bug of rigcheck's own outside any file: a rule's exception is
+  the IO010 diagnostic of its file).
 """
 
 from __future__ import annotations
@@ -217,8 +218,6 @@ def cmd_lint(args: argparse.Namespace) -> int:
         if args.output_file is not None and args.color == "always":
             color = True
         _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
-    for err in result.internal_errors:
-        _stderr(f"rigcheck: {err}")
     return result.exit_code(args.exit_zero)
 
 
@@ -363,10 +362,6 @@ def cmd_diff(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(result.to_json(), indent=2) + "\n")
     else:
         sys.stdout.write(render_text(result))
-    for err in result.internal_errors:  # a rule crashed: the comparison misses its findings
-        _stderr(f"rigcheck: {err}")
-    if result.internal_errors:
-        return 2
     return 1 if result.failed else 0
 
 

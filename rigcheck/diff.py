@@ -14,7 +14,7 @@ Two parts, both in one ``DiffResult``:
 
 It is the CI gate for a pull request that changes an asset: ``failed`` when a new diagnostic is at or
 above the fail level of NEW's configuration, or when a view differs. A rule that crashed on either
-version (``internal_errors``) makes the comparison unknowable: the command exits 2, as ``lint`` does.
+version (an IO010 diagnostic, listed in ``internal_errors``) makes the comparison unknowable: it fails too.
 Both files are linted as named (``force-exclude`` does not leave them out). Files are only read;
 pictures are written only into ``out_dir`` when one is given (else a temporary folder that is removed).
 """
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import Overrides
-from .engine import Diagnostic
+from .engine import INTERNAL_ERROR, Diagnostic
 from .reports.text import site_label
 from .words import printable
 
@@ -68,7 +68,7 @@ class DiffResult:
     images: list[ImageChange] = field(default_factory=list)
     fails_new: bool = False
     notes: list[str] = field(default_factory=list)
-    # rules that crashed on OLD or NEW: their findings are missing from the comparison (exit 2)
+    # IO010 on OLD or NEW (a rule crashed): its findings are missing from the comparison, which fails
     internal_errors: list[str] = field(default_factory=list)
 
     @property
@@ -77,7 +77,7 @@ class DiffResult:
 
     @property
     def failed(self) -> bool:
-        return self.fails_new or any(i.differs for i in self.images)
+        return self.fails_new or bool(self.internal_errors) or any(i.differs for i in self.images)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -192,7 +192,8 @@ def diff_files(
     res_old = lint_files([old], base=cwd, overrides=overrides, isolated=isolated)
     res_new = lint_files([new], base=cwd, overrides=overrides, isolated=isolated)
     fo, fn = res_old.files[0], res_new.files[0]
-    result = DiffResult(old=fo.path, new=fn.path, internal_errors=res_old.internal_errors + res_new.internal_errors)
+    crashed = [f"{f.path}: {d.message}" for f in (fo, fn) for d in f.diagnostics if d.code == INTERNAL_ERROR]
+    result = DiffResult(old=fo.path, new=fn.path, internal_errors=crashed)
     result.new_diagnostics, result.fixed, result.unchanged = compare_diagnostics(fo.diagnostics, fn.diagnostics)
     resolver = ConfigResolver(overrides, isolated=isolated)
     compiled_new = resolver.compiled_for(new)

@@ -320,7 +320,39 @@ TARGETS: dict[type, Callable[[Asset], list[Any]]] = {
 @dataclass
 class RunResult:
     diagnostics: list[Diagnostic]
-    internal_errors: list[str]
+
+
+INTERNAL_ERROR = "IO010"
+
+
+def debug_traceback(exc: BaseException) -> None:
+    """With ``RIGCHECK_DEBUG=1``, the traceback of an exception rigcheck caught and reported."""
+    import os
+    import sys
+    import traceback
+
+    if os.environ.get("RIGCHECK_DEBUG"):
+        sys.stderr.write("".join(traceback.format_exception(exc)))
+
+
+def internal_error(
+    what: str, exc: BaseException, severities: dict[str, str], site: Site | None = None, data: dict | None = None
+) -> Diagnostic:
+    """IO010: ``what`` (a rule, the cross-asset pass) stopped on this file with ``exc``. A diagnostic of
+    the file, never exit 2: the other rules' findings stand and the run goes on."""
+    debug_traceback(exc)
+    text = str(exc).strip().splitlines()
+    detail = f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
+    r = REGISTRY.get(INTERNAL_ERROR)
+    return Diagnostic(
+        code=INTERNAL_ERROR,
+        name=r.name if r else "internal-error",
+        severity=severities.get(INTERNAL_ERROR, r.severity if r else ERROR),
+        message=f"{what} stopped with an internal error ({detail}): its findings for this file are missing; "
+        "please report it with the file",
+        site=site or Site(),
+        data={"exception": type(exc).__name__, **(data or {})},
+    )
 
 
 def issue_diagnostic(issue: LoadIssue, severity: str | None = None) -> Diagnostic:
@@ -359,7 +391,6 @@ def run_rules(
         clip.looping = loops(clip, loop)
     selected = {r.code for r in rules}
     diags: list[Diagnostic] = []
-    errors: list[str] = []
     for issue in asset.issues:
         if issue.code in selected:
             diags.append(issue_diagnostic(issue, severities.get(issue.code)))
@@ -367,13 +398,37 @@ def run_rules(
         if r.func is None or r.target is None:
             continue
         rep = Reporter(r, severities.get(r.code, r.severity), asset, diags)
+        failed: list[tuple[Any, Exception]] = []
         for obj in TARGETS[r.target](asset):
             try:
                 with quiet_numpy():
                     r.func(obj, options[r.code], rep)
-            except Exception as exc:  # a rule bug must not hide the other findings
-                errors.append(f"{asset.path}: internal error in {r.code} ({r.name}): {type(exc).__name__}: {exc}")
-    return RunResult(diags, errors)
+            except Exception as exc:  # a rule bug must not hide the other findings, nor its other objects'
+                failed.append((obj, exc))
+        if failed:  # one IO010 per file and rule, at the first object it stopped on
+            obj, exc = failed[0]
+            what = f"{r.code} ({r.name}) on {target_label(obj)}"
+            if len(failed) > 1:
+                what += f" and {plural(len(failed) - 1, 'other')}"
+            diags.append(internal_error(what, exc, severities, target_site(obj), {"rule": r.code}))
+    return RunResult(diags)
+
+
+def target_label(obj: Any) -> str:
+    """How an IO010 names the object a rule stopped on: ``clip 'Walk'``, ``the asset``."""
+    if isinstance(obj, Asset):
+        return "the asset"
+    kind = TARGET_WORDS.get(type(obj).__name__, type(obj).__name__)
+    name = getattr(obj, "name", None)
+    return f"{kind} {name!r}" if isinstance(name, str) and name else kind
+
+
+TARGET_WORDS = {"SkinnedMesh": "skinned mesh", "Rig": "rig", "Clip": "clip", "RigPair": "clip and rig"}
+
+
+def target_site(obj: Any) -> Site:
+    site = getattr(obj, "site", None)
+    return site if isinstance(site, Site) else Site()
 
 
 __all__ = [

@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .engine import Diagnostic, Reporter, Rule
+from .engine import INTERNAL_ERROR, Diagnostic, Reporter, Rule, internal_error
 from .model import Asset, RigPair, Site
 from .xform import first_parents, global_transforms, trs_to_matrix
 
@@ -472,20 +472,26 @@ def xas_rules(compiled: Compiled) -> list[Rule]:
     return sorted((r for r in compiled.rules if r.target is RigPair and r.func is not None), key=lambda r: r.code)
 
 
-def run_pairs(files: list[FileSummary], matches: list[Match]) -> tuple[dict[int, list[Diagnostic]], list[str]]:
+PASS = "the cross-asset pass"
+
+
+def severities_of(f: FileSummary) -> dict[str, str]:
+    return f.compiled.severities if f.compiled is not None else {}
+
+
+def run_pairs(files: list[FileSummary], matches: list[Match]) -> dict[int, list[Diagnostic]]:
     """Run each clip file's selected XAS rules on its pairs: diagnostics per file index (code, clip,
-    model order) and internal errors."""
+    model order). A rule's exception is one IO010 for that file and rule (``engine.internal_error``)."""
     by_file: dict[int, list[RigPair]] = {}
-    errors: list[str] = []
+    out: dict[int, list[Diagnostic]] = {}
     cache: dict[Any, RigPair] = {}
     for mt in matches:
         try:
             by_file.setdefault(mt.clip_file, []).append(resolve(files, mt, cache))
         except Exception as exc:  # a bug must not hide the other pairs
-            errors.append(
-                f"{files[mt.clip_file].path}: internal error in the cross-asset pass: {type(exc).__name__}: {exc}"
-            )
-    out: dict[int, list[Diagnostic]] = {}
+            f = files[mt.clip_file]
+            if not any(d.code == INTERNAL_ERROR for d in out.get(mt.clip_file, [])):
+                out.setdefault(mt.clip_file, []).append(internal_error(PASS, exc, severities_of(f)))
     for i, pairs in by_file.items():
         f = files[i]
         assert f.compiled is not None
@@ -493,23 +499,27 @@ def run_pairs(files: list[FileSummary], matches: list[Match]) -> tuple[dict[int,
         sink: list[Diagnostic] = []
         for r in xas_rules(f.compiled):
             rep = Reporter(r, f.compiled.severities.get(r.code, r.severity), stub, sink)
+            failed: list[Exception] = []
             for pair in pairs:
                 try:
                     r.func(pair, f.compiled.options[r.code], rep)  # type: ignore[misc]
                 except Exception as exc:  # a rule bug must not hide the other findings
-                    errors.append(f"{f.path}: internal error in {r.code} ({r.name}): {type(exc).__name__}: {exc}")
+                    failed.append(exc)
+            if failed:
+                what = f"{r.code} ({r.name})"
+                sink.append(internal_error(what, failed[0], f.compiled.severities, data={"rule": r.code}))
         if sink:
-            out[i] = sink
-    return out, errors
+            out.setdefault(i, []).extend(sink)
+    return out
 
 
 class CrossAssetPass:
     """Collects file summaries during a lint run; ``run()`` at the end gives the XAS diagnostics
-    per file (the index of ``add`` calls) and internal errors."""
+    per file (the index of ``add`` calls); an exception of the pass is an IO010 of the file concerned."""
 
     def __init__(self) -> None:
         self.files: list[FileSummary] = []
-        self.errors: list[str] = []
+        self.errors: dict[int, list[Diagnostic]] = {}
 
     def add(self, asset: Asset, path: Path, compiled: Compiled) -> int:
         """Summarize one linted file (call after its rules ran; keep no reference to ``asset``)."""
@@ -527,20 +537,25 @@ class CrossAssetPass:
                 folder = Path(path).parent.parts
             summary = summarize(asset, folder, groups, compiled if rules else None, with_clips=bool(rules))
         except Exception as exc:  # a bug here must not stop the run: the file takes no part in the pass
-            self.errors.append(f"{asset.path}: internal error in the cross-asset pass: {type(exc).__name__}: {exc}")
+            self.errors[len(self.files)] = [internal_error(PASS, exc, compiled.severities)]
             summary = FileSummary(path=asset.path, format=asset.format)
         self.files.append(summary)
         return len(self.files) - 1
 
-    def run(self) -> tuple[dict[int, list[Diagnostic]], list[str]]:
+    def run(self) -> dict[int, list[Diagnostic]]:
+        out = {i: list(d) for i, d in self.errors.items()}
         if len(self.files) < 2:
-            return {}, list(self.errors)
+            return out
         try:
             matches = match(self.files)
-        except Exception as exc:
-            return {}, [*self.errors, f"internal error in the cross-asset pass: {type(exc).__name__}: {exc}"]
-        diags, errors = run_pairs(self.files, matches)
-        return diags, [*self.errors, *errors]
+        except Exception as exc:  # every file whose XAS rules could not run says so
+            for i, f in enumerate(self.files):
+                if f.compiled is not None:
+                    out.setdefault(i, []).append(internal_error(PASS, exc, severities_of(f)))
+            return out
+        for i, diags in run_pairs(self.files, matches).items():
+            out.setdefault(i, []).extend(diags)
+        return out
 
 
 def check_assets(
@@ -573,7 +588,8 @@ def check_assets(
         )
         for a in assets
     ]
-    diags, errors = run_pairs(files, match(files))
+    diags = run_pairs(files, match(files))
+    errors = [d.message for ds in diags.values() for d in ds if d.code == INTERNAL_ERROR]
     if errors:
         raise RuntimeError("; ".join(errors))
     return {files[i].path: d for i, d in sorted(diags.items())}

@@ -45,19 +45,33 @@ def test_lone_surrogate_in_a_name_reaches_every_report(tmp_path):
     assert report["files"][0]["diagnostics"][0]["code"] == "RIG013"
 
 
-def test_internal_rule_error_is_exit_2_and_keeps_other_findings(tmp_path, monkeypatch, bad_weights_file):
-    from rigcheck.engine import REGISTRY
+def test_internal_rule_error_is_io010_of_its_file_and_keeps_other_findings(tmp_path, monkeypatch, bad_weights_file):
+    """Issue 10 item 2: a rule's exception is one IO010 for that file and rule (exit 1, not 2): the other rules'
+    findings and the other files stand, even when IO010 is not selected."""
+    from rigcheck.engine import REGISTRY, load_builtin_rules
+
+    load_builtin_rules()
 
     def boom(obj, opts, report):
-        raise ValueError("kaput")
+        raise ValueError("kaput\nsecond line")
 
     monkeypatch.setattr(REGISTRY["SKN009"], "func", boom)
-    res = lint_files([bad_weights_file], isolated=True)
-    assert res.exit_code() == 2
-    assert [e.split(": ", 1)[1] for e in res.internal_errors] == [
-        "internal error in SKN009 (unsorted-influences): ValueError: kaput"
-    ]
-    assert "SKN001" in [d.code for d in res.files[0].diagnostics]
+    other = tmp_path / "other.gltf"
+    other.write_bytes(Path(bad_weights_file).read_bytes())
+    res = lint_files([bad_weights_file, other], isolated=True)
+    assert res.exit_code() == 1
+    for f in res.files:
+        crashed = [d for d in f.diagnostics if d.code == "IO010"]
+        assert len(crashed) == 1 and crashed[0].severity == "error" and crashed[0].name == "internal-error"
+        assert crashed[0].message == (
+            "SKN009 (unsorted-influences) on skinned mesh 'chain_mesh' stopped with an internal error "
+            "(ValueError: kaput): its findings for this file are missing; please report it with the file"
+        )
+        assert crashed[0].data == {"exception": "ValueError", "rule": "SKN009"}
+        assert "SKN001" in [d.code for d in f.diagnostics]
+    assert len(res.internal_errors) == 2 and res.internal_errors[1].startswith(res.files[1].path + ": SKN009 ")
+    only = lint_files([bad_weights_file], isolated=True, overrides=Overrides(select=["SKN009"]))
+    assert [d.code for d in only.files[0].diagnostics] == ["IO010"] and only.exit_code() == 1
 
 
 def test_top_level_lint_function(bad_weights_file):

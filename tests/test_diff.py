@@ -123,7 +123,7 @@ def test_cli_diff_with_pictures(tmp_path, capsys):
     assert main(["diff", str(old), str(tmp_path / "missing.glb")]) == 2
 
 
-def test_a_rule_that_crashes_on_new_is_exit_2_not_a_fix(tmp_path, monkeypatch, capsys):
+def test_a_rule_that_crashes_on_new_fails_the_diff_not_a_fix(tmp_path, monkeypatch, capsys):
     """The gate must not pass because a rule crashed: OLD's SKN001 is not 'fixed' when SKN001 crashed on NEW."""
     from rigcheck.cli import main
     from rigcheck.engine import REGISTRY
@@ -143,11 +143,13 @@ def test_a_rule_that_crashes_on_new_is_exit_2_not_a_fix(tmp_path, monkeypatch, c
     res = diff_files(old, new, isolated=True, pictures=False)
     assert [d.code for d in res.fixed] == ["SKN001"]  # what NEW's missing finding looks like
     assert [e.split(": ", 1)[1] for e in res.internal_errors] == [
-        "internal error in SKN001 (non-normalized-weights): ValueError: kaput"
+        "SKN001 (non-normalized-weights) on skinned mesh 'chain_mesh' stopped with an internal error "
+        "(ValueError: kaput): its findings for this file are missing; please report it with the file"
     ]
+    assert [d.code for d in res.new_diagnostics] == ["IO010"] and res.failed
     assert res.to_json()["internal_errors"] == res.internal_errors
-    assert main(["diff", str(old), str(new), "--isolated", "--no-pictures"]) == 2
-    assert "internal error in SKN001" in capsys.readouterr().err
+    assert main(["diff", str(old), str(new), "--isolated", "--no-pictures"]) == 1
+    assert "IO010" in capsys.readouterr().out
 
 
 def test_both_files_are_compared_under_force_exclude_and_a_resource_is_refused(tmp_path, capsys):

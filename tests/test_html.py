@@ -118,7 +118,6 @@ def constructed_report() -> dict:
         "tool": {"name": "rigcheck", "version": "9.9", "schema": "s"},
         "summary": {"files": 3, "errors": 2, "warnings": 1, "infos": 1, "truncated": False},
         "files": [f1, f2, f3],
-        "internal_errors": [f"{EVIL}: internal error"],
     }
 
 
@@ -146,7 +145,7 @@ def test_every_asset_string_is_escaped_never_markup():
     assert f"animation '{QUOTES}<b>walk</b>'" in body
     assert f"mesh {QUOTES} off" in body
     assert json.dumps([EVIL, QUOTES]) in body  # the data table
-    assert f"{EVIL}: internal error" in body and f"note {EVIL}" in body
+    assert f"note {EVIL}" in body
     assert page.all("section", "file")[0]["data-path"] == f"assets/{EVIL}.glb"
     assert page.all("title") and "<title>report &lt;script&gt;" in text
 

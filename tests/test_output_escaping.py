@@ -105,7 +105,7 @@ def test_lint_colours_stay_and_are_the_only_escape_sequences(evil, capsys):
     assert stripped == (main(["lint", "--isolated", "--color", "never", "."]), capsys.readouterr().out)[1]
 
 
-def test_text_report_escapes_sites_and_internal_errors():
+def test_text_report_escapes_sites_and_messages():
     report = {
         "files": [
             {
@@ -121,7 +121,6 @@ def test_text_report_escapes_sites_and_internal_errors():
             }
         ],
         "summary": {"files": 1, "errors": 1, "warnings": 0, "infos": 0},
-        "internal_errors": ["RIG008 crashed on a.usda: " + TITLE + FAKE],
     }
     out = text.render(report)
     assert RAW.search(out) is None and "\x1b" not in out
@@ -129,7 +128,6 @@ def test_text_report_escapes_sites_and_internal_errors():
         "a.usda:/Root/Skel\\u202e\\nb.usda:/X: RIG013 [E] m\\x1b[31m",
         "",
         "Found 1 issue in 1 file: 1 error, 0 warnings, 0 infos.",
-        "rigcheck: RIG008 crashed on a.usda: \\x1b]0;pwned\\x07\\nx.glb:/meshes/0: SKN001 [E] weights do not sum to 1",
         "",
     ]
 

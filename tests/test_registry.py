@@ -59,6 +59,8 @@ NO_FIXTURES = {
     # A bad case is a resource git does not track; fixtures/ is committed, so in a clone every fixture's
     # resources are tracked (and an ignored .bin would be missing: IO003, not IO008).
     "IO008": "tests/test_resources.py builds temporary git repositories (tracked, untracked, ignored, no git)",
+    # A bad case is a bug of rigcheck's own: no file shows one once the bug is fixed.
+    "IO010": "tests/test_api.py makes a rule raise (and tests/test_diff.py, tests/test_usdvalidation.py)",
 }
 
 

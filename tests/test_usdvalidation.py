@@ -285,7 +285,8 @@ def test_failures_become_errors_not_exceptions(bad_file: Path, monkeypatch: pyte
     internal = [e for e in errors if e.GetName() == "internal-error"]
     assert len(internal) == 1
     assert internal[0].GetValidator().GetMetadata().name == "rigcheck:SKN001"
-    assert "internal error in SKN001" in internal[0].GetMessage() and "rule exploded" in internal[0].GetMessage()
+    assert "SKN001 (non-normalized-weights)" in internal[0].GetMessage()
+    assert "stopped with an internal error (RuntimeError: rule exploded)" in internal[0].GetMessage()
     assert internal[0].GetType() == UsdValidation.ValidationErrorType.Error
 
     rv.clear_cache()

@@ -522,6 +522,35 @@ def test_lint_folder_matches_clips_with_the_model(tmp_path):
     assert json.dumps(again.to_json(), sort_keys=True) == json.dumps(res.to_json(), sort_keys=True)
 
 
+def test_a_crashing_cross_asset_rule_is_io010_of_the_clip_file(tmp_path, monkeypatch):
+    """Issue 10 item 2: an XAS rule's exception is one IO010 on each clip file it stopped on (exit 1, never 2);
+    XAS001's crash does not hide XAS002's finding, and a crash of the pass itself is an IO010 too."""
+    from rigcheck import xas
+    from rigcheck.engine import REGISTRY, load_builtin_rules
+
+    load_builtin_rules()
+    _write_folder(tmp_path)
+
+    def boom(pair, opts, report):
+        raise KeyError("joint")
+
+    monkeypatch.setattr(REGISTRY["XAS001"], "func", boom)
+    res = lint_files([tmp_path], base=tmp_path, isolated=True)
+    crashed = [(f.path, d.data["rule"], d.message) for f in res.files for d in f.diagnostics if d.code == "IO010"]
+    assert [c[:2] for c in crashed] == [(p, "XAS001") for p in ("hero/anims/run.glb", "hero/anims/walk.glb")]
+    assert crashed[0][2].startswith("XAS001 (rig-mismatch) stopped with an internal error (KeyError: 'joint')")
+    assert _xas(res) == [("hero/anims/run.glb", "XAS002", "/animations/0", "hero/hero.gltf")]
+    assert res.exit_code() == 1
+
+    def broken_match(files):
+        raise ValueError("no")
+
+    monkeypatch.setattr(xas, "match", broken_match)
+    res = lint_files([tmp_path], base=tmp_path, isolated=True)
+    assert sum(d.code == "IO010" for f in res.files for d in f.diagnostics) == len(res.files) == 4
+    assert res.files[0].diagnostics[0].message.startswith("the cross-asset pass stopped with an internal error")
+
+
 def test_single_file_runs_and_runs_without_the_model_say_nothing(tmp_path):
     _write_folder(tmp_path)
     anims = tmp_path / "hero" / "anims"

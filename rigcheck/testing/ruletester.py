@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..engine import Diagnostic, load_builtin_rules, make_options, run_rules
+from ..engine import INTERNAL_ERROR, Diagnostic, load_builtin_rules, make_options, run_rules
 from ..model import Asset, Clip, Rig, SkinnedMesh
 from .objects import make_asset
 
@@ -38,8 +38,9 @@ def run_rule(code: str, obj: Any, loop: str | list[str] = "auto", **options: Any
     r = reg[code]
     kebab = {k.replace("_", "-"): v for k, v in options.items()}
     result = run_rules(as_asset(obj), [r], {code: make_options(r, kebab)}, {}, loop)
-    if result.internal_errors:
-        raise AssertionError("; ".join(result.internal_errors))
+    crashed = [d.message for d in result.diagnostics if d.code == INTERNAL_ERROR]
+    if crashed:
+        raise AssertionError("; ".join(crashed))
     return [d for d in result.diagnostics if d.code == code]
 
 

@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import sys
 import tempfile
 import threading
@@ -67,7 +66,6 @@ SKIPPED_FAMILIES = {"XAS": "cross-asset rules compare a clip with other files' m
 PLUGIN_DIR = Path(__file__).resolve().parent
 PLUGIN_INFO = PLUGIN_DIR / "plugInfo.json"
 _CACHE_SIZE = 8
-_INTERNAL_RE = re.compile(r"internal error in ([A-Z]{2,3}[0-9]{3}) ")
 
 
 def validator_name(code: str) -> str:
@@ -282,12 +280,14 @@ def _why(exc: BaseException) -> str:
 
 def _lint_file(path: Path, isolated: bool = False) -> list[Finding]:
     from ..api import lint_files
+    from ..engine import INTERNAL_ERROR
 
     result = lint_files([path], isolated=isolated)
-    out = [Finding(d.code, d.name, d.severity, d.message, d.site.path) for d in result.diagnostics]
-    for err in result.internal_errors:
-        m = _INTERNAL_RE.search(err)
-        out.append(Finding(m.group(1) if m else "IO001", "internal-error", "error", err, None))
+    # IO010 (a rule crashed) is reported by the validator of the rule that crashed
+    out = []
+    for d in result.diagnostics:
+        code = d.data.get("rule", "IO001") if d.code == INTERNAL_ERROR else d.code
+        out.append(Finding(code, d.name, d.severity, d.message, d.site.path))
     return out
 
 
