@@ -136,15 +136,68 @@ _USDSKEL_VALUE_TYPES = {
     "scales": ("Vec3hArray", "half3[]"),
     "joints": ("TokenArray", "token[]"),
 }
+# The type of every other attribute the loader reads, as UsdSkel and UsdGeom read it (a typed ``Get``: a value of
+# another type reads as nothing; role types of one value type, ``point3f[]``/``float3[]``/``vector3f[]``, are one).
+_VALUE_TYPES = {
+    "jointNames": "token[]",
+    "bindTransforms": "matrix4d[]",
+    "restTransforms": "matrix4d[]",
+    "blendShapeWeights": "float[]",
+    "points": "point3f[]",
+    "normals": "normal3f[]",
+    "primvars:normals": "normal3f[]",
+    "faceVertexCounts": "int[]",
+    "faceVertexIndices": "int[]",
+    "orientation": "token",
+    "primvars:skel:jointIndices": "int[]",
+    "primvars:skel:jointWeights": "float[]",
+    "primvars:skel:geomBindTransform": "matrix4d",
+    "primvars:skel:skinningMethod": "token",
+    "skel:joints": "token[]",
+    **{k: v[1] for k, v in _USDSKEL_VALUE_TYPES.items()},
+}
+_GEOM_ATTRS = {"points", "normals", "primvars:normals", "faceVertexCounts", "faceVertexIndices", "orientation"}
 _MAX_MESSAGE = 400
 _MAX_STDERR = 1 << 16
 
 
-def _usdskel_type_error(attr_name: str, value: Any) -> str | None:
-    """The authored type of ``value`` when UsdSkel cannot read ``attr_name`` of that type, else None."""
-    want = _USDSKEL_VALUE_TYPES.get(attr_name)
-    if want is None or value is None or type(value).__name__ == want[0]:
-        return None
+def _undecodable(exc: UnicodeDecodeError) -> str:
+    """The text pxr could not give as ``str`` (its bytes are not UTF-8), the bad bytes as ``\\xff``.
+
+    The one policy for USD text that is not UTF-8 (tokens, names, strings, metadata, USD's messages): pxr
+    raises ``UnicodeDecodeError`` when it converts such a ``std::string`` and the exception holds the bytes;
+    they are decoded with ``backslashreplace`` where they enter the model, so every string the loader hands
+    on is valid UTF-8 (distinct tokens stay distinct) and reports print it as they print any text."""
+    raw = exc.object
+    return bytes(raw).decode("utf-8", "backslashreplace") if isinstance(raw, (bytes, bytearray, memoryview)) else "?"
+
+
+def _text(value: Any) -> str:
+    """``str(value())`` for a callable (a pxr getter), else ``str(value)``; never ``UnicodeDecodeError``."""
+    try:
+        return str(value() if callable(value) else value)
+    except UnicodeDecodeError as e:
+        return _undecodable(e)
+
+
+def _texts(value: Any) -> list[str]:
+    """The strings of a ``VtTokenArray``/``VtStringArray`` (or any sequence), each element that is not
+    UTF-8 decoded as ``_undecodable`` says (pxr converts elements one by one, when they are indexed)."""
+    try:
+        return [str(t) for t in value]
+    except UnicodeDecodeError:
+        pass
+    out = []
+    for i in range(len(value)):
+        try:
+            out.append(str(value[i]))
+        except UnicodeDecodeError as e:
+            out.append(_undecodable(e))
+    return out
+
+
+def _value_type(value: Any) -> str:
+    """The USD type name of a value read (``float[]``), else its Python type's name."""
     from pxr import Sdf
 
     try:
@@ -258,7 +311,7 @@ class _Capture:
             return out
         for kind, items in (("error", ctx.GetErrors()), ("warning", ctx.GetWarnings())):
             for d in items:
-                out.append((kind, str(d.commentary), str(d.sourceFunction)))
+                out.append((kind, _text(lambda d=d: d.commentary), _text(lambda d=d: d.sourceFunction)))
         ctx.Clear()
         return out
 
@@ -307,10 +360,19 @@ class _Refused(Exception):
 
 
 def _exception_text(exc: BaseException) -> str:
-    """The commentary of a ``Tf.ErrorException`` (its errors joined), else ``str(exc)``."""
-    text = str(exc)
+    """The commentary of a ``Tf.ErrorException`` (its errors joined), else ``str(exc)``; text that is
+    not UTF-8 as ``_undecodable`` gives it."""
+    try:
+        text = str(exc)
+    except UnicodeDecodeError:  # a Tf.Error's commentary quoting the file's bytes: read each error's own
+        return "; ".join(_text(lambda e=e: getattr(e, "commentary", e)).strip() for e in exc.args)
     found = [m.group(1).strip() for m in _ERROR_RE.finditer(text)]
     return "; ".join(found) if found else text.strip()
+
+
+def _bad_alloc(exc: BaseException) -> bool:
+    """Whether a ``Tf.ErrorException`` is C++'s ``std::bad_alloc`` (USD out of memory)."""
+    return "bad_alloc" in _exception_text(exc) or "bad allocation" in _exception_text(exc)
 
 
 class _UsdLoader:
@@ -333,6 +395,9 @@ class _UsdLoader:
         self.stage: Any = None
         self.rig_of: dict[str, Rig] = {}
         self.index_of: dict[int, dict[str, int]] = {}  # id(rig) -> token -> first joint index
+        self._types: dict[tuple[str, str], str | None] = {}  # (attribute path, type read) -> type found
+        self.unread_attrs: set[str] = set()  # attributes of a type not read (each has its IO001)
+        self.reading = "the file"  # what is being read, for an out-of-memory IO005
 
     # -- issues ---------------------------------------------------------------------
     def issue(
@@ -385,6 +450,72 @@ class _UsdLoader:
                 usd=kind,
             )
 
+    # -- typed reads ------------------------------------------------------------------
+    def _type_error(self, attr: Any, want: str) -> str | None:
+        """The type ``attr`` is authored as when a typed read of ``want`` (how UsdSkel and UsdGeom read
+        it) finds nothing, else None: ``float[] jointIndices``, ``in1[]`` (no type), ``string`` for ``token``.
+        The type is the strongest authored spec's (for a schema attribute ``GetTypeName`` gives the
+        schema's type whatever was authored); judged once per attribute."""
+        from pxr import Sdf
+
+        key = (_text(attr.GetPath), want)
+        if key not in self._types:
+            authored = ""
+            for spec in attr.GetPropertyStack():
+                authored = _text(lambda spec=spec: spec.GetInfo("typeName") or "")
+                if authored:
+                    break
+            authored = authored or _text(attr.GetTypeName)
+            found = Sdf.ValueTypeNames.Find(authored) if authored else None
+            same = bool(found) and found.type == Sdf.ValueTypeNames.Find(want).type
+            self._types[key] = None if same else authored or "no type"
+        return self._types[key]
+
+    @staticmethod
+    def _holds(value: Any, want: str) -> bool:
+        """Whether a read ``value`` is of the type ``want`` names (a crate may hold another than it declares)."""
+        from pxr import Sdf
+
+        cls = Sdf.ValueTypeNames.Find(want).type.pythonClass
+        return isinstance(value, cls if cls is not None else str)
+
+    def _get(self, attr: Any, obj: str | None, time: Any = None, want: str | None = None, check: bool = True) -> Any:
+        """The one read of an attribute's value: ``attr.Get(time)`` (``time`` None: its default) when the
+        attribute is of the type UsdSkel/UsdGeom read (``_VALUE_TYPES`` by name, or ``want``), else None
+        and one IO001 at the attribute naming the type found and the one expected (a typed ``Get`` of
+        another type reads nothing: UsdSkel skins, poses and plays none of it). A string value that is not
+        UTF-8 comes back as ``_undecodable`` text. None when ``attr`` is invalid or has no value."""
+        if not attr:
+            return None
+        name = _text(attr.GetName)
+        want = want or _VALUE_TYPES.get(name)
+        site = _text(attr.GetPath)
+        reader = "UsdGeom" if name in _GEOM_ATTRS else "UsdSkel"
+        if not check:
+            want = None
+        if want is not None:
+            found = self._type_error(attr, want)
+            if found is not None:
+                self.issue("IO001", f"{name} is authored as {found}; {reader} reads {want} only: not read", site, obj)
+                self.unread_attrs.add(site)
+                return None
+        try:
+            value = attr.Get() if time is None else attr.Get(time)
+        except UnicodeDecodeError as e:  # a string or token value that is not UTF-8
+            value = _undecodable(e)
+        if value is not None and want is not None and not self._holds(value, want):
+            # a crate may hold a value of another type than the attribute declares
+            self.issue(
+                "IO001",
+                f"{name} is declared {want} but holds a {_value_type(value)} value; {reader} reads {want} only: "
+                "not read",
+                site,
+                obj,
+            )
+            self.unread_attrs.add(site)
+            return None
+        return value
+
     # -- entry ----------------------------------------------------------------------
     def run(self, head: bytes) -> None:
         try:
@@ -414,7 +545,10 @@ class _UsdLoader:
             except ImportError as e:  # open() has already undone its redirect
                 self.issue("IO002", f"USD files need usd-core (the pxr package), which cannot be imported: {e}")
                 return
-            self._load()
+            try:
+                self._guard("the file", None, self._load)
+            except _Refused:  # the reason is an issue already
+                self.asset.rigs, self.asset.meshes, self.asset.clips = [], [], []
         finally:
             self.diagnostics(self.capture.close())
 
@@ -426,6 +560,8 @@ class _UsdLoader:
                 self.foreign.add(self.abs_path)
             root = Sdf.Layer.FindOrOpen(self.abs_path)
         except Tf.ErrorException as e:
+            if _bad_alloc(e):
+                self._out_of_memory()
             text = _exception_text(e)
             m = _LINE_RE.search(text)
             self.issue("IO001", f"cannot parse the USD layer: {text}", line=int(m.group(1)) if m else None)
@@ -441,6 +577,8 @@ class _UsdLoader:
         try:
             self.stage = Usd.Stage.Open(root, Usd.Stage.LoadAll)
         except Tf.ErrorException as e:
+            if _bad_alloc(e):
+                self._out_of_memory()
             self.issue("IO001", f"USD cannot compose the stage: {_exception_text(e)}")
             return
         finally:
@@ -449,9 +587,10 @@ class _UsdLoader:
             self.issue("IO001", "USD cannot compose the stage")
             return
         try:
-            self._read_stage()
+            self._guard("the stage", None, self._read_stage)
         except _Refused:
             self.asset.rigs, self.asset.meshes, self.asset.clips = [], [], []
+            raise
 
     # -- usdz -----------------------------------------------------------------------
     def _check_usdz(self, size: int) -> bool:
@@ -570,6 +709,9 @@ class _UsdLoader:
                             self.foreign.add(target)
                         sub = Sdf.Layer.FindOrOpen(target)
                     except Tf.ErrorException as e:  # the message names the layer's file and line
+                        if _bad_alloc(e):
+                            self.reading = f"the layer {dep!r}"
+                            self._out_of_memory()
                         self.issue("IO001", f"cannot parse the layer {dep!r}: {_exception_text(e)}", obj=obj, asset=dep)
                         sub = None
                     else:
@@ -779,7 +921,7 @@ class _UsdLoader:
         from pxr import Usd, UsdGeom, UsdSkel
 
         stage = self.stage
-        up = str(UsdGeom.GetStageUpAxis(stage) or "Y")
+        up = _text(lambda: UsdGeom.GetStageUpAxis(stage) or "Y")
         self.asset.up_axis = "Z" if up == "Z" else "Y"
         pred = Usd.TraverseInstanceProxies()
         prims = list(stage.Traverse(pred))
@@ -789,7 +931,7 @@ class _UsdLoader:
         cache = UsdSkel.Cache()
         skels = [p for p in prims if p.IsA(UsdSkel.Skeleton)]
         for p in skels:
-            rig = self._guard(p, self._rig, p, len(self.asset.rigs))
+            rig = self._guard("the prim", _text(p.GetPath), self._rig, p, len(self.asset.rigs))
             if rig is not None:
                 self.rig_of[str(p.GetPath())] = rig
                 self.asset.rigs.append(rig)
@@ -815,7 +957,7 @@ class _UsdLoader:
                 continue
             key = str(p.GetPath())
             query, skel_path = targets.get(key, (None, None))
-            mesh = self._guard(p, self._skinned, p, query, skel_path)
+            mesh = self._guard("the prim", key, self._skinned, p, query, skel_path)
             if mesh is not None:
                 self.asset.meshes.append(mesh)
                 vertices += mesh.vertex_count if mesh.usdskel_unbound is None else 0
@@ -828,18 +970,7 @@ class _UsdLoader:
         bound: dict[str, list[Rig]] = {}
         for p in skels:
             rig = self.rig_of.get(str(p.GetPath()))
-            if rig is None:
-                continue
-            anim = None
-            try:
-                q = cache.GetSkelQuery(UsdSkel.Skeleton(p))
-                aq = q.GetAnimQuery() if q else None
-                if aq:
-                    anim = str(aq.GetPrim().GetPath())
-            except Exception:  # an invalid query: fall back to the authored relationship
-                anim = None
-            if anim is None:
-                anim = self._inherited_target(p, "skel:animationSource")
+            anim = self._guard("the prim", str(p.GetPath()), self._animation_source, cache, p) if rig else None
             if anim is not None:
                 bound.setdefault(anim, []).append(rig)
         self.diagnostics(self.capture.drain(), skel=True)
@@ -855,20 +986,50 @@ class _UsdLoader:
         start = float(stage.GetStartTimeCode()) if stage.HasAuthoredTimeCodeRange() else 0.0
         for p in prims:
             if p.IsA(UsdSkel.Animation):
-                clip = self._guard(p, self._clip, p, played.get(str(p.GetPath())), tcps, interp, start)
+                key = str(p.GetPath())
+                clip = self._guard("the prim", key, self._clip, p, played.get(key), tcps, interp, start)
                 if clip is not None:
                     self.asset.clips.append(clip)
         self.diagnostics(self.capture.drain(), skel=True)
 
-    def _guard(self, prim: Any, read: Any, *args: Any) -> Any:
-        """``read(*args)``; a USD error while reading one prim is an IO001 for that prim, not a crash."""
+    def _animation_source(self, cache: Any, prim: Any) -> str | None:
+        """The animation a skeleton plays: UsdSkel's skeleton query's, else its (inherited) authored
+        ``skel:animationSource``."""
+        from pxr import Tf, UsdSkel
+
+        try:
+            q = cache.GetSkelQuery(UsdSkel.Skeleton(prim))
+            aq = q.GetAnimQuery() if q else None
+            if aq:
+                return str(aq.GetPrim().GetPath())
+        except Tf.ErrorException:  # an invalid query: fall back to the authored relationship
+            pass
+        return self._inherited_target(prim, "skel:animationSource")
+
+    def _guard(self, what: str, path: str | None, read: Any, *args: Any) -> Any:
+        """The one guard of the loader's pxr calls: ``read(*args)``, reading ``what`` (``"the prim"``,
+        ``"the stage"``, ...) at ``path``. A USD error (``Tf.ErrorException``) is an IO001 there and the
+        read gives None; out of memory (Python's ``MemoryError``, or pxr's ``std::bad_alloc`` surfacing as
+        one) is an IO005 naming what was read, and nothing of the file is kept (``_Refused``)."""
         from pxr import Tf
 
+        before, self.reading = self.reading, f"{what} <{path}>" if path else what
         try:
             return read(*args)
         except Tf.ErrorException as e:
-            self.issue("IO001", f"USD cannot read the prim: {_exception_text(e)}", str(prim.GetPath()))
+            if _bad_alloc(e):
+                self._out_of_memory()
+            self.issue("IO001", f"USD cannot read {what}: {_exception_text(e)}", path)
             return None
+        except MemoryError:
+            self._out_of_memory()
+        finally:
+            self.reading = before
+
+    def _out_of_memory(self) -> None:
+        """IO005 for what is being read; raises ``_Refused`` (the load stops, nothing of it kept)."""
+        self.issue("IO005", f"ran out of memory while reading {self.reading}: the file is not read")
+        raise _Refused
 
     def _check_value_clips(self, prims: list[Any]) -> None:
         """Value clips (``clips`` metadata) name layers that USD opens when a value is read, outside
@@ -978,8 +1139,8 @@ class _UsdLoader:
         spath = str(prim.GetPath())
         name = prim.GetName()
         obj = f"skeleton '{name}'"
-        raw = skel.GetJointsAttr().Get()
-        bad_type = _usdskel_type_error("joints", raw)
+        attr = skel.GetJointsAttr()
+        bad_type = self._type_error(attr, "token[]") if attr.HasAuthoredValue() else None
         if bad_type is not None:
             self.issue(
                 "IO001",
@@ -987,8 +1148,8 @@ class _UsdLoader:
                 path=f"{spath}.joints",
                 obj=obj,
             )
-            raw = None
-        tokens = [str(t) for t in raw] if raw is not None else []
+        raw = self._get(attr, obj) if bad_type is None else None
+        tokens = _texts(raw) if raw is not None else []
         jn = len(tokens)
         if jn > self.max_nodes:
             self.issue("IO005", f"{plural(jn, 'joint')}, more than max-nodes ({self.max_nodes})", path=spath, obj=obj)
@@ -1026,10 +1187,10 @@ class _UsdLoader:
                 missing[j] = k >= 0 or not pp.startswith("/")
             if k >= 0 and k != j:
                 parents[j] = k
-        jnames = skel.GetJointNamesAttr().Get() if skel.GetJointNamesAttr().HasAuthoredValue() else None
+        jnames = self._get(skel.GetJointNamesAttr(), obj) if skel.GetJointNamesAttr().HasAuthoredValue() else None
         if jnames is not None:
             if len(jnames) == jn:
-                names = [str(x) for x in jnames]
+                names = _texts(jnames)
             else:
                 self.issue(
                     "IO001",
@@ -1080,7 +1241,7 @@ class _UsdLoader:
     def _joint_matrices(self, attr: Any, jn: int, spath: str, obj: str, what: str) -> np.ndarray | None:
         if not attr or not attr.HasAuthoredValue():
             return None
-        value = attr.Get()
+        value = self._get(attr, obj)
         if value is None:
             return None
         arr = _matrices(value)
@@ -1118,7 +1279,7 @@ class _UsdLoader:
             return None  # a gprim without influences: not skinned (props under a SkelRoot)
         ppath = str(prim.GetPath())
         name = prim.GetName()
-        tname = str(prim.GetTypeName()) or "prim"
+        tname = _text(prim.GetTypeName) or "prim"
         obj = f"{tname[:1].lower()}{tname[1:]} '{name}'"
         if skel_path is None:
             skel_path = self._inherited_target(prim, "skel:skeleton")
@@ -1128,7 +1289,8 @@ class _UsdLoader:
             # skin. The mesh carries only why (SKN012), not its influences: no other rule judges them.
             # Empty arrays (a binding template's ``jointIndices = []``) are no influences at all.
             sizes = [
-                len(v) if hasattr(v, "__len__") else 1 for v in (pv.Get(self._earliest()) for pv in (ji, jw) if pv)
+                len(v) if hasattr(v, "__len__") else 1
+                for v in (self._get(pv.GetAttr(), obj, self._earliest(), check=False) for pv in (ji, jw) if pv)
             ]
             if not any(sizes):
                 return None
@@ -1138,10 +1300,10 @@ class _UsdLoader:
             self.issue("IO007", f"skel:skeleton targets <{skel_path}>, which is no readable Skeleton", ppath, obj)
         # Points.
         if point_based:
-            pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
+            pts = self._get(UsdGeom.PointBased(prim).GetPointsAttr(), obj, self._earliest())
             try:
                 positions = np.asarray(pts if pts is not None else [], dtype=np.float32).reshape(-1, 3)
-            except ValueError:
+            except (TypeError, ValueError):
                 self.issue("IO001", "points are not an array of 3-vectors", ppath, obj)
                 positions = np.zeros((0, 3), np.float32)
         else:
@@ -1154,27 +1316,24 @@ class _UsdLoader:
             return None
         joints, weights, jsets, wsets, rigid = self._influences(ji, jw, nv, ppath, obj)
         # skel:joints: the prim's own joint order, remapped to the skeleton's by token.
-        order = None
+        order = self._inherited_attr(prim, "skel:joints", obj)  # type-checked (UsdSkel inherits it too)
         if query is not None:
-            order = query.GetJointOrder()
-        else:
-            order = self._inherited_attr(prim, "skel:joints")
+            order = query.GetJointOrder() if order is not None else None
         if order is not None and rig is not None and joints.size:
             if rigid:  # remap the one row, keep the broadcast
-                row = self._remap(joints[:1], [str(t) for t in order], rig, ppath, obj)
+                row = self._remap(joints[:1], _texts(order), rig, ppath, obj)
                 joints = np.broadcast_to(row, joints.shape)
             else:
-                joints = self._remap(joints, [str(t) for t in order], rig, ppath, obj)
+                joints = self._remap(joints, _texts(order), rig, ppath, obj)
         # Geometry bind transform and skinning method.
-        bind_shape = None
+        gb = self._inherited_attr(prim, "primvars:skel:geomBindTransform", obj)  # type-checked, as UsdSkel reads
+        method_tok = self._inherited_attr(prim, "primvars:skel:skinningMethod", obj)
         if query is not None:
             bind_shape = _matrix(query.GetGeomBindTransform(self._earliest()))
-            method_tok = str(query.GetSkinningMethod())
+            method_tok = _text(query.GetSkinningMethod)
         else:
-            gb = self._inherited_attr(prim, "primvars:skel:geomBindTransform")
             bind_shape = _matrix(gb) if gb is not None else np.eye(4)
-            method_tok = self._inherited_attr(prim, "primvars:skel:skinningMethod")
-            method_tok = str(method_tok) if method_tok is not None else "classicLinear"
+            method_tok = _text(method_tok) if method_tok is not None else "classicLinear"
         if bind_shape is None:
             self.issue("IO001", "geomBindTransform is not a 4x4 matrix: identity used", ppath, obj)
             bind_shape = np.eye(4)
@@ -1182,8 +1341,9 @@ class _UsdLoader:
         if method is None:
             self.issue("IO001", f"unknown skinningMethod {method_tok!r}: classicLinear used", ppath, obj)
             method = "lbs"
-        triangles = self._triangles(prim, nv, ppath, obj) if prim.IsA(UsdGeom.Mesh) else None
-        normals = self._normals(prim, nv) if point_based else None
+        points_unread = f"{ppath}.points" in self.unread_attrs  # of another type (IO001): no triangle either
+        triangles = self._triangles(prim, nv, ppath, obj) if prim.IsA(UsdGeom.Mesh) and not points_unread else None
+        normals = self._normals(prim, nv, obj) if point_based else None
         return SkinnedMesh(
             name=name,
             rig=rig,
@@ -1237,10 +1397,10 @@ class _UsdLoader:
         elif prim.IsA(UsdGeom.Xformable) and UsdGeom.Xformable(prim).TransformMightBeTimeVarying():
             baked = "transform"
         if point_based:
-            pts = UsdGeom.PointBased(prim).GetPointsAttr().Get(self._earliest())
+            pts = self._get(UsdGeom.PointBased(prim).GetPointsAttr(), obj, self._earliest())
             try:
                 positions = np.asarray(pts if pts is not None else [], dtype=np.float32).reshape(-1, 3)
-            except ValueError:
+            except (TypeError, ValueError):
                 positions = np.zeros((0, 3), np.float32)
         else:
             positions = np.zeros((1, 3), np.float32)
@@ -1270,12 +1430,14 @@ class _UsdLoader:
 
         return Usd.TimeCode.EarliestTime()
 
-    def _inherited_attr(self, prim: Any, name: str) -> Any:
+    def _inherited_attr(self, prim: Any, name: str, obj: str | None) -> Any:
+        """The value of the nearest authored ``name`` on the prim or an ancestor, read by ``_get``
+        (None, with its IO001, when it is of another type than UsdSkel reads)."""
         p = prim
         while p and p.IsValid() and not p.IsPseudoRoot():
             a = p.GetAttribute(name)
             if a and a.HasAuthoredValue():
-                return a.Get(self._earliest())
+                return self._get(a, obj, self._earliest())
             p = p.GetParent()
         return None
 
@@ -1292,7 +1454,7 @@ class _UsdLoader:
                 read.append((label, None, "", 0, ""))
                 continue
             apath = str(pv.GetAttr().GetPath())
-            value = pv.Get(self._earliest())
+            value = self._get(pv.GetAttr(), obj, self._earliest())
             arr = None
             if value is not None:
                 try:
@@ -1305,7 +1467,7 @@ class _UsdLoader:
                     arr = None
                 if arr is None:
                     self.issue("IO001", f"{label} is not an array of {np.dtype(dtype).name} values", apath, obj)
-            read.append((label, arr, str(pv.GetInterpolation()), int(pv.GetElementSize()), apath))
+            read.append((label, arr, _text(pv.GetInterpolation), int(pv.GetElementSize()), apath))
         (_, ai, ii, ki, _), (_, aw, iw, kw, _) = read
         sets: list[list[InfluenceSet]] = [[], []]
         usable = True
@@ -1410,8 +1572,8 @@ class _UsdLoader:
         from pxr import UsdGeom
 
         mesh = UsdGeom.Mesh(prim)
-        counts_v = mesh.GetFaceVertexCountsAttr().Get(self._earliest())
-        index_v = mesh.GetFaceVertexIndicesAttr().Get(self._earliest())
+        counts_v = self._get(mesh.GetFaceVertexCountsAttr(), obj, self._earliest())
+        index_v = self._get(mesh.GetFaceVertexIndicesAttr(), obj, self._earliest())
         if counts_v is None or index_v is None:
             return None
         counts = np.asarray(counts_v, np.int64)
@@ -1442,7 +1604,7 @@ class _UsdLoader:
         k = np.arange(total) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
         s = starts[face]
         tri = np.stack([idx[s], idx[s + k], idx[s + k + 1]], axis=1)
-        if str(mesh.GetOrientationAttr().Get()) == "leftHanded":
+        if _text(self._get(mesh.GetOrientationAttr(), obj)) == "leftHanded":
             tri = tri[:, [0, 2, 1]]
         bad = np.any((tri < 0) | (tri >= nv), axis=1)
         if bad.any():
@@ -1457,19 +1619,21 @@ class _UsdLoader:
             tri = tri[~bad]
         return _readonly(np.ascontiguousarray(tri))
 
-    def _normals(self, prim: Any, nv: int) -> np.ndarray | None:
+    def _normals(self, prim: Any, nv: int, obj: str) -> np.ndarray | None:
         from pxr import UsdGeom
 
         pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
         if pv and pv.GetAttr().HasAuthoredValue():
-            interp = str(pv.GetInterpolation())
-            value = pv.ComputeFlattened(self._earliest())
+            interp = _text(pv.GetInterpolation)
+            # the indexed primvar flattened (its indices applied); the type checked first, as _get does
+            value = self._get(pv.GetAttr(), obj, self._earliest())
+            value = pv.ComputeFlattened(self._earliest()) if value is not None else None
         else:
             attr = UsdGeom.PointBased(prim).GetNormalsAttr()
             if not attr or not attr.HasAuthoredValue():
                 return None
-            interp = str(UsdGeom.PointBased(prim).GetNormalsInterpolation())
-            value = attr.Get(self._earliest())
+            interp = _text(UsdGeom.PointBased(prim).GetNormalsInterpolation)
+            value = self._get(attr, obj, self._earliest())
         if interp not in ("vertex", "varying") or value is None:
             return None
         try:
@@ -1486,8 +1650,8 @@ class _UsdLoader:
         apath = str(prim.GetPath())
         name = prim.GetName()
         obj = f"animation '{name}'"
-        raw = anim.GetJointsAttr().Get()
-        bad_type = _usdskel_type_error("joints", raw)
+        attr = anim.GetJointsAttr()
+        bad_type = self._type_error(attr, "token[]") if attr.HasAuthoredValue() else None
         if bad_type is not None:
             self.issue(
                 "IO001",
@@ -1495,9 +1659,9 @@ class _UsdLoader:
                 f"{apath}.joints",
                 obj,
             )
-            raw = None
-        joints_unread = bad_type is not None  # then no value is read either (this IO001 says why)
-        tokens = [str(t) for t in raw] if raw is not None else []
+        raw = self._get(attr, obj) if bad_type is None else None
+        joints_unread = bad_type is not None or f"{apath}.joints" in self.unread_attrs  # no value is read either
+        tokens = _texts(raw) if raw is not None else []
         ja = len(tokens)
         if ja > self.max_nodes:
             self.issue("IO005", f"{plural(ja, 'joint')}, more than max-nodes ({self.max_nodes})", apath, obj)
@@ -1521,8 +1685,7 @@ class _UsdLoader:
         for _, attr_name, _ in _ANIM_ATTRS:
             attr = prim.GetAttribute(attr_name)
             if attr and attr.HasAuthoredValue():
-                ts = attr.GetTimeSamples()
-                bad_type = _usdskel_type_error(attr_name, attr.Get(ts[0]) if ts else attr.Get())
+                bad_type = self._type_error(attr, _USDSKEL_VALUE_TYPES[attr_name][1])
                 if bad_type is not None:
                     mistyped[attr_name] = bad_type
         for attr_name, bad_type in mistyped.items():
@@ -1553,7 +1716,10 @@ class _UsdLoader:
                 )
                 unread += max(ja, 1)
                 continue
-            values = [attr.Get(t) for t in times] if times else [attr.Get()]
+            values = [self._get(attr, obj, t) for t in times] if times else [self._get(attr, obj)]
+            if f"{apath}.{attr_name}" in self.unread_attrs:  # a sample of another type (its IO001 says so)
+                unread += max(ja, 1)
+                continue
             arrays = []
             for t, v in zip(times or [None], values, strict=True):
                 a = None
@@ -1666,7 +1832,10 @@ class _UsdLoader:
             self.issue("IO005", f"blendShapeWeights has {plural(len(times), 'time sample')}, too many", site, obj)
             return None
         rows = []
-        for v in [attr.Get(t) for t in times] if times else [attr.Get()]:
+        values = [self._get(attr, obj, t) for t in times] if times else [self._get(attr, obj)]
+        if site in self.unread_attrs:  # of another type than float[] (its IO001 says so)
+            return None
+        for v in values:
             try:
                 a = np.asarray(v, np.float32) if v is not None else None
             except (TypeError, ValueError):
