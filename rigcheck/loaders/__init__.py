@@ -48,7 +48,13 @@ def _unsupported(display: str, fmt: str, message: str) -> Asset:
 
 
 def _internal(display: str, fmt: str, e: Exception) -> Asset:
-    """A loader bug surfaces as a finding, never a traceback."""
+    """A loader bug surfaces as a finding, never a traceback; running out of memory is IO005."""
+    if isinstance(e, MemoryError):
+        return Asset(
+            path=display,
+            format=fmt,
+            issues=[LoadIssue("IO005", "ran out of memory while loading the file: not read", Site())],
+        )
     return Asset(
         path=display,
         format=fmt,

@@ -1326,8 +1326,9 @@ class _UsdLoader:
             else:
                 joints = self._remap(joints, _texts(order), rig, ppath, obj)
         # Geometry bind transform and skinning method.
-        gb = self._inherited_attr(prim, "primvars:skel:geomBindTransform", obj)  # type-checked, as UsdSkel reads
-        method_tok = self._inherited_attr(prim, "primvars:skel:skinningMethod", obj)
+        # type-checked (IO001) whoever reads them; the values UsdSkel's query gives when it binds the prim
+        gb = self._inherited_attr(prim, "primvars:skel:geomBindTransform", obj, read=query is None)
+        method_tok = self._inherited_attr(prim, "primvars:skel:skinningMethod", obj, read=query is None)
         if query is not None:
             bind_shape = _matrix(query.GetGeomBindTransform(self._earliest()))
             method_tok = _text(query.GetSkinningMethod)
@@ -1430,13 +1431,25 @@ class _UsdLoader:
 
         return Usd.TimeCode.EarliestTime()
 
-    def _inherited_attr(self, prim: Any, name: str, obj: str | None) -> Any:
+    def _inherited_attr(self, prim: Any, name: str, obj: str | None, read: bool = True) -> Any:
         """The value of the nearest authored ``name`` on the prim or an ancestor, read by ``_get``
-        (None, with its IO001, when it is of another type than UsdSkel reads)."""
+        (None, with its IO001, when it is of another type than UsdSkel reads); ``read`` False: only
+        its type checked (None)."""
         p = prim
         while p and p.IsValid() and not p.IsPseudoRoot():
             a = p.GetAttribute(name)
             if a and a.HasAuthoredValue():
+                if not read:
+                    found = self._type_error(a, _VALUE_TYPES[name])
+                    if found is not None:
+                        want = _VALUE_TYPES[name]
+                        self.issue(
+                            "IO001",
+                            f"{name} is authored as {found}; UsdSkel reads {want} only: not read",
+                            _text(a.GetPath),
+                            obj,
+                        )
+                    return None
                 return self._get(a, obj, self._earliest())
             p = p.GetParent()
         return None

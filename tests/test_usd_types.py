@@ -1,0 +1,460 @@
+"""USD attributes of unexpected types, text that is not UTF-8, USD errors and out of memory: each is a
+diagnostic with a code at the attribute, never a ``TypeError``/``UnicodeDecodeError`` (issue 10 item 3)."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pxr")
+
+from rigcheck.api import lint_files  # noqa: E402
+from rigcheck.loaders import load  # noqa: E402
+
+M4 = "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, {y}, 0, 1))"
+INFLUENCES = """
+        int[] primvars:skel:jointIndices = [0, 1, 1, 0, 2, 1, 0, 1] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [0.75, 0.25, 0.5, 0.5, 0.75, 0.25, 0.5, 0.5] (
+            elementSize = 2
+            interpolation = "vertex"
+        )"""
+
+
+def chain(joints: str = '["A", "A/B", "A/B/C"]', skel_extra: str = "", mesh_extra: str = "") -> str:
+    """A SkelRoot: a 3-joint chain, an animation it plays, a 4-point mesh it skins."""
+    bind = ", ".join(M4.format(y=y) for y in (0, 1, 2))
+    rest = ", ".join(M4.format(y=y) for y in (0, 1, 1))
+    return f"""#usda 1.0
+def SkelRoot "Root" (
+    prepend apiSchemas = ["SkelBindingAPI"]
+)
+{{
+    def Skeleton "Skel" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {{
+        uniform token[] joints = {joints}
+        uniform matrix4d[] bindTransforms = [{bind}]
+        uniform matrix4d[] restTransforms = [{rest}]
+        {skel_extra}
+        rel skel:animationSource = </Root/Skel/Anim>
+        def SkelAnimation "Anim" {{
+            uniform token[] joints = ["A", "A/B", "A/B/C"]
+            quatf[] rotations.timeSamples = {{0: [(1,0,0,0),(1,0,0,0),(1,0,0,0)], 10: [(1,0,0,0),(1,0,0,0),(1,0,0,0)]}}
+        }}
+    }}
+    def Mesh "M" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {{
+        point3f[] points = [(0,0,0), (1,0,0), (0,1,0), (1,1,0)]
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 3, 2]
+        rel skel:skeleton = </Root/Skel>
+        {INFLUENCES}
+        {mesh_extra}
+    }}
+}}
+"""
+
+
+def _sub(old: str, new: str):
+    def edit(text: str) -> str:
+        assert old in text, old
+        return text.replace(old, new, 1)
+
+    return edit
+
+
+def _add_mesh(line: str):
+    return _sub("rel skel:skeleton = </Root/Skel>", "rel skel:skeleton = </Root/Skel>\n        " + line)
+
+
+def _add_skel(line: str):
+    return _sub("rel skel:animationSource", line + "\n        rel skel:animationSource")
+
+
+# (case, edit of chain(), attribute path, type authored, type read, reader)
+CASES = [
+    (
+        "counts in1[]",
+        _sub("int[] faceVertexCounts", "in1[] faceVertexCounts"),
+        "/Root/M.faceVertexCounts",
+        "in1[]",
+        "int[]",
+        "UsdGeom",
+    ),
+    (
+        "counts float[]",
+        _sub("int[] faceVertexCounts", "float[] faceVertexCounts"),
+        "/Root/M.faceVertexCounts",
+        "float[]",
+        "int[]",
+        "UsdGeom",
+    ),
+    (
+        "counts scalar",
+        _sub("int[] faceVertexCounts = [4]", "int faceVertexCounts = 4"),
+        "/Root/M.faceVertexCounts",
+        "int",
+        "int[]",
+        "UsdGeom",
+    ),
+    (
+        "counts string",
+        _sub("int[] faceVertexCounts = [4]", 'string faceVertexCounts = "4"'),
+        "/Root/M.faceVertexCounts",
+        "string",
+        "int[]",
+        "UsdGeom",
+    ),
+    (
+        "indices token",
+        _sub("int[] faceVertexIndices = [0, 1, 3, 2]", 'token faceVertexIndices = "x"'),
+        "/Root/M.faceVertexIndices",
+        "token",
+        "int[]",
+        "UsdGeom",
+    ),
+    (
+        "points double3[]",
+        _sub("point3f[] points", "double3[] points"),
+        "/Root/M.points",
+        "double3[]",
+        "point3f[]",
+        "UsdGeom",
+    ),
+    ("orientation int", _add_mesh("uniform int orientation = 1"), "/Root/M.orientation", "int", "token", "UsdGeom"),
+    (
+        "normals double3[]",
+        _add_mesh('double3[] normals = [(0,0,1),(0,0,1),(0,0,1),(0,0,1)] (interpolation = "vertex")'),
+        "/Root/M.normals",
+        "double3[]",
+        "normal3f[]",
+        "UsdGeom",
+    ),
+    (
+        "primvar normals string[]",
+        _add_mesh('string[] primvars:normals = ["a","b","c","d"] (interpolation = "vertex")'),
+        "/Root/M.primvars:normals",
+        "string[]",
+        "normal3f[]",
+        "UsdGeom",
+    ),
+    (
+        "jointIndices float[]",
+        _sub("int[] primvars:skel:jointIndices", "float[] primvars:skel:jointIndices"),
+        "/Root/M.primvars:skel:jointIndices",
+        "float[]",
+        "int[]",
+        "UsdSkel",
+    ),
+    (
+        "jointIndices scalar",
+        _sub("int[] primvars:skel:jointIndices = [0, 1, 1, 0, 2, 1, 0, 1]", "int primvars:skel:jointIndices = 0"),
+        "/Root/M.primvars:skel:jointIndices",
+        "int",
+        "int[]",
+        "UsdSkel",
+    ),
+    (
+        "jointWeights double[]",
+        _sub("float[] primvars:skel:jointWeights", "double[] primvars:skel:jointWeights"),
+        "/Root/M.primvars:skel:jointWeights",
+        "double[]",
+        "float[]",
+        "UsdSkel",
+    ),
+    (
+        "geomBindTransform matrix3d",
+        _add_mesh("matrix3d primvars:skel:geomBindTransform = ((1,0,0),(0,1,0),(0,0,1))"),
+        "/Root/M.primvars:skel:geomBindTransform",
+        "matrix3d",
+        "matrix4d",
+        "UsdSkel",
+    ),
+    (
+        "geomBindTransform array",
+        _add_mesh(f"matrix4d[] primvars:skel:geomBindTransform = [{M4.format(y=0)}]"),
+        "/Root/M.primvars:skel:geomBindTransform",
+        "matrix4d[]",
+        "matrix4d",
+        "UsdSkel",
+    ),
+    (
+        "skinningMethod string",
+        _add_mesh('uniform string primvars:skel:skinningMethod = "dualQuaternion"'),
+        "/Root/M.primvars:skel:skinningMethod",
+        "string",
+        "token",
+        "UsdSkel",
+    ),
+    (
+        "skel:joints string[]",
+        _add_mesh('uniform string[] skel:joints = ["A", "A/B", "A/B/C"]'),
+        "/Root/M.skel:joints",
+        "string[]",
+        "token[]",
+        "UsdSkel",
+    ),
+    (
+        "skel:joints scalar",
+        _add_mesh('uniform token skel:joints = "A"'),
+        "/Root/M.skel:joints",
+        "token",
+        "token[]",
+        "UsdSkel",
+    ),
+    (
+        "jointNames string[]",
+        _add_skel('uniform string[] jointNames = ["a", "b", "c"]'),
+        "/Root/Skel.jointNames",
+        "string[]",
+        "token[]",
+        "UsdSkel",
+    ),
+    (
+        "bindTransforms float[]",
+        _sub(
+            "uniform matrix4d[] bindTransforms = [",
+            "float[] bindTransforms = [1]\n        custom matrix4d[] unused = [",
+        ),
+        "/Root/Skel.bindTransforms",
+        "float[]",
+        "matrix4d[]",
+        "UsdSkel",
+    ),
+    (
+        "restTransforms matrix4f[]",
+        _sub(
+            "uniform matrix4d[] restTransforms = [",
+            "matrix4f[] restTransforms = []\n        custom matrix4d[] unused = [",
+        ),
+        "/Root/Skel.restTransforms",
+        "matrix4f[]",
+        "matrix4d[]",
+        "UsdSkel",
+    ),
+    (
+        "blendShapeWeights int[]",
+        _sub("quatf[] rotations", "int[] blendShapeWeights = [1]\n            quatf[] rotations"),
+        "/Root/Skel/Anim.blendShapeWeights",
+        "int[]",
+        "float[]",
+        "UsdSkel",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "edit", "site", "found", "want", "reader"), CASES, ids=[c[0] for c in CASES])
+def test_an_attribute_of_another_type_is_one_io001(
+    tmp_path: Path, case: str, edit, site: str, found: str, want: str, reader: str
+) -> None:
+    """A typed ``Get`` (how UsdSkel and UsdGeom read) finds nothing in an attribute of another type: it is
+    not read, with one IO001 at the attribute naming both types, and the lint of the file goes on."""
+    path = tmp_path / "a.usda"
+    path.write_text(edit(chain()))
+    a = load(path, "a.usda")
+    name = site.rsplit(".", 1)[1]
+    io001 = [i for i in a.issues if i.code == "IO001"]
+    assert [(i.site.path, i.message) for i in io001] == [
+        (site, f"{name} is authored as {found}; {reader} reads {want} only: not read")
+    ]
+    result = lint_files([path], base=tmp_path)
+    assert result.internal_errors == []
+    assert any(d.code == "IO001" and d.site.path == site for d in result.files[0].diagnostics)
+
+
+def test_unread_attributes_read_as_usdskel_reads_them(tmp_path: Path) -> None:
+    """What is not read is what UsdSkel does not read (the oracle): float jointIndices give no influences
+    (before: read as ints), a ``string`` skinningMethod is classicLinear, ``matrix3d`` geomBindTransform identity."""
+    from pxr import Usd, UsdSkel
+
+    text = _add_mesh('uniform string primvars:skel:skinningMethod = "dualQuaternion"')(
+        _sub("int[] primvars:skel:jointIndices", "float[] primvars:skel:jointIndices")(chain())
+    )
+    path = tmp_path / "a.usda"
+    path.write_text(text)
+    stage = Usd.Stage.Open(str(path))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetPrimAtPath("/Root"))
+    cache.Populate(root, Usd.TraverseInstanceProxies())
+    query = cache.ComputeSkelBindings(root, Usd.TraverseInstanceProxies())[0].GetSkinningTargets()[0]
+    assert query.ComputeJointInfluences() is None and str(query.GetSkinningMethod()) == "classicLinear"
+    mesh = load(path, "a.usda").meshes[0]
+    assert mesh.joints.shape == (4, 0) and mesh.skinning_method == "lbs"
+
+
+def test_the_animation_attribute_types_keep_their_messages(tmp_path: Path) -> None:
+    """The SkelAnimation and Skeleton joints keep what their IO001 says happens, with the authored type
+    (a ``token`` scalar is ``token``, not the ``string`` its Python value would suggest)."""
+    text = chain(joints='"A"')
+    path = tmp_path / "a.usda"
+    path.write_text(text.replace('uniform token[] joints = "A"', 'uniform token joints = "A"'))
+    a = load(path, "a.usda")
+    assert (a.issues[0].code, a.issues[0].site.path, a.issues[0].message) == (
+        "IO001",
+        "/Root/Skel.joints",
+        "joints is authored as token; UsdSkel reads token[] only: the skeleton has no joints",
+    )
+
+
+# -- text that is not UTF-8 ----------------------------------------------------------------
+
+
+def _lz4_decompress(src: bytes, size: int) -> bytes:
+    out = bytearray()
+    i = 0
+    while i < len(src):
+        tok = src[i]
+        i += 1
+        n = tok >> 4
+        if n == 15:
+            while True:
+                n += src[i]
+                i += 1
+                if src[i - 1] != 255:
+                    break
+        out += src[i : i + n]
+        i += n
+        if i >= len(src):
+            break
+        off = src[i] | src[i + 1] << 8
+        i += 2
+        m = tok & 15
+        if m == 15:
+            while True:
+                m += src[i]
+                i += 1
+                if src[i - 1] != 255:
+                    break
+        for _ in range(m + 4):
+            out.append(out[-off])
+    assert len(out) == size
+    return bytes(out)
+
+
+def _lz4_literals(data: bytes) -> bytes:
+    if len(data) < 15:
+        return bytes([len(data) << 4]) + data
+    rest = len(data) - 15
+    return b"\xf0" + b"\xff" * (rest // 255) + bytes([rest % 255]) + data
+
+
+def crate_with_tokens(text: str, path: Path, old: bytes, new: bytes) -> Path:
+    """``text`` as a ``.usdc`` whose token table has ``old`` replaced by ``new`` (bytes USD's writers
+    refuse, as a hostile crate holds them): a new TOKENS section appended, the table of contents pointed at it."""
+    from pxr import Sdf
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    layer.ImportFromString(text)
+    layer.Export(str(path))
+    data = bytearray(path.read_bytes())
+    toc = struct.unpack_from("<q", data, 16)[0]
+    for k in range(struct.unpack_from("<Q", data, toc)[0]):
+        at = toc + 8 + k * 32
+        if bytes(data[at : at + 16]).rstrip(b"\0") != b"TOKENS":
+            continue
+        start = struct.unpack_from("<q", data, at + 16)[0]
+        ntok, usize, csize = struct.unpack_from("<QQQ", data, start)
+        assert data[start + 24] == 0  # one chunk
+        raw = _lz4_decompress(bytes(data[start + 25 : start + 24 + csize]), usize)
+        assert old in raw
+        new_raw = raw.replace(old, new)
+        comp = b"\0" + _lz4_literals(new_raw)
+        section = struct.pack("<QQQ", ntok, len(new_raw), len(comp)) + comp
+        struct.pack_into("<qq", data, at + 16, len(data), len(section))
+        data += section
+    path.write_bytes(bytes(data))
+    return path
+
+
+def test_joint_tokens_that_are_not_utf8(tmp_path: Path) -> None:
+    """Joint tokens (skeleton, ``skel:joints``) and ``jointNames`` of bytes that are not UTF-8 (a crate holds any
+    bytes): decoded with backslashreplace where they enter the model, never ``UnicodeDecodeError``; the
+    reports escape them like any text."""
+    text = chain(
+        joints='["AQQQ", "AQQQ/B", "AQQQ/B/C"]',
+        skel_extra='uniform token[] jointNames = ["nQQQ", "b", "c"]',
+        mesh_extra='uniform token[] skel:joints = ["AQQQ", "AQQQ/B", "ZQQQ"]',
+    )
+    path = crate_with_tokens(text, tmp_path / "a.usdc", b"QQQ", b"\xff\xfe\x80")
+    a = load(path, "a.usdc")
+    rig = a.rigs[0]
+    assert rig.joint_paths == ["A\\xff\\xfe\\x80", "A\\xff\\xfe\\x80/B", "A\\xff\\xfe\\x80/B/C"]
+    assert rig.joint_names == ["n\\xff\\xfe\\x80", "b", "c"]
+    io007 = [i for i in a.issues if i.code == "IO007"]
+    assert [(i.site.path, i.data["joints"]) for i in io007] == [("/Root/M", ["Z\\xff\\xfe\\x80"])]
+    result = lint_files([path], base=tmp_path)
+    assert result.internal_errors == []
+    assert not any("internal" in d.message for d in result.files[0].diagnostics)
+    from rigcheck.reports.text import render
+
+    render(result.to_json()).encode("utf-8")  # a text report of it is valid UTF-8
+
+
+def test_string_values_and_parse_errors_that_are_not_utf8(tmp_path: Path) -> None:
+    """A token value (skinningMethod) that is not UTF-8 is read as text; a ``.usda`` with 0xff in a string is
+    USD's parse error, whose message quotes the bytes: IO001 with the line, not ``UnicodeDecodeError``."""
+    text = chain(mesh_extra='uniform token primvars:skel:skinningMethod = "cQQQ"')
+    a = load(crate_with_tokens(text, tmp_path / "a.usdc", b"QQQ", b"\xff\xfe\x80"), "a.usdc")
+    assert [(i.code, i.message) for i in a.issues if i.code == "IO001"] == [
+        ("IO001", "unknown skinningMethod 'c\\\\xff\\\\xfe\\\\x80': classicLinear used")
+    ]
+    bad = tmp_path / "b.usda"
+    bad.write_bytes(chain(skel_extra='custom string note = "a\xffb"').encode("latin-1"))
+    b = load(bad, "b.usda")
+    assert [(i.code, i.site.line) for i in b.issues] == [("IO001", 13)]
+    assert b.issues[0].message.startswith("cannot parse the USD layer: b.usda:13:32: parse error")
+
+
+# -- out of memory ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("method", "reading"),
+    [
+        ("_skinned", "the prim </Root/M>"),
+        ("_rig", "the prim </Root/Skel>"),
+        ("_check_dependencies", "the file"),
+        ("_read_stage", "the stage"),
+    ],
+)
+def test_out_of_memory_is_io005_naming_what_was_read(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, method: str, reading: str
+) -> None:
+    """A ``MemoryError`` while loading (Python's, or pxr's ``std::bad_alloc`` as boost turns it into one) is
+    IO005 "ran out of memory while reading X" naming what was being read, and nothing of the file is kept;
+    before, it was IO001 "internal loader error: MemoryError"."""
+    from rigcheck.loaders import usd
+
+    def oom(*args: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(usd._UsdLoader, method, oom)
+    path = tmp_path / "a.usda"
+    path.write_text(chain())
+    a = load(path, "a.usda")
+    assert [(i.code, i.message) for i in a.issues] == [
+        ("IO005", f"ran out of memory while reading {reading}: the file is not read")
+    ]
+    assert a.rigs == [] and a.meshes == [] and a.clips == []
+
+
+def test_a_memory_error_in_any_loader_is_io005(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``loaders.load`` turns a loader's ``MemoryError`` into IO005, not an internal loader error."""
+    from rigcheck.loaders import usd
+
+    def oom(*args: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(usd._UsdLoader, "run", oom)
+    path = tmp_path / "a.usda"
+    path.write_text(chain())
+    a = load(path, "a.usda")
+    assert [(i.code, i.message) for i in a.issues] == [("IO005", "ran out of memory while loading the file: not read")]
