@@ -75,6 +75,16 @@ influences disagree; ``joint_paths``/``parent_paths``/``missing_parents`` for RI
 Remaining gaps: a crate (``.usdc``) whose arrays declare huge sizes is bounded only by USD's own
 checks; asset paths of non-composition attributes (textures) are never read at all.
 
+Every attribute value is read in one place (``_UsdLoader._get``), as UsdSkel and UsdGeom read it: an
+attribute authored as another type than theirs (``float[] primvars:skel:jointIndices``, ``in1[]
+faceVertexCounts``, a ``string`` skinningMethod, a scalar where an array is expected, a crate value of
+another type than declared) is not read, with one IO001 at the attribute naming the type found and the
+type read (``_VALUE_TYPES``); UsdSkel's typed reads find nothing in it either. USD text that is not
+UTF-8 (tokens, names, string values, USD's own messages) is decoded with ``backslashreplace`` where it
+enters the model (``_text``/``_texts``): every string handed on is valid UTF-8. pxr calls run under one
+guard (``_UsdLoader._guard``): a ``Tf.ErrorException`` is an IO001 for the prim (or stage, or file) being
+read; running out of memory is IO005 "ran out of memory while reading X", and nothing of the file is kept.
+
 Value reads go through USD's API: one call per time sample (a loop over keys in Python, bounded by
 ``max-accessor-elements``); everything after that is numpy.
 """

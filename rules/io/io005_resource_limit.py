@@ -30,6 +30,10 @@ Independently of the options, an accessor without a ``bufferView`` (all zeros, o
 extension supplies) may not declare more bytes than the asset's real data (the file and its
 external buffers, at least 1 MiB): rigcheck never allocates much beyond what a file holds.
 
+A load that runs out of memory all the same (limits set above what the machine has) is an
+IO005 "ran out of memory while reading X" naming what was being read (a USD prim, the stage,
+the file); nothing of that file is kept, and the other files are linted.
+
 ## Example
 An accessor declaring ``"count": 1000000000000`` in a 3 KB file. With the defaults it is
 reported as exceeding ``max-accessor-elements`` and the primitive using it is skipped.
