@@ -458,3 +458,55 @@ def test_a_memory_error_in_any_loader_is_io005(tmp_path: Path, monkeypatch: pyte
     path.write_text(chain())
     a = load(path, "a.usda")
     assert [(i.code, i.message) for i in a.issues] == [("IO005", "ran out of memory while loading the file: not read")]
+
+
+def _clip_set(template: str) -> str:
+    return f"""
+        def Xform "C" (
+            clips = {{
+                dictionary default = {{
+                    string primPath = "/C"
+                    string templateAssetPath = "{template}"
+                    double templateStartTime = 1
+                    double templateEndTime = 1
+                    double templateStride = 1
+                }}
+            }}
+        )
+        {{
+            double3 xformOp:translate = (0, 0, 0)
+            uniform token[] xformOpOrder = ["xformOp:translate"]
+        }}"""
+
+
+def test_value_clips_holding_text_that_is_not_utf8_are_never_opened(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """pxr converts a clips dictionary value that is not UTF-8 to None (printing the error), so the
+    template ``../outside/c\\xff.#.usda`` looked like no template at all and ``Usd.Stage.Open`` composed the
+    clip layer outside the folder. Such a clip set cannot be checked: IO004, cut before composition."""
+    from pxr import Sdf, Usd
+
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    clip = outside / "c\udcff\udcfe\udc80.1.usda"
+    clip.write_text('#usda 1.0\ndef Xform "C" { double3 xformOp:translate.timeSamples = { 1: (5, 5, 5) } }\n')
+    (tmp_path / "asset").mkdir()
+    path = crate_with_tokens(
+        chain(skel_extra=_clip_set("../outside/cQQQ.#.usda")), tmp_path / "asset" / "a.usdc", b"QQQ", b"\xff\xfe\x80"
+    )
+    seen: list[set[str]] = []
+    real_open = Usd.Stage.Open
+
+    def spy(*args: object, **kw: object) -> object:
+        stage = real_open(*args, **kw)
+        seen.append({str(x.realPath) for x in Sdf.Layer.GetLoadedLayers()})
+        return stage
+
+    monkeypatch.setattr(Usd.Stage, "Open", spy)
+    a = load(path, "a.usdc")
+    assert [(i.code, i.site.path, i.message) for i in a.issues if i.code != "IO009"] == [
+        ("IO004", "/Root/Skel/C", "value clips metadata holds text that is not UTF-8 and cannot be checked: not read")
+    ]
+    assert len(seen) == 1 and str(path) in seen[0]
+    assert not any("outside" in p for p in seen[0])

@@ -755,14 +755,28 @@ class _UsdLoader:
             spec = layer.GetPrimAtPath(sp)
             if spec is None or not spec.HasInfo("clips"):
                 continue
-            clips = spec.GetInfo("clips")
-            if not isinstance(clips, dict):
-                continue
+            try:
+                clips = spec.GetInfo("clips")
+            except UnicodeDecodeError:
+                clips = None
             ppath = str(sp.StripAllVariantSelections())
             obj = f"prim '{sp.name}' value clips"
-            keep = {
-                k: d for k, d in clips.items() if not (isinstance(d, dict) and self._clip_set_out(layer, d, ppath, obj))
-            }
+            if not isinstance(clips, dict):
+                # pxr cannot convert it (text that is not UTF-8: it prints the error and gives None):
+                # its asset paths cannot be checked, so none is read
+                self.issue(
+                    "IO004",
+                    "value clips metadata holds text that is not UTF-8 and cannot be checked: not read",
+                    ppath,
+                    obj,
+                )
+                clips, keep = {None: None}, {}
+            else:
+                keep = {
+                    k: d
+                    for k, d in clips.items()
+                    if not (isinstance(d, dict) and self._clip_set_out(layer, d, ppath, obj))
+                }
             if len(keep) == len(clips):
                 continue
             if str(layer.identifier) in self.foreign or str(layer.realPath) in self.foreign:
@@ -780,7 +794,13 @@ class _UsdLoader:
         return True
 
     def _clip_set_out(self, layer: Any, d: dict[str, Any], ppath: str, obj: str) -> bool:
-        """True (and IO004) when a clip set names an asset or template outside the asset's folder."""
+        """True (and IO004) when a clip set names an asset or template outside the asset's folder, or
+        holds a value pxr cannot convert (text that is not UTF-8 comes back as None): it cannot be checked."""
+        if any(v is None for v in d.values()):
+            self.issue(
+                "IO004", "value clips metadata holds text that is not UTF-8 and cannot be checked: not read", ppath, obj
+            )
+            return True
         out = False
         aps = list(d.get("assetPaths", []) or [])
         if d.get("manifestAssetPath"):
@@ -1053,10 +1073,18 @@ class _UsdLoader:
                 continue
             ppath = str(p.GetPath())
             obj = f"prim '{p.GetName()}' value clips"
-            clips = p.GetMetadata("clips") or {}
+            try:
+                clips = p.GetMetadata("clips") or {}
+            except UnicodeDecodeError:  # every layer's was checked (and cut) before composition
+                clips = {}
+            if not isinstance(clips, dict):
+                clips = {}
             refused = []
             for set_name, d in sorted(clips.items()):
                 if not isinstance(d, dict):
+                    continue
+                if any(v is None for v in d.values()):  # text pxr cannot convert: cut before composition
+                    refused.append(set_name)
                     continue
                 paths = list(d.get("assetPaths", []) or [])
                 if d.get("manifestAssetPath"):
