@@ -510,3 +510,49 @@ def test_value_clips_holding_text_that_is_not_utf8_are_never_opened(
     ]
     assert len(seen) == 1 and str(path) in seen[0]
     assert not any("outside" in p for p in seen[0])
+
+
+_UNDER_LIMIT = """
+import resource, sys
+from pathlib import Path
+import numpy
+from pxr import Sdf, Usd, UsdGeom, UsdSkel
+from rigcheck.loaders import load
+import rigcheck.loaders.usd
+if sys.argv[2] == "probe":
+    print(int(open("/proc/self/statm").read().split()[0]) * resource.getpagesize())
+    sys.exit(0)
+resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[2]), int(sys.argv[2])))
+a = load(Path(sys.argv[1]), "big.usdc")
+print(repr([(i.code, i.message) for i in a.issues]))
+"""
+
+
+def test_out_of_memory_under_a_memory_limit_is_io005(tmp_path: Path) -> None:
+    """A 48 MB crate whose points do not fit a memory limit (``resource.setrlimit``, in a subprocess): USD
+    cannot map the layer and says it is out of memory; that is IO005, exit 0, no traceback (before: IO001
+    "cannot parse the USD layer"). (With a limit that lets the map succeed, USD's crate reader may crash
+    instead: issue 10 item 1, the child process.)"""
+    import subprocess
+    import sys
+
+    import numpy as np
+    from pxr import Sdf, Usd, Vt
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    layer.ImportFromString(chain())
+    stage = Usd.Stage.Open(layer)
+    points = np.zeros((4_000_000, 3), np.float32)
+    stage.GetPrimAtPath("/Root/M").GetAttribute("points").Set(Vt.Vec3fArray.FromNumpy(points))
+    path = tmp_path / "big.usdc"
+    layer.Export(str(path))
+    size = path.stat().st_size
+
+    def run(limit: str) -> subprocess.CompletedProcess[str]:
+        cmd = [sys.executable, "-c", _UNDER_LIMIT, str(path), limit]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+
+    base = int(run("probe").stdout)
+    out = run(str(base + size // 2))
+    assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr[-2000:]
+    assert out.stdout.strip() == repr([("IO005", "ran out of memory while reading the file: the file is not read")])

@@ -381,8 +381,10 @@ def _exception_text(exc: BaseException) -> str:
 
 
 def _bad_alloc(exc: BaseException) -> bool:
-    """Whether a ``Tf.ErrorException`` is C++'s ``std::bad_alloc`` (USD out of memory)."""
-    return "bad_alloc" in _exception_text(exc) or "bad allocation" in _exception_text(exc)
+    """Whether a ``Tf.ErrorException`` says USD ran out of memory (C++'s ``std::bad_alloc``, or a layer it
+    could not map: "Couldn't map asset ...: system limit on mapped regions exceeded, or out of memory")."""
+    text = _exception_text(exc)
+    return any(s in text for s in ("bad_alloc", "bad allocation", "out of memory"))
 
 
 class _UsdLoader:
