@@ -556,3 +556,35 @@ def test_out_of_memory_under_a_memory_limit_is_io005(tmp_path: Path) -> None:
     out = run(str(base + size // 2))
     assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr[-2000:]
     assert out.stdout.strip() == repr([("IO005", "ran out of memory while reading the file: the file is not read")])
+
+
+# -- USD errors outside a prim's read ----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("method", "site", "message", "kept"),
+    [
+        ("_animation_source", "/Root/Skel", "USD cannot read the prim: bad query", (1, 1, 1)),
+        ("_check_value_clips", None, "USD cannot read the stage: bad query", (0, 0, 0)),
+        ("_check_dependencies", None, "USD cannot read the file: bad query", (0, 0, 0)),
+    ],
+)
+def test_a_usd_error_anywhere_is_an_io001_where_it_happened(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, method: str, site: str | None, message: str, kept: tuple
+) -> None:
+    """Every pxr call runs under the one guard: a ``Tf.ErrorException`` outside the per-prim reads (UsdSkel's
+    skeleton query, the value-clip check, the layer walk) is an IO001 there, never an internal loader error;
+    one skeleton's failing animation binding keeps the rest of the file."""
+    from pxr import Tf
+
+    from rigcheck.loaders import usd
+
+    def fail(*args: object) -> None:
+        raise Tf.ErrorException("bad query")
+
+    monkeypatch.setattr(usd._UsdLoader, method, fail)
+    path = tmp_path / "a.usda"
+    path.write_text(chain())
+    a = load(path, "a.usda")
+    assert [(i.code, i.site.path, i.message) for i in a.issues] == [("IO001", site, message)]
+    assert (len(a.rigs), len(a.meshes), len(a.clips)) == kept
