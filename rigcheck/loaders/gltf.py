@@ -1385,7 +1385,7 @@ class _Loader:
             if isinstance(narr, np.ndarray) and nacc is not None and nacc.type == "VEC3" and nacc.count == v:
                 normals = self.to_float(nref, narr)
         triangles = None if indices is None and "indices" in prim else self._triangles(indices, mode, v, ptr)
-        joints, weights, storage, raw = self._join(sets, v)
+        joints, weights, storage, raw = self._join(sets, v, aptr)
         return _Prim(
             positions=positions,
             joints=joints,
@@ -1426,9 +1426,12 @@ class _Loader:
         return out
 
     def _join(
-        self, sets: dict[str, dict[int, int | None]], v: int
+        self, sets: dict[str, dict[int, int | None]], v: int, aptr: str = ""
     ) -> tuple[np.ndarray, np.ndarray, str, np.ndarray | None]:
-        """Join the consistent JOINTS_n/WEIGHTS_n pairs into (V, 4 * pairs) arrays."""
+        """Join the consistent JOINTS_n/WEIGHTS_n pairs into (V, 4 * pairs) arrays. Float JOINTS (which glTF
+        forbids, but players read) that are no joint index (not finite, not a whole number, or beyond
+        int32) are -1, no joint, with one IO007 saying which: truncated, 0.5 was joint 0 and 1e30 printed
+        as index -9223372036854775808."""
         jl: list[np.ndarray] = []
         wl: list[np.ndarray] = []
         rl: list[np.ndarray] = []
@@ -1445,7 +1448,20 @@ class _Loader:
                 continue
             if jarr.dtype.kind == "f":
                 with np.errstate(all="ignore"):
-                    jarr = np.where(np.isfinite(jarr), jarr, -1).astype(np.int64)
+                    index = np.isfinite(jarr) & (jarr == np.round(jarr)) & (np.abs(jarr) < 2.0**31)
+                    nonint = ~index & np.isfinite(jarr)  # NaN/inf were always "no joint" (-1), as before
+                    if nonint.any():
+                        flat = np.flatnonzero(nonint)
+                        first = int(flat[0])
+                        self.issue(
+                            "IO007",
+                            f"{aptr}/JOINTS_{n}",
+                            f"{plural(len(flat), 'float JOINTS value')} {'is' if len(flat) == 1 else 'are'} no joint "
+                            f"index (a fraction, or beyond int32; first: vertex {first // 4}, "
+                            f"{float(jarr.reshape(-1)[first]):g}): they name no joint (-1)",
+                            count=len(flat),
+                        )
+                    jarr = np.where(index, jarr, -1).astype(np.int64)
             jl.append(jarr)
             wl.append(self.to_float(wk, warr))
             rl.append(warr)
