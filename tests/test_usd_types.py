@@ -588,3 +588,20 @@ def test_a_usd_error_anywhere_is_an_io001_where_it_happened(
     a = load(path, "a.usda")
     assert [(i.code, i.site.path, i.message) for i in a.issues] == [("IO001", site, message)]
     assert (len(a.rigs), len(a.meshes), len(a.clips)) == kept
+
+
+def test_a_reference_whose_asset_path_is_not_utf8_is_never_composed(tmp_path: Path) -> None:
+    """USD refuses such an asset path only when the layer's dependencies are listed (``Tf.ErrorException``
+    from ``GetCompositionAssetDependencies``, before: "internal loader error"): it cannot be checked, so the
+    stage is not composed; one IO001 at the layer."""
+    text = chain(skel_extra='def Xform "R" (\n            prepend references = @rQQQ.usda@\n        ) {}')
+    a = load(crate_with_tokens(text, tmp_path / "a.usdc", b"QQQ", b"\xff\xfe\x80"), "a.usdc")
+    assert [(i.code, i.site.object, i.message) for i in a.issues] == [
+        (
+            "IO001",
+            "layer 'a.usdc'",
+            "cannot read the layer's asset paths (Invalid asset path string -- character 2: invalid UTF-8 code point "
+            "byte 0xff): the stage is not composed",
+        )
+    ]
+    assert a.rigs == [] and a.meshes == []

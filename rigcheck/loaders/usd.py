@@ -708,7 +708,16 @@ class _UsdLoader:
             obj = f"layer '{self._layer_name(layer)}'"
             if not self._precheck_clips(layer, obj):
                 return False
-            for dep in sorted(str(d) for d in layer.GetCompositionAssetDependencies()):
+            try:
+                deps = sorted(str(d) for d in layer.GetCompositionAssetDependencies())
+            except Tf.ErrorException as e:  # an asset path that is not UTF-8: it cannot be checked
+                self.issue(
+                    "IO001",
+                    f"cannot read the layer's asset paths ({_exception_text(e)}): the stage is not composed",
+                    obj=obj,
+                )
+                return False
+            for dep in deps:
                 if not dep:
                     continue
                 target = self._classify(layer, dep, obj)
