@@ -4,9 +4,12 @@ Seeds are the ``.usda`` fixtures and, when present, ``../shared/corpus``. Each m
 brackets dropped, 0xff bytes inserted, huge / NaN / negative numbers, tokens dropped or duplicated) is linted by
 ``rigcheck.api.lint_files`` in a worker process (3 GiB address-space limit, 20 s alarm; restarted when it dies).
 A failure is an exception, an ``internal_errors`` entry, an "internal loader error" diagnostic or a dead worker;
-one example of each class is kept in ``--out``.
+one example of each class is kept in ``--out``. ``--crate``: each seed written as a ``.usdc`` instead, one
+token of its token table made non-UTF-8 (``rigcheck.testing.usd_crate``; prim names, joint tokens, strings,
+type names and asset paths all live there).
 
     python scripts/fuzz_usda_tokens.py --minutes 2 --seed 1 --out /tmp/fuzz-usda
+    python scripts/fuzz_usda_tokens.py --minutes 2 --crate
 """
 
 from __future__ import annotations
@@ -79,11 +82,41 @@ def mutate(text: str, rng: random.Random) -> bytes:
     return "".join(toks).encode("utf-8", "surrogateescape")
 
 
+def _crates(seeds: list[Path], work: Path) -> list[Path]:
+    """Each seed that USD opens, written as a crate in ``work``."""
+    from pxr import Sdf, Tf
+
+    out = []
+    for k, seed in enumerate(seeds):
+        try:
+            layer = Sdf.Layer.FindOrOpen(str(seed))
+            path = work / f"seed{k}.usdc"
+            if layer is not None and layer.Export(str(path)):
+                out.append(path)
+        except Tf.ErrorException:
+            continue
+    return out
+
+
+def _crate_mutant(seed: Path, path: Path, rng: random.Random) -> bytes:
+    """``seed`` with one token made non-UTF-8 (0xff after its first byte), written at ``path``."""
+    from rigcheck.testing.usd_crate import rewrite_tokens
+
+    path.write_bytes(seed.read_bytes())
+
+    def edit(tokens: list[bytes]) -> list[bytes]:
+        i = rng.randrange(len(tokens))
+        return tokens[:i] + [tokens[i][:1] + b"\xff" + tokens[i][1:]] + tokens[i + 1 :]
+
+    return rewrite_tokens(path, edit).read_bytes()
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=1.0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", type=Path, default=None, help="folder for one example of each failure class")
+    ap.add_argument("--crate", action="store_true", help="non-UTF-8 tokens in .usdc crates of the seeds")
     args = ap.parse_args()
     seeds = [p for p in sorted((ROOT / "fixtures").rglob("*.usda"))]
     corpus = ROOT.parent / "shared" / "corpus"
@@ -105,11 +138,16 @@ def main() -> int:
             )  # fmt: skip
 
         proc = spawn()
+        crates = _crates(seeds, Path(work)) if args.crate else []
         n, end = 0, time.time() + args.minutes * 60
         while time.time() < end:
-            data = mutate(texts[rng.randrange(len(texts))], rng)
-            path = Path(work) / f"in{n % 50}.usda"
-            path.write_bytes(data)
+            if args.crate:
+                path = Path(work) / f"in{n % 50}.usdc"
+                data = _crate_mutant(rng.choice(crates), path, rng)
+            else:
+                data = mutate(texts[rng.randrange(len(texts))], rng)
+                path = Path(work) / f"in{n % 50}.usda"
+                path.write_bytes(data)
             n += 1
             assert proc.stdin is not None and proc.stdout is not None
             proc.stdin.write(f"{path}\n")
@@ -129,7 +167,7 @@ def main() -> int:
             if cls:
                 classes[cls] += 1
                 if cls not in examples:
-                    examples[cls] = out / f"fail{len(examples)}.usda"
+                    examples[cls] = out / f"fail{len(examples)}{path.suffix}"
                     examples[cls].write_bytes(data)
         if proc.stdin is not None:
             proc.stdin.close()

@@ -3,7 +3,6 @@ diagnostic with a code at the attribute, never a ``TypeError``/``UnicodeDecodeEr
 
 from __future__ import annotations
 
-import struct
 from pathlib import Path
 
 import pytest
@@ -12,6 +11,7 @@ pytest.importorskip("pxr")
 
 from rigcheck.api import lint_files  # noqa: E402
 from rigcheck.loaders import load  # noqa: E402
+from rigcheck.testing.usd_crate import crate_with_tokens  # noqa: E402
 
 M4 = "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, {y}, 0, 1))"
 INFLUENCES = """
@@ -305,73 +305,6 @@ def test_the_animation_attribute_types_keep_their_messages(tmp_path: Path) -> No
 
 
 # -- text that is not UTF-8 ----------------------------------------------------------------
-
-
-def _lz4_decompress(src: bytes, size: int) -> bytes:
-    out = bytearray()
-    i = 0
-    while i < len(src):
-        tok = src[i]
-        i += 1
-        n = tok >> 4
-        if n == 15:
-            while True:
-                n += src[i]
-                i += 1
-                if src[i - 1] != 255:
-                    break
-        out += src[i : i + n]
-        i += n
-        if i >= len(src):
-            break
-        off = src[i] | src[i + 1] << 8
-        i += 2
-        m = tok & 15
-        if m == 15:
-            while True:
-                m += src[i]
-                i += 1
-                if src[i - 1] != 255:
-                    break
-        for _ in range(m + 4):
-            out.append(out[-off])
-    assert len(out) == size
-    return bytes(out)
-
-
-def _lz4_literals(data: bytes) -> bytes:
-    if len(data) < 15:
-        return bytes([len(data) << 4]) + data
-    rest = len(data) - 15
-    return b"\xf0" + b"\xff" * (rest // 255) + bytes([rest % 255]) + data
-
-
-def crate_with_tokens(text: str, path: Path, old: bytes, new: bytes) -> Path:
-    """``text`` as a ``.usdc`` whose token table has ``old`` replaced by ``new`` (bytes USD's writers
-    refuse, as a hostile crate holds them): a new TOKENS section appended, the table of contents pointed at it."""
-    from pxr import Sdf
-
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    layer.ImportFromString(text)
-    layer.Export(str(path))
-    data = bytearray(path.read_bytes())
-    toc = struct.unpack_from("<q", data, 16)[0]
-    for k in range(struct.unpack_from("<Q", data, toc)[0]):
-        at = toc + 8 + k * 32
-        if bytes(data[at : at + 16]).rstrip(b"\0") != b"TOKENS":
-            continue
-        start = struct.unpack_from("<q", data, at + 16)[0]
-        ntok, usize, csize = struct.unpack_from("<QQQ", data, start)
-        assert data[start + 24] == 0  # one chunk
-        raw = _lz4_decompress(bytes(data[start + 25 : start + 24 + csize]), usize)
-        assert old in raw
-        new_raw = raw.replace(old, new)
-        comp = b"\0" + _lz4_literals(new_raw)
-        section = struct.pack("<QQQ", ntok, len(new_raw), len(comp)) + comp
-        struct.pack_into("<qq", data, at + 16, len(data), len(section))
-        data += section
-    path.write_bytes(bytes(data))
-    return path
 
 
 def test_joint_tokens_that_are_not_utf8(tmp_path: Path) -> None:
