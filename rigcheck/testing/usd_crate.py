@@ -11,6 +11,8 @@ import struct
 from collections.abc import Callable
 from pathlib import Path
 
+from ..words import plural
+
 
 def _lz4_decompress(src: bytes, size: int) -> bytes:
     out = bytearray()
@@ -41,7 +43,7 @@ def _lz4_decompress(src: bytes, size: int) -> bytes:
         for _ in range(m + 4):
             out.append(out[-off])
     if len(out) != size:
-        raise ValueError(f"LZ4 block decompresses to {len(out)} bytes, not {size}")
+        raise ValueError(f"LZ4 block decompresses to {plural(len(out), 'byte')}, not {size}")
     return bytes(out)
 
 
