@@ -184,6 +184,7 @@ def test_value_clips_out_are_refused_before_the_stage_opens(
         return stage
 
     monkeypatch.setattr(Usd.Stage, "Open", spy)
+    monkeypatch.setenv("RIGCHECK_USD_IN_PROCESS", "1")  # the spy sees only this process's stage
     a = load(main, "main.usda")
     assert [(i.code, i.site.path, i.message) for i in a.issues] == [("IO004", "/A", message)]
     assert a.clips[0].channels == []

@@ -758,8 +758,11 @@ def test_up_axis_and_inspect(tmp_path: Path) -> None:
     assert run.stderr == "" and "2" in run.stdout
 
 
-def test_a_layer_open_elsewhere_is_never_edited(tmp_path: Path) -> None:
+def test_a_layer_open_elsewhere_is_never_edited(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """In process only (the UsdValidation plugin's way: a child process never sees the host's layers)."""
     from pxr import Sdf
+
+    monkeypatch.setenv("RIGCHECK_USD_IN_PROCESS", "1")
 
     f = write(tmp_path, "held.usda", 'def "A" (\n    references = @/etc/x.usda@\n)\n{\n}\n' + SKEL[10:])
     held = Sdf.Layer.FindOrOpen(str(f))

@@ -3,11 +3,12 @@
 ``load(path, display, limits)`` picks the loader from the file's content first (a GLB is
 recognised by its ``glTF`` magic whatever its extension; USD by ``#usda``, ``PXR-USDC`` or, for a
 ``.usdz``, the zip magic), then from its extension (``.gltf``/``.glb``; ``.usd``/``.usda``/``.usdc``/
-``.usdz``, read by usd-core, imported only then). USD content under another extension is IO002:
-USD picks its file format from the extension. Formats without a loader yet (BVH, SMD, FBX) and
-unknown files give an Asset holding one IO002 issue. A Git LFS pointer in place of the file (a clone
-without ``git lfs``) is one IO001 that says so, whatever the extension. ``limits`` is the options namespace of rule
-IO005 (``max_file_bytes``, ...); ``None`` means its defaults. ``load`` never raises on bad input.
+``.usdz``, read by usd-core, imported only then, in a child process: ``_isolate``). USD content
+under another extension is IO002: USD picks its file format from the extension. Formats without a
+loader yet (BVH, SMD, FBX) and unknown files give an Asset holding one IO002 issue. A Git LFS
+pointer in place of the file (a clone without ``git lfs``) is one IO001 that says so, whatever the
+extension. ``limits`` is the options namespace of rule IO005 (``max_file_bytes``, ...); ``None``
+means its defaults. ``load`` never raises on bad input.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from ..model import Asset, LoadIssue, Site
+from . import _isolate
 from ._lfs import PREFIX as LFS_PREFIX
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
@@ -49,10 +51,14 @@ def _unsupported(display: str, fmt: str, message: str) -> Asset:
 
 def _internal(display: str, fmt: str, e: Exception) -> Asset:
     """A loader bug surfaces as a finding, never a traceback."""
+    try:
+        text = str(e)
+    except Exception:  # a pxr exception whose text is not UTF-8 (str() raises UnicodeDecodeError)
+        text = "(a message that cannot be decoded)"
     return Asset(
         path=display,
         format=fmt,
-        issues=[LoadIssue("IO001", f"internal loader error: {type(e).__name__}: {e}", Site(), {"internal": True})],
+        issues=[LoadIssue("IO001", f"internal loader error: {type(e).__name__}: {text}", Site(), {"internal": True})],
     )
 
 
@@ -103,6 +109,8 @@ def load(path: Path, display: str | None = None, limits: SimpleNamespace | None 
             return _internal(display, "glb" if is_glb else "gltf", e)
     is_usd = head.startswith((b"#usda", b"PXR-USDC"))
     if suffix in USD_EXTENSIONS and (suffix != ".usdz" or not is_usd):
+        if not _isolate.in_process():  # untrusted native code: a child process reads it (_isolate)
+            return _isolate.load_isolated(path, display, limits, head)
         from .usd import load_usd
 
         try:

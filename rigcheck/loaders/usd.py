@@ -64,8 +64,8 @@ read), are checked the same way before composition, in every layer's prim specs 
 set is removed from the in-memory layer), and again right after composition, where refused clip
 sets are disabled in the stage's own session layer. The layer and
 value-clip files found are listed in ``Asset.resources`` (for IO008). USD's own errors
-and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is redirected to a temporary file
-around every USD call for anything printed directly) and become IO diagnostics: nothing is printed.
+and warnings are trapped (``Tf.DiagnosticTrap``; file descriptor 2 is captured around every USD call
+for anything printed directly, in a pipe, never a file: ``_Capture``) and become IO diagnostics: nothing is printed.
 Only what can keep rigcheck from reading the rig, skin or clip is an error: USD's errors, and the
 composition errors ``UsdStage`` posts as warnings (IO003/IO007/IO001); any other USD warning (a
 deprecated crate version, a shading-schema remark) is an ``IO009`` info saying what USD said.
@@ -85,7 +85,6 @@ import os
 import re
 import struct
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 from types import SimpleNamespace
@@ -138,6 +137,17 @@ _USDSKEL_VALUE_TYPES = {
 }
 _MAX_MESSAGE = 400
 _MAX_STDERR = 1 << 16
+
+
+# Set in the USD worker process (``_isolate``): called with each stage of loading as it starts, so that
+# a crash inside USD can be reported with what was being read.
+progress: Any = None
+_READS = {"_rig": "skeleton", "_skinned": "mesh", "_clip": "SkelAnimation"}
+
+
+def _stage(text: str) -> None:
+    if progress is not None:
+        progress(text)
 
 
 def _usdskel_type_error(attr_name: str, value: Any) -> str | None:
@@ -216,18 +226,28 @@ def _matrix(value: Any) -> np.ndarray | None:
 
 
 class _Capture:
-    """Traps USD diagnostics (``Tf.DiagnosticTrap``) and redirects file descriptor 2 to a temporary
-    file while open: nothing USD emits reaches the terminal. ``drain()`` returns what was trapped
-    since the last call as ``(kind, commentary, source function)``; ``close()`` adds the lines
-    printed directly to fd 2.
+    """Traps USD diagnostics (``Tf.DiagnosticTrap``) and captures file descriptor 2 while open:
+    nothing USD emits reaches the terminal. ``drain()`` returns what was trapped since the last
+    call as ``(kind, commentary, source function)``; ``close()`` adds the lines printed directly to
+    fd 2.
+
+    No file is written: fd 2 is redirected to a pipe that a thread reads (at most ``_MAX_STDERR``
+    bytes are kept, the rest is read and dropped so USD never blocks on a full pipe). In the USD
+    worker process (``_isolate``), ``stderr_hook`` is set instead: fd 2 is already a pipe the parent
+    reads, so ``open()`` only marks where the load's output starts and ``close()`` asks the parent
+    for it (what USD prints when it crashes then still reaches the parent). Text that is not UTF-8
+    is decoded with replacement characters, never raising.
 
     fd 2 is always given back: ``open()`` undoes its own redirect when it fails (``ImportError`` of
     pxr, an exception or Ctrl-C in the middle), and ``close()`` restores it even when what it does
     first fails; it may be called again (then it returns nothing)."""
 
+    stderr_hook: Any = None  # set in the USD worker: an object with begin() and end() -> str
+
     def __init__(self) -> None:
         self._saved: int | None = None
-        self._tmp: Any = None
+        self._reader: _PipeReader | None = None
+        self._hooked = False
         self._trap: Any = None
         self._ctx: Any = None
 
@@ -237,12 +257,21 @@ class _Capture:
         except Exception:  # a closed or odd stderr: nothing to flush
             pass
         try:
-            try:
-                self._tmp = tempfile.TemporaryFile()
-                self._saved = os.dup(2)
-                os.dup2(self._tmp.fileno(), 2)
-            except OSError:  # no fd 2 to redirect: the trap alone still catches USD's diagnostics
-                self._restore()
+            hook = _Capture.stderr_hook
+            if hook is not None:
+                hook.begin()
+                self._hooked = True
+            else:
+                try:
+                    r, w = os.pipe()
+                    try:
+                        self._reader = _PipeReader(r)
+                        self._saved = os.dup(2)
+                        os.dup2(w, 2)
+                    finally:
+                        os.close(w)  # fd 2 is now the pipe's only write end: EOF once it is restored
+                except OSError:  # no fd 2 to redirect: the trap alone still catches USD's diagnostics
+                    self._restore()
             from pxr import Tf
 
             self._trap = Tf.DiagnosticTrap()  # must stay referenced: a dropped trap stops trapping
@@ -256,10 +285,12 @@ class _Capture:
         ctx = self._ctx
         if ctx is None:
             return out
-        for kind, items in (("error", ctx.GetErrors()), ("warning", ctx.GetWarnings())):
-            for d in items:
-                out.append((kind, str(d.commentary), str(d.sourceFunction)))
-        ctx.Clear()
+        try:
+            for kind, items in (("error", ctx.GetErrors()), ("warning", ctx.GetWarnings())):
+                for d in items:
+                    out.append((kind, _usd_text(d, "commentary"), _usd_text(d, "sourceFunction")))
+        finally:
+            ctx.Clear()
         return out
 
     def _restore(self) -> None:
@@ -272,6 +303,7 @@ class _Capture:
 
     def close(self) -> list[tuple[str, str, str]]:
         out: list[tuple[str, str, str]] = []
+        text = ""
         try:
             out = self.drain()
         finally:
@@ -291,15 +323,58 @@ class _Capture:
         return out
 
     def _read_stderr(self) -> str:
-        """What was printed to fd 2 while redirected (at most ``_MAX_STDERR`` bytes); the file closed."""
-        tmp, self._tmp = self._tmp, None
-        if tmp is None:
+        """What was printed to fd 2 while captured (at most ``_MAX_STDERR`` bytes)."""
+        if self._hooked:
+            self._hooked = False
+            hook = _Capture.stderr_hook
+            return hook.end()[:_MAX_STDERR] if hook is not None else ""
+        reader, self._reader = self._reader, None
+        if reader is None:
             return ""
+        return reader.text()
+
+
+class _PipeReader:
+    """Reads a pipe to its end in a daemon thread, keeping the first ``_MAX_STDERR`` bytes."""
+
+    def __init__(self, fd: int) -> None:
+        import threading
+
+        self._fd = fd
+        self._chunks: list[bytes] = []
+        self._kept = 0
+        self._thread = threading.Thread(target=self._run, name="rigcheck-usd-stderr", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
         try:
-            tmp.seek(0)
-            return tmp.read(_MAX_STDERR).decode("utf-8", "replace")
+            while True:
+                chunk = os.read(self._fd, 1 << 16)
+                if not chunk:
+                    return
+                if self._kept < _MAX_STDERR:
+                    chunk = chunk[: _MAX_STDERR - self._kept]
+                    self._chunks.append(chunk)
+                    self._kept += len(chunk)
+        except OSError:
+            return
         finally:
-            tmp.close()
+            os.close(self._fd)
+
+    def text(self) -> str:
+        """Everything read, once every write end is closed (fd 2 restored); never raises."""
+        self._thread.join(5)
+        return b"".join(self._chunks).decode("utf-8", "replace")
+
+
+def _usd_text(obj: Any, name: str) -> str:
+    """``str(obj.<name>)`` of a pxr object whose C++ string may not be UTF-8 (boost.python then raises
+    ``UnicodeDecodeError`` holding the bytes): decoded with ``\\xNN`` escapes instead."""
+    try:
+        return str(getattr(obj, name))
+    except UnicodeDecodeError as e:
+        raw = e.object
+        return bytes(raw).decode("utf-8", "backslashreplace") if isinstance(raw, (bytes, bytearray)) else "?"
 
 
 class _Refused(Exception):
@@ -406,6 +481,7 @@ class _UsdLoader:
                 limit=self.max_file,
             )
             return
+        _stage("checking the usdz archive" if self.asset.format == "usdz" else "opening the layer")
         if self.asset.format == "usdz" and not self._check_usdz(size):
             return
         try:  # open() inside: fd 2 is restored however this is left (an exception, Ctrl-C)
@@ -421,6 +497,7 @@ class _UsdLoader:
     def _load(self) -> None:
         from pxr import Sdf, Tf, Usd
 
+        _stage("opening the layer")
         try:
             if Sdf.Layer.Find(self.abs_path):
                 self.foreign.add(self.abs_path)
@@ -436,8 +513,10 @@ class _UsdLoader:
             self.issue("IO001", "USD cannot open the file as a layer")
             return
         self.layers[root.identifier] = root
+        _stage("checking the layers' composition arcs")
         if not self._check_dependencies(root):
             return
+        _stage("composing the stage")
         try:
             self.stage = Usd.Stage.Open(root, Usd.Stage.LoadAll)
         except Tf.ErrorException as e:
@@ -782,6 +861,7 @@ class _UsdLoader:
         up = str(UsdGeom.GetStageUpAxis(stage) or "Y")
         self.asset.up_axis = "Z" if up == "Z" else "Y"
         pred = Usd.TraverseInstanceProxies()
+        _stage("traversing the stage")
         prims = list(stage.Traverse(pred))
         self._check_value_clips(prims)  # before any value is read: clip layers open on first read
         self.diagnostics(self.capture.drain())
@@ -800,6 +880,7 @@ class _UsdLoader:
             if not p.IsA(UsdSkel.Root):
                 continue
             root = UsdSkel.Root(p)
+            _stage(f"binding the skeletons under <{p.GetPath()}>")
             try:
                 cache.Populate(root, pred)
                 for b in cache.ComputeSkelBindings(root, pred):
@@ -864,6 +945,7 @@ class _UsdLoader:
         """``read(*args)``; a USD error while reading one prim is an IO001 for that prim, not a crash."""
         from pxr import Tf
 
+        _stage(f"reading {_READS.get(getattr(read, '__name__', ''), 'prim')} <{prim.GetPath()}>")
         try:
             return read(*args)
         except Tf.ErrorException as e:

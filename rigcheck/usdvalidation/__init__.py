@@ -26,6 +26,9 @@ the severity, message ``"CODE message"``, one site ``(stage, diag.site.path)`` (
 diagnostic has no USD path). Internal errors of a rule come from that rule's validator (name
 ``internal-error``); anything else that goes wrong comes from ``rigcheck:IO001``. Nothing is printed.
 The validators are not time dependent: the context's time range is ignored (clip rules judge every key).
+The plugin reads USD in the host's process (``loaders._isolate.reading_in_process``), unlike ``rigcheck
+lint``, which reads each USD file in a child process: the stages it validates are the host's, open there
+with their unsaved edits, which a child could not see; the host runs USD on these files anyway.
 
 Which file is linted:
 
@@ -282,8 +285,10 @@ def _why(exc: BaseException) -> str:
 
 def _lint_file(path: Path, isolated: bool = False) -> list[Finding]:
     from ..api import lint_files
+    from ..loaders._isolate import reading_in_process
 
-    result = lint_files([path], isolated=isolated)
+    with reading_in_process():  # the host's own stages (unsaved edits included): not in a child process
+        result = lint_files([path], isolated=isolated)
     out = [Finding(d.code, d.name, d.severity, d.message, d.site.path) for d in result.diagnostics]
     for err in result.internal_errors:
         m = _INTERNAL_RE.search(err)

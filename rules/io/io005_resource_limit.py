@@ -14,6 +14,8 @@ OPTIONS = {
     "max-data-uri-bytes": 512 * MIB,
     "max-accessor-elements": 100_000_000,
     "max-nodes": 1_000_000,
+    "usd-memory-bytes": 4 * GIB,
+    "usd-timeout-seconds": 300,
 }
 
 DOC = """## What it does
@@ -42,6 +44,17 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
 - ``max-accessor-elements`` (int, 100000000): largest accessor ``count`` (and sparse
   ``count``) read.
 - ``max-nodes`` (int, 1000000): largest number of nodes (and joints per skin).
+- ``usd-memory-bytes`` (int, 4 GiB): the address space (``RLIMIT_AS``) of the child process
+  that reads USD files. usd-core itself takes about 1.1 GiB of address space once a stage is
+  open (its libraries and thread pools; far less is resident), so values below ~1.5 GiB leave
+  nothing to read with. Running out of it, in Python or inside USD, is an IO005 naming this setting.
+- ``usd-timeout-seconds`` (int, 300): how long the child may read one USD file; past it the
+  child is killed and the file is an IO005 naming this setting (and what was being read).
+
+USD files are read in a child process (a crash of the native USD library is then an IO001 for that
+file, naming the signal and what was being read, and the run goes on); set the environment
+variable ``RIGCHECK_USD_IN_PROCESS=1`` to read them in the rigcheck process instead (for debugging;
+the two limits above then do not apply).
 """
 
 RULE = io_rule(

@@ -1,0 +1,564 @@
+"""Untrusted USD is read in a child process: a crash inside usd-core never takes the run down.
+
+usd-core is native code: a corrupt crate can segfault it (``Sdf_CrateFile::_UnpackValue``), a
+broken layer can trip one of its fatal errors (``abort()``), a few kilobytes of malformed text can
+make it build error messages of hundreds of megabytes. ``load_usd`` therefore hands each USD file
+to one persistent worker process (``_Worker``, forked on the first USD file of the run from a small
+fork server, ``_zygote``, reused for every later one, forked again after it dies) and waits for the loaded
+``Asset`` (pickled; the loader's read-only arrays stay read-only). While it reads, the worker
+reports its stage ("opening the layer", "reading skinned mesh </Body>", ...); when it dies, the
+file gets one IO001 naming the signal and the last stage ("the USD library crashed (SIGSEGV) while
+reading skinned mesh </Body>: not read"), and the run goes on with the next file.
+
+Limits (IO005 options): the worker runs under ``usd-memory-bytes`` of address space
+(``RLIMIT_AS``, soft limit, set for every file); running out of it inside Python or inside USD is
+an IO005 naming the setting. A file that takes more than ``usd-timeout-seconds`` gets the worker
+killed and an IO005 naming that setting.
+
+Nothing is written but into a private folder that is always removed: the worker's stdout and
+stderr are a pipe the parent reads (what USD prints while a file loads is handed back to the
+loader's capture, which turns it into IO diagnostics; what it prints when it crashes, such as
+``FATAL ERROR: Dereferenced an invalid SdfPrimSpec``, names the cause in the IO001), and usd-core's
+crash report (an ``st_<program>.<pid>`` file that Arch writes in ``$TMPDIR``, else ``/var/tmp``, on a
+fatal error) goes to the worker's own ``TMPDIR``, a ``tempfile.mkdtemp`` folder the parent removes
+as soon as that worker has stopped (``ARCH_POSTMORTEM``/``ARCH_LOGSESSION``, which would run a
+program on a crash, are unset in the worker). Setting ``TMPDIR=/dev/null`` would stop the report
+too, but Arch then also drops the fatal error's message.
+
+``RIGCHECK_USD_IN_PROCESS=1`` reads USD in the calling process instead (for debugging with a
+native debugger; a crash then ends the run, and USD's crash report is written as usual). The
+UsdValidation plugin (``rigcheck.usdvalidation``) always reads in process: it runs inside the
+user's own USD process on stages that process has open (unsaved edits included), which a child
+could not see.
+
+Why a fork server: the calling process may already run usd-core's TBB thread pool (a host
+application, the test suite), and forking a process with running TBB workers can deadlock the
+child. ``_zygote`` is a fresh interpreter (started once per run, with numpy and the loader
+imported, no thread and no usd-core) and each worker is forked from it: a restart after a crash
+costs a fork and usd-core's import. ``multiprocessing``'s ``forkserver`` would re-run the caller's
+main script in the worker (it breaks scripts without an ``if __name__ == "__main__"`` guard), so the
+server here is a few lines over a socket (``socket.send_fds``). ``spawn`` per file is never used.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import contextvars
+import os
+import pickle
+import re
+import secrets
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+from ..model import Asset, LoadIssue, Site
+
+IN_PROCESS_ENV = "RIGCHECK_USD_IN_PROCESS"
+_TAIL = 1 << 14  # the bytes of a crashed load's output kept to name the cause
+_MAX_CAPTURE = 1 << 16  # what one load's printed output may hand back to the loader (as _Capture)
+_MEMORY_WORDS = ("bad_alloc", "MemoryError", "Cannot allocate memory", "Resource temporarily unavailable")
+_PID = struct.Struct("<q")
+_MARK_LEN = len(b"\n\x00rigcheck-") + 32 + 2
+_FATAL_RE = re.compile(r"FATAL ERROR: (.+)")
+
+
+_here: contextvars.ContextVar[bool] = contextvars.ContextVar("rigcheck_usd_in_process", default=False)
+
+
+def in_process() -> bool:
+    """True when USD is read in this process: inside ``reading_in_process()``, or when the environment
+    variable ``RIGCHECK_USD_IN_PROCESS`` is set (not ``0``/``false``/``no``)."""
+    return _here.get() or os.environ.get(IN_PROCESS_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+@contextlib.contextmanager
+def reading_in_process() -> Iterator[None]:
+    """Read USD in this process while inside (the UsdValidation plugin: the stages it validates are
+    the host's, open in this process with their unsaved edits)."""
+    token = _here.set(True)
+    try:
+        yield
+    finally:
+        _here.reset(token)
+
+
+# -- the worker (child side) ----------------------------------------------------------------
+def _readonly_array(reduced: tuple[Any, ...], writeable: bool) -> Any:
+    """Rebuild an array pickled by ``_reduce_array`` with its ``writeable`` flag."""
+    func, args, *rest = reduced
+    obj = func(*args)
+    if rest and rest[0] is not None:
+        obj.__setstate__(rest[0])
+    if not writeable:
+        obj.flags.writeable = False
+    return obj
+
+
+def _broadcast_array(compact: Any, shape: tuple[int, ...]) -> Any:
+    import numpy as np
+
+    return np.broadcast_to(compact, shape)
+
+
+def _reduce_array(a: Any) -> tuple[Any, ...]:
+    # a broadcast (a rigid binding's one row for every vertex) stays one row
+    if a.size and any(st == 0 and n > 1 for st, n in zip(a.strides, a.shape, strict=True)):
+        rows = tuple(
+            slice(0, 1) if st == 0 and n > 1 else slice(None) for st, n in zip(a.strides, a.shape, strict=True)
+        )
+        return _broadcast_array, (a[rows].copy(), a.shape)
+    return _readonly_array, (a.__reduce__(), bool(a.flags.writeable))
+
+
+def dumps(obj: Any) -> bytes:
+    """Pickle ``obj`` (an Asset) keeping numpy arrays read-only where they are, and broadcasts as
+    broadcasts (one row, not one per vertex)."""
+    import copyreg
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    p = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+    p.dispatch_table = copyreg.dispatch_table.copy()
+    p.dispatch_table[np.ndarray] = _reduce_array
+    p.dump(obj)
+    return buf.getvalue()
+
+
+class _ParentStderr:
+    """The worker's side of ``_Capture``'s hook: fd 2 is already a pipe the parent reads, so a load
+    marks where its output starts and ends, and asks the parent for what came in between."""
+
+    def __init__(self, conn: Connection, mark: bytes) -> None:
+        self.conn = conn
+        self.mark = mark
+
+    def begin(self) -> None:
+        os.write(2, self.mark)
+
+    def end(self) -> str:
+        os.write(2, self.mark)
+        self.conn.send(("stderr",))
+        reply = self.conn.recv()
+        return reply if isinstance(reply, str) else ""
+
+
+def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str) -> None:
+    """The worker's loop: (path, display, limits, head, memory) in, ("done", pickled Asset) out."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    os.dup2(err_fd, 1)
+    os.dup2(err_fd, 2)
+    os.close(err_fd)
+    # usd-core's Arch reads TMPDIR once, when the library loads (here, on the first file): its crash
+    # report then goes to the parent's private folder, which the parent removes when this worker stops.
+    os.environ["TMPDIR"] = private
+    for name in ("ARCH_POSTMORTEM", "ARCH_LOGSESSION"):  # no external crash-report program either
+        os.environ.pop(name, None)
+    conn = Connection(sock_fd)
+    import resource
+
+    from . import usd
+
+    usd._Capture.stderr_hook = _ParentStderr(conn, mark)
+    usd.progress = lambda stage: conn.send(("stage", stage))
+    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    while True:
+        try:
+            request = conn.recv()
+        except (EOFError, OSError):
+            return
+        if request is None:
+            return
+        path, display, limits, head, memory = request
+        try:
+            soft = memory if hard == resource.RLIM_INFINITY else min(memory, hard)
+            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+        except (ValueError, OSError):
+            pass
+        conn.send(("stage", "starting"))
+        try:
+            asset = usd.load_usd(Path(path), display, limits, head)
+            data = dumps(asset)
+            del asset
+        except MemoryError:
+            data = None
+        except Exception as e:  # a loader bug: a finding, never a traceback (as loaders.load)
+            from . import _internal
+
+            data = dumps(_internal(display, "usd", e))
+        if data is None:
+            conn.send(("memory",))
+        else:
+            conn.send(("done", data))
+
+
+def _zygote(ctl_fd: int) -> None:
+    """The fork server (a fresh interpreter started once per run by the parent, with no thread and no
+    usd-core loaded): forks one worker per request ("F" with the worker's socket and output pipe), and
+    reports a worker's exit status ("W" + pid). It ends when the parent closes the control socket."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    ctl = socket.socket(fileno=ctl_fd)
+    from . import usd  # noqa: F401 - numpy and the loader, shared by every worker forked from here
+
+    while True:
+        try:
+            msg, fds, _, _ = socket.recv_fds(ctl, 8192, 2)
+        except OSError:
+            return
+        if not msg:
+            return
+        if msg[:1] == b"F" and len(fds) == 2:
+            pid = os.fork()
+            if pid == 0:
+                try:
+                    ctl.close()
+                    _serve(fds[0], fds[1], msg[1 : 1 + _MARK_LEN], os.fsdecode(msg[1 + _MARK_LEN :]))
+                finally:
+                    os._exit(0)
+            for fd in fds:
+                os.close(fd)
+            ctl.sendall(_PID.pack(pid))
+        elif msg[:1] == b"W":
+            for fd in fds:
+                os.close(fd)
+            (pid,) = _PID.unpack(msg[1:9])
+            try:
+                _, status = os.waitpid(pid, 0)
+                code = os.waitstatus_to_exitcode(status)
+            except ChildProcessError:
+                code = 0
+            ctl.sendall(_PID.pack(code))
+
+
+# -- the parent side -----------------------------------------------------------------------
+def _signal_name(sig: int) -> str:
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+
+
+class _Died(Exception):
+    def __init__(self, stage: str, tail: bytes) -> None:
+        self.stage = stage
+        self.tail = tail
+
+
+class _TimedOut(Exception):
+    def __init__(self, stage: str) -> None:
+        self.stage = stage
+
+
+class _Zygote:
+    """The parent's handle on the fork server (``_zygote``)."""
+
+    def __init__(self) -> None:
+        ctl, theirs = socket.socketpair()
+        code = (
+            f"import sys; sys.path[:0] = {list(sys.path)!r}; "
+            f"from rigcheck.loaders import _isolate; _isolate._zygote({theirs.fileno()})"
+        )
+        env = dict(os.environ)
+        env.pop(IN_PROCESS_ENV, None)
+        try:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-c", code],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+                pass_fds=(theirs.fileno(),),
+                env=env,
+                close_fds=True,
+            )
+        finally:
+            theirs.close()
+        self.ctl = ctl
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def _ask(self, msg: bytes, fds: list[int]) -> int:
+        socket.send_fds(self.ctl, [msg], fds)
+        data = b""
+        while len(data) < _PID.size:
+            chunk = self.ctl.recv(_PID.size - len(data))
+            if not chunk:
+                raise OSError("the USD fork server is gone")
+            data += chunk
+        return int(_PID.unpack(data)[0])
+
+    def fork(self, sock_fd: int, err_fd: int, mark: bytes, private: str) -> int:
+        return self._ask(b"F" + mark + os.fsencode(private), [sock_fd, err_fd])
+
+    def status(self, pid: int) -> int:
+        return self._ask(b"W" + _PID.pack(pid), [])
+
+    def stop(self) -> None:
+        try:
+            self.ctl.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(5)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(5)
+
+
+class _Worker:
+    """One persistent child process reading USD files (see the module docstring)."""
+
+    def __init__(self) -> None:
+        self.zygote: _Zygote | None = None
+        self.pid: int | None = None
+        self.conn: Connection | None = None
+        self.err: int | None = None
+        self.mark = b""
+        self.private: str | None = None  # the worker's TMPDIR (USD's crash report), removed with it
+        self.pending = bytearray()  # output read but not yet handed out
+        self.starts = 0
+        self.last_exitcode: int | None = None  # of the last worker that stopped
+
+    # lifecycle ---------------------------------------------------------------------------
+    def alive(self) -> bool:
+        return self.pid is not None and self.conn is not None
+
+    def start(self) -> None:
+        if self.zygote is None or not self.zygote.alive():
+            if self.zygote is not None:
+                self.zygote.stop()
+            self.zygote = _Zygote()
+        mine, theirs = socket.socketpair()
+        err_r, err_w = os.pipe()
+        self.mark = b"\n\x00rigcheck-" + secrets.token_hex(16).encode() + b"\x00\n"
+        self.private = tempfile.mkdtemp(prefix="rigcheck-usd-")
+        try:
+            self.pid = self.zygote.fork(theirs.fileno(), err_w, self.mark, self.private)
+        finally:
+            theirs.close()
+            os.close(err_w)
+        self.conn = Connection(mine.detach())
+        self.err = err_r
+        self.pending = bytearray()
+        self.starts += 1
+
+    def stop(self) -> None:
+        """End the worker (killed if it still runs) and record its exit status."""
+        pid, self.pid = self.pid, None
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+        if self.err is not None:
+            os.close(self.err)
+            self.err = None
+        if pid is not None:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+            try:
+                self.last_exitcode = self.zygote.status(pid) if self.zygote is not None else None
+            except OSError:
+                self.last_exitcode = None
+        private, self.private = self.private, None
+        if private is not None:  # after the worker is gone: nothing can write there any more
+            shutil.rmtree(private, ignore_errors=True)
+
+    def shutdown(self) -> None:
+        self.stop()
+        if self.zygote is not None:
+            self.zygote.stop()
+            self.zygote = None
+
+    # one file ----------------------------------------------------------------------------
+    def _read_err(self) -> bool:
+        """Read what the worker printed (``wait`` said it is readable); False at end of file."""
+        assert self.err is not None
+        try:
+            chunk = os.read(self.err, 1 << 16)
+        except OSError:
+            return False
+        if not chunk:
+            return False
+        self.pending += chunk
+        if len(self.pending) > 4 * _MAX_CAPTURE and self.pending.count(self.mark) == 0:
+            del self.pending[: -2 * _MAX_CAPTURE]  # output before a load's mark: keep what a crash report needs
+        return True
+
+    def _captured(self, deadline: float, stage: str) -> str:
+        """What the worker printed between its two marks (it has written both): for the loader."""
+        while self.pending.count(self.mark) < 2:
+            left = deadline - time.monotonic()
+            if left <= 0 or not wait([self.err], left):
+                raise _TimedOut(stage)
+            if not self._read_err():
+                raise _Died(stage, self._since_mark())
+        first = self.pending.find(self.mark)
+        second = self.pending.find(self.mark, first + len(self.mark))
+        text = bytes(self.pending[first + len(self.mark) : second][:_MAX_CAPTURE])
+        del self.pending[: second + len(self.mark)]
+        return text.decode("utf-8", "replace")
+
+    def _since_mark(self) -> bytes:
+        """The output of the load under way (after its first mark), at most ``_TAIL`` bytes."""
+        at = self.pending.rfind(self.mark)
+        out = self.pending[at + len(self.mark) :] if at >= 0 else self.pending
+        return bytes(out[-_TAIL:])
+
+    def _drain_tail(self) -> bytes:
+        """After the worker died: the rest of what it printed, then the load's last bytes."""
+        if self.err is not None:
+            while wait([self.err], 0.5) and self._read_err():
+                pass
+        return self._since_mark()
+
+    def load(self, path: Path, display: str, limits: SimpleNamespace, head: bytes, memory: int, timeout: float) -> Any:
+        """The Asset, or raise ``_Died``/``_TimedOut``/``MemoryError`` (the worker is then gone)."""
+        stage = "starting the USD worker"
+        try:
+            if not self.alive():
+                self.start()
+            assert self.conn is not None and self.err is not None
+            deadline = time.monotonic() + timeout
+            try:
+                self.conn.send((str(path), display, limits, head, memory))
+            except OSError:  # BrokenPipeError: it died between two files
+                raise _Died(stage, self._drain_tail()) from None
+            while True:
+                left = deadline - time.monotonic()
+                ready = wait([self.conn, self.err], left) if left > 0 else []
+                if not ready:
+                    raise _TimedOut(stage)
+                if self.err in ready:
+                    self._read_err()
+                if self.conn not in ready:
+                    continue
+                try:
+                    msg = self.conn.recv()
+                except (EOFError, OSError):
+                    raise _Died(stage, self._drain_tail()) from None
+                kind = msg[0]
+                if kind == "stage":
+                    stage = msg[1]
+                elif kind == "stderr":
+                    try:
+                        self.conn.send(self._captured(deadline, stage))
+                    except OSError:
+                        raise _Died(stage, self._drain_tail()) from None
+                elif kind == "memory":
+                    raise MemoryError(stage)
+                elif kind == "done":
+                    return pickle.loads(msg[1])
+        except BaseException:  # _Died, _TimedOut, MemoryError, Ctrl-C: this worker is done
+            self.stop()
+            raise
+
+
+_worker: _Worker | None = None
+
+
+def _shutdown() -> None:
+    global _worker
+    if _worker is not None:
+        w, _worker = _worker, None
+        w.shutdown()
+
+
+atexit.register(_shutdown)
+
+
+def worker() -> _Worker:
+    global _worker
+    if _worker is None:
+        _worker = _Worker()
+    return _worker
+
+
+def _fatal_message(tail: str) -> str | None:
+    """The first USD fatal error message in what the dying worker printed (``... crashed. FATAL ERROR:
+    Dereferenced an invalid SdfPrimSpec``)."""
+    m = _FATAL_RE.search(tail)
+    return " ".join(m.group(1).split())[:200] if m else None
+
+
+def _memory_issue(memory: int, stage: str) -> LoadIssue:
+    return LoadIssue(
+        "IO005",
+        f"reading the file needs more memory than usd-memory-bytes ({memory}), out of memory while {stage}: not read",
+        Site(),
+        {"limit": memory, "stage": stage},
+    )
+
+
+def _crash_issue(exitcode: int | None, stage: str, tail: bytes, memory: int) -> LoadIssue:
+    text = tail.decode("utf-8", "replace")
+    if any(w in text for w in _MEMORY_WORDS):
+        return _memory_issue(memory, stage)
+    if exitcode is not None and exitcode < 0:
+        what = _signal_name(-exitcode)
+        if -exitcode == signal.SIGKILL:
+            what += ", killed from outside, possibly by the system's out-of-memory killer"
+        fatal = _fatal_message(text)
+        if fatal:
+            what += f": USD fatal error {fatal!r}"
+        message = f"the USD library crashed ({what}) while {stage}: not read"
+    else:
+        message = f"the USD worker process ended unexpectedly (exit status {exitcode}) while {stage}: not read"
+    return LoadIssue(
+        "IO001",
+        message,
+        Site(),
+        {"exitcode": exitcode, "stage": stage},
+    )
+
+
+def load_isolated(path: Path, display: str, limits: SimpleNamespace | None, head: bytes) -> Asset:
+    """Load one USD file in the worker; its crash, time-out or memory exhaustion is an issue."""
+    from .gltf import resolve_limits
+
+    lim = resolve_limits(limits)
+    memory = int(lim.usd_memory_bytes)
+    timeout = float(lim.usd_timeout_seconds)
+    w = worker()
+    try:
+        asset = w.load(path, display, lim, head, memory, timeout)
+    except _TimedOut as e:
+        issue = LoadIssue(
+            "IO005",
+            f"reading the file takes more than usd-timeout-seconds ({timeout:g}), killed while {e.stage}: not read",
+            Site(),
+            {"limit": timeout, "stage": e.stage},
+        )
+    except MemoryError as e:
+        issue = _memory_issue(memory, str(e))
+    except _Died as e:
+        issue = _crash_issue(w.last_exitcode, e.stage, e.tail, memory)
+    else:
+        if isinstance(asset, Asset):
+            return asset
+        issue = LoadIssue("IO001", "internal loader error: the USD worker sent no asset", Site(), {"internal": True})
+    return Asset(path=display, format=_format(Path(path), head), issues=[issue])
+
+
+def _format(path: Path, head: bytes) -> str:
+    """The format the loader would have named (``usd.py``'s ``run``), from the first bytes."""
+    if head.startswith(b"PK\x03\x04") or path.suffix.lower() == ".usdz":
+        return "usdz"
+    if head.startswith(b"PXR-USDC"):
+        return "usdc"
+    if head.startswith(b"#usda"):
+        return "usda"
+    return "usd"
