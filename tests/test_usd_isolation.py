@@ -1,0 +1,317 @@
+"""USD is read in a child process (``rigcheck/loaders/_isolate.py``, issue 10 items 1 and 7): a crash,
+an abort, a memory exhaustion or a hang inside usd-core is one IO001/IO005 for that file, the rest of
+the run is still linted, nothing is printed but the report, and nothing is written (USD's crash report
+goes to a private folder removed with the worker; the stderr capture uses a pipe, never a file).
+
+The crash fixtures are made here from a crate rigcheck writes itself (``usd_chain`` exported as
+``.usdc``) or from a corpus file mutated in the test's own folder (never copied into the repository):
+
+- ``fatal.usdc``: the chain's crate with the 8-byte count at offset 88 (the first value after the
+  88-byte crate header) set from 1 to 58: usd-core reads paths that are not there and stops on its fatal
+  error "Dereferenced an invalid SdfPrimSpec" (``abort()``, SIGABRT) while rigcheck checks the layer's
+  composition arcs; its Arch layer writes a crash report (``st_<program>.<pid>``) in ``$TMPDIR``.
+- ``RiggedSimple.usdz`` (usd-wg-assets) with the byte at offset 5330 set from 0x00 to 0x3a: a segfault
+  in the crate reader (``Sdf_CrateFile::_UnpackValue``) on the first value read from the mesh
+  ``Cylinder_2`` (a ``python -c`` on the bare loader dies with SIGSEGV).
+- ``quats.usda``: 10,000 malformed ``quatf`` tuples (three numbers each, 90 KB): usd-core builds an error
+  message that grows with the square of the count (5,000 tuples: 6 s, 900 MB, a 138 MB message).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pxr")
+
+from rigcheck.loaders import _isolate, load, usd  # noqa: E402
+from rigcheck.testing.cases.usd import usd_chain  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+RIGGED_SIMPLE = "usd/usd-wg-assets/test_assets/USDZ/RiggedSimple/RiggedSimple.usdz"
+
+
+def _chain_crate(folder: Path, name: str = "chain.usdc") -> Path:
+    from pxr import Sdf
+
+    text = folder / "chain-source.usda"
+    text.write_text(usd_chain())
+    out = folder / name
+    assert Sdf.Layer.FindOrOpen(str(text)).Export(str(out))
+    text.unlink()
+    return out
+
+
+def fatal_crate(folder: Path) -> Path:
+    """The chain's crate with its first value's count 1 -> 58 (USD's fatal error, SIGABRT)."""
+    path = _chain_crate(folder, "fatal.usdc")
+    data = bytearray(path.read_bytes())
+    assert data[:8] == b"PXR-USDC" and struct.unpack_from("<Q", data, 88)[0] == 1, "the crate writer changed"
+    data[88] = 0x3A
+    path.write_bytes(bytes(data))
+    return path
+
+
+def segfault_usdz(corpus: Path, folder: Path) -> Path:
+    data = bytearray((corpus / RIGGED_SIMPLE).read_bytes())
+    assert data[5330] == 0, "the corpus file changed"
+    data[5330] = 0x3A
+    path = folder / "segfault.usdz"
+    path.write_bytes(bytes(data))
+    return path
+
+
+def quats_usda(folder: Path, n: int = 10_000) -> Path:
+    body = ", ".join(["(1, 0, 0)"] * n)
+    path = folder / "quats.usda"
+    path.write_text(
+        '#usda 1.0\ndef SkelAnimation "Anim"\n{\n    uniform token[] joints = ["a"]\n'
+        f"    quatf[] rotations = [{body}]\n}}\n"
+    )
+    return path
+
+
+def good_usda(folder: Path) -> Path:
+    path = folder / "zz-good.usda"
+    path.write_text(usd_chain())
+    return path
+
+
+def lint(folder: Path, *files: Path, config: str = "", env: dict[str, str] | None = None) -> tuple[int, dict, str]:
+    """``rigcheck lint --output-format json`` in a fresh process: (exit code, report, stderr)."""
+    if config:
+        (folder / "rigcheck.toml").write_text(config)
+    full = dict(os.environ)
+    full.pop(_isolate.IN_PROCESS_ENV, None)
+    full.update(env or {})
+    run = subprocess.run(
+        [sys.executable, "-m", "rigcheck", "lint", "--output-format", "json", *[f.name for f in files]],
+        cwd=folder,
+        env=full,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    return run.returncode, json.loads(run.stdout), run.stderr
+
+
+def by_file(report: dict) -> dict[str, list[tuple[str, str]]]:
+    return {f["path"]: [(d["code"], d["message"]) for d in f["diagnostics"]] for f in report["files"]}
+
+
+@pytest.fixture
+def private_tmp(tmp_path: Path) -> Path:
+    d = tmp_path / "private-tmp"
+    d.mkdir()
+    return d
+
+
+def _listing(folder: Path) -> list[str]:
+    return sorted(os.listdir(folder)) if folder.is_dir() else []
+
+
+# -- the crash classes, through the command line ---------------------------------------------------
+def test_usd_fatal_error_is_io001_naming_signal_message_and_stage(tmp_path: Path, private_tmp: Path) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    bad, good = fatal_crate(work), good_usda(work)
+    var_tmp = _listing(Path("/var/tmp"))
+    code, report, err = lint(work, bad, good, env={"TMPDIR": str(private_tmp)})
+    files = by_file(report)
+    assert code == 1 and err == ""
+    assert files["fatal.usdc"] == [
+        (
+            "IO001",
+            "the USD library crashed (SIGABRT: USD fatal error 'Dereferenced an invalid SdfPrimSpec') while "
+            "checking the layers' composition arcs: not read",
+        )
+    ]
+    assert files["zz-good.usda"] == []  # the next file is read (by a new worker) and clean
+    # Item 7: USD's crash report went to the worker's private folder, removed with it.
+    assert _listing(private_tmp) == [] and _listing(Path("/var/tmp")) == var_tmp
+    assert sorted(os.listdir(work)) == ["fatal.usdc", "zz-good.usda"]
+
+
+def test_usd_segfault_is_io001_naming_the_prim_being_read(corpus: Path, tmp_path: Path, private_tmp: Path) -> None:
+    work = tmp_path / "work"
+    work.mkdir()
+    bad, good = segfault_usdz(corpus, work), good_usda(work)
+    var_tmp = _listing(Path("/var/tmp"))
+    code, report, err = lint(work, bad, good, env={"TMPDIR": str(private_tmp)})
+    files = by_file(report)
+    assert code == 1 and err == ""
+    assert files["segfault.usdz"] == [
+        (
+            "IO001",
+            "the USD library crashed (SIGSEGV) while reading mesh "
+            "</RiggedSimple/Geom/Z_UP/Armature/Bone_3/Cylinder_2>: not read",
+        )
+    ]
+    assert files["zz-good.usda"] == []
+    assert _listing(private_tmp) == [] and _listing(Path("/var/tmp")) == var_tmp
+
+
+def test_usd_memory_exhaustion_is_io005_naming_the_setting(tmp_path: Path) -> None:
+    bad, good = quats_usda(tmp_path), good_usda(tmp_path)
+    code, report, err = lint(tmp_path, bad, good, config="[rules.IO005]\nusd-memory-bytes = 1500000000\n")
+    files = by_file(report)
+    assert code == 1 and err == ""
+    assert files["quats.usda"] == [
+        (
+            "IO005",
+            "reading the file needs more memory than usd-memory-bytes (1500000000), out of memory while "
+            "opening the layer: not read",
+        )
+    ]
+    assert files["zz-good.usda"] == []
+
+
+def test_usd_time_limit_kills_the_worker_and_is_io005(tmp_path: Path) -> None:
+    bad, good = quats_usda(tmp_path), good_usda(tmp_path)
+    code, report, err = lint(tmp_path, bad, good, config="[rules.IO005]\nusd-timeout-seconds = 1\n")
+    files = by_file(report)
+    assert code == 1 and err == ""
+    assert files["quats.usda"] == [
+        (
+            "IO005",
+            "reading the file takes more than usd-timeout-seconds (1), killed while opening the layer: not read",
+        )
+    ]
+    assert files["zz-good.usda"] == []
+
+
+# -- the worker ------------------------------------------------------------------------------------
+def test_one_worker_for_the_run_and_a_new_one_after_a_crash(tmp_path: Path) -> None:
+    _isolate._shutdown()
+    good = good_usda(tmp_path)
+    first = load(good, "a.usda")
+    w = _isolate.worker()
+    again = load(good, "b.usda")
+    assert w.starts == 1 and first.issues == again.issues == [] and len(again.rigs) == 1
+    crashed = load(fatal_crate(tmp_path), "fatal.usdc")
+    assert [i.code for i in crashed.issues] == ["IO001"] and crashed.format == "usdc"
+    assert crashed.issues[0].data == {"exitcode": -6, "stage": "checking the layers' composition arcs"}
+    after = load(good, "c.usda")
+    assert w.starts == 2 and after.issues == [] and len(after.rigs) == 1
+
+
+def test_the_asset_comes_back_as_the_loader_made_it(tmp_path: Path) -> None:
+    """Read-only arrays stay read-only, a rigid binding's broadcast row stays one row, and the report is
+    the in-process one."""
+    path = good_usda(tmp_path)
+    isolated = load(path, "chain.usda")
+    local = usd.load_usd(path, "chain.usda")
+    assert isolated.info() == local.info() and isolated.issues == local.issues
+    for a, b in zip(isolated.meshes, local.meshes, strict=True):
+        assert not a.weights.flags.writeable and not a.joints.flags.writeable and not a.positions.flags.writeable
+        assert np.array_equal(a.weights, b.weights) and np.array_equal(a.positions, b.positions)
+    wide = np.broadcast_to(np.arange(4.0), (1000, 4))
+    back = pickle.loads(_isolate.dumps(wide))
+    assert back.shape == (1000, 4) and back.strides[0] == 0 and np.array_equal(back, wide)
+    assert len(_isolate.dumps(wide)) < 1000  # one row, not 1000
+
+
+def test_in_process_opt_out(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(_isolate.IN_PROCESS_ENV, "1")
+    assert _isolate.in_process()
+    monkeypatch.setenv(_isolate.IN_PROCESS_ENV, "0")
+    assert not _isolate.in_process()
+    with _isolate.reading_in_process():
+        assert _isolate.in_process()
+    assert not _isolate.in_process()
+
+
+# -- the capture (item 3's drain, item 7's stray files) --------------------------------------------
+class _Undecodable:
+    """A trapped diagnostic whose C++ text is not UTF-8: boost.python raises on the attribute."""
+
+    @property
+    def commentary(self) -> str:
+        raise UnicodeDecodeError("utf-8", b"bad \xff\xfe name", 4, 5, "invalid start byte")
+
+    sourceFunction = "SdfPath::_Parse"
+
+
+class _Context:
+    def __init__(self) -> None:
+        self.cleared = False
+
+    def GetErrors(self) -> list:
+        return []
+
+    def GetWarnings(self) -> list:
+        return [] if self.cleared else [_Undecodable()]
+
+    def Clear(self) -> None:
+        self.cleared = True
+
+
+class _Trap:
+    def __init__(self) -> None:
+        self.ctx = _Context()
+
+    def __enter__(self) -> _Context:
+        return self.ctx
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def test_drain_decodes_text_that_is_not_utf8(monkeypatch: pytest.MonkeyPatch) -> None:
+    from pxr import Tf
+
+    monkeypatch.setattr(Tf, "DiagnosticTrap", _Trap)
+    cap = usd._Capture()
+    cap.open()
+    assert cap.drain() == [("warning", "bad \\xff\\xfe name", "SdfPath::_Parse")]
+    assert cap.close() == []
+
+
+def test_stderr_bytes_that_are_not_utf8_then_the_next_file_still_reports(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """In process: USD's own printing to fd 2 is captured in a pipe (never a temporary file), decoded with
+    replacement characters; fd 2 comes back, and the next file's USD warnings still become issues."""
+    import tempfile
+
+    from rigcheck.testing.cases.usd import io009_bad
+
+    def no_files(*a: object, **k: object) -> None:
+        raise AssertionError("a temporary file was made")
+
+    for name in ("TemporaryFile", "NamedTemporaryFile", "mkstemp", "mkdtemp"):
+        monkeypatch.setattr(tempfile, name, no_files)
+    before = os.fstat(2)
+    cap = usd._Capture()
+    cap.open()
+    os.write(2, b"Warning: in _Parse at line 1 of x.cpp -- caf\xe9 \xff\n" + b"x" * 200_000 + b"\n")
+    out = cap.close()
+    assert out[0] == ("warning", "caf\ufffd \ufffd", "stderr _Parse") and len(out) == 2
+    assert len(out[1][1]) < 70_000  # at most _MAX_STDERR bytes kept; the writer never blocked
+    now = os.fstat(2)
+    assert (now.st_dev, now.st_ino) == (before.st_dev, before.st_ino)
+    nxt = tmp_path / "notice.usda"
+    nxt.write_text(io009_bad())
+    asset = usd.load_usd(nxt, nxt.name)
+    assert "IO009" in [i.code for i in asset.issues]
+    capfd.readouterr()
+    os.write(2, b"fd 2 is back\n")
+    assert capfd.readouterr().err == "fd 2 is back\n"
+
+
+def test_the_isolated_loader_makes_no_file(tmp_path: Path, private_tmp: Path) -> None:
+    """A whole lint of good files writes nothing: not in TMPDIR, not in /var/tmp, not beside the files."""
+    good = good_usda(tmp_path)
+    var_tmp = _listing(Path("/var/tmp"))
+    code, report, err = lint(tmp_path, good, env={"TMPDIR": str(private_tmp)})
+    assert code == 0 and err == "" and by_file(report) == {"zz-good.usda": []}
+    assert _listing(private_tmp) == [] and _listing(Path("/var/tmp")) == var_tmp
+    assert sorted(os.listdir(tmp_path)) == ["private-tmp", "zz-good.usda"]
