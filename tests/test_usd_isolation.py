@@ -10,6 +10,9 @@ The crash fixtures are made here from a crate rigcheck writes itself (``usd_chai
   88-byte crate header) set from 1 to 58: usd-core reads paths that are not there and stops on its fatal
   error "Dereferenced an invalid SdfPrimSpec" (``abort()``, SIGABRT) while rigcheck checks the layer's
   composition arcs; its Arch layer writes a crash report (``st_<program>.<pid>``) in ``$TMPDIR``.
+- ``segfault.usdc``: the chain's crate with the byte at offset 2041 (inside the compressed integer
+  array of the mesh ``/Character/Body``) set from 0xd0 to 0xff: a segfault in the crate reader on the
+  first value read from ``/Character/Body``.
 - ``RiggedSimple.usdz`` (usd-wg-assets) with the byte at offset 5330 set from 0x00 to 0x3a: a segfault
   in the crate reader (``Sdf_CrateFile::_UnpackValue``) on the first value read from the mesh
   ``Cylinder_2`` (a ``python -c`` on the bare loader dies with SIGSEGV).
@@ -56,6 +59,16 @@ def fatal_crate(folder: Path) -> Path:
     data = bytearray(path.read_bytes())
     assert data[:8] == b"PXR-USDC" and struct.unpack_from("<Q", data, 88)[0] == 1, "the crate writer changed"
     data[88] = 0x3A
+    path.write_bytes(bytes(data))
+    return path
+
+
+def segfault_crate(folder: Path) -> Path:
+    """The chain's crate with one byte of the mesh's compressed integers changed (SIGSEGV)."""
+    path = _chain_crate(folder, "segfault.usdc")
+    data = bytearray(path.read_bytes())
+    assert data[2041] == 0xD0, "the crate writer changed"
+    data[2041] = 0xFF
     path.write_bytes(bytes(data))
     return path
 
@@ -119,6 +132,30 @@ def _listing(folder: Path) -> list[str]:
 
 
 # -- the crash classes, through the command line ---------------------------------------------------
+@pytest.mark.parametrize(("make", "signal"), [(fatal_crate, -6), (segfault_crate, -11)], ids=["abort", "segfault"])
+def test_the_fixtures_crash_the_bare_loader(tmp_path: Path, make, signal: int) -> None:
+    """Without the child process (``RIGCHECK_USD_IN_PROCESS=1``), each fixture takes the process down."""
+    path = make(tmp_path)
+    env = dict(os.environ, RIGCHECK_USD_IN_PROCESS="1", TMPDIR=str(tmp_path))
+    code = "import sys; from pathlib import Path; from rigcheck.loaders import load; load(Path(sys.argv[1]))"
+    run = subprocess.run([sys.executable, "-c", code, str(path)], env=env, capture_output=True, timeout=120)
+    assert run.returncode == signal
+
+
+def test_usd_segfault_in_a_crate_is_io001_naming_the_mesh(tmp_path: Path, private_tmp: Path) -> None:
+    bad, good = segfault_crate(tmp_path), good_usda(tmp_path)
+    var_tmp = _listing(Path("/var/tmp"))
+    code, report, err = lint(tmp_path, bad, good, env={"TMPDIR": str(private_tmp)})
+    assert code == 1 and err == ""
+    assert by_file(report) == {
+        "segfault.usdc": [
+            ("IO001", "the USD library crashed (SIGSEGV) while reading mesh </Character/Body>: not read")
+        ],
+        "zz-good.usda": [],
+    }
+    assert _listing(private_tmp) == [] and _listing(Path("/var/tmp")) == var_tmp
+
+
 def test_usd_fatal_error_is_io001_naming_signal_message_and_stage(tmp_path: Path, private_tmp: Path) -> None:
     work = tmp_path / "work"
     work.mkdir()
