@@ -70,6 +70,7 @@ _TAIL = 1 << 14  # the bytes of a crashed load's output kept to name the cause
 _MAX_CAPTURE = 1 << 16  # what one load's printed output may hand back to the loader (as _Capture)
 _MEMORY_WORDS = ("bad_alloc", "MemoryError", "Cannot allocate memory", "Resource temporarily unavailable")
 _PID = struct.Struct("<q")
+_START_SECONDS = 120
 _MARK_LEN = len(b"\n\x00rigcheck-") + 32 + 2
 _FATAL_RE = re.compile(r"FATAL ERROR: (.+)")
 
@@ -175,6 +176,11 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str) -> None:
     usd._Capture.stderr_hook = _ParentStderr(conn, mark)
     usd.progress = lambda stage: conn.send(("stage", stage))
     hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    try:  # usd-core's import (about 0.5 s) before the first file: not counted in its time limit
+        from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel  # noqa: F401
+    except ImportError:
+        pass  # the loader says so (IO002) for each file
+    conn.send(("ready",))
     while True:
         try:
             request = conn.recv()
@@ -267,6 +273,7 @@ class _Zygote:
 
     def __init__(self) -> None:
         ctl, theirs = socket.socketpair()
+        ctl.settimeout(_START_SECONDS)  # a fork server that hangs is an error, never a hung run
         code = (
             f"import sys; sys.path[:0] = {list(sys.path)!r}; "
             f"from rigcheck.loaders import _isolate; _isolate._zygote({theirs.fileno()})"
@@ -354,6 +361,21 @@ class _Worker:
         self.err = err_r
         self.pending = bytearray()
         self.starts += 1
+        deadline = time.monotonic() + _START_SECONDS
+        while True:  # until the worker has imported usd-core
+            left = deadline - time.monotonic()
+            ready = wait([self.conn, self.err], left) if left > 0 else []
+            if not ready:
+                raise OSError(f"the USD worker did not start in {_START_SECONDS} s")
+            if self.err in ready:
+                self._read_err()
+            if self.conn in ready:
+                try:
+                    msg = self.conn.recv()
+                except (EOFError, OSError):
+                    raise _Died("starting the USD worker", self._drain_tail()) from None
+                if msg[0] == "ready":
+                    return
 
     def stop(self) -> None:
         """End the worker (killed if it still runs) and record its exit status."""
@@ -546,6 +568,8 @@ def load_isolated(path: Path, display: str, limits: SimpleNamespace | None, head
         issue = _memory_issue(memory, str(e))
     except _Died as e:
         issue = _crash_issue(w.last_exitcode, e.stage, e.tail, memory)
+    except OSError as e:  # the fork server cannot be started or answered
+        issue = LoadIssue("IO001", f"cannot start the USD worker process: {e}: not read", Site(), {"internal": True})
     else:
         if isinstance(asset, Asset):
             return asset
