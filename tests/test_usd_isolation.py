@@ -352,3 +352,27 @@ def test_the_isolated_loader_makes_no_file(tmp_path: Path, private_tmp: Path) ->
     assert code == 0 and err == "" and by_file(report) == {"zz-good.usda": []}
     assert _listing(private_tmp) == [] and _listing(Path("/var/tmp")) == var_tmp
     assert sorted(os.listdir(tmp_path)) == ["private-tmp", "zz-good.usda"]
+
+
+@pytest.mark.parametrize("in_process", ["0", "1"], ids=["isolated", "in-process"])
+def test_a_layer_with_bytes_that_are_not_utf8_then_the_next_files_warnings(tmp_path: Path, in_process: str) -> None:
+    """A ``.usda`` whose USD error text holds bytes that are not UTF-8 is one IO001 (the loader's message for
+    it is item 3's); the capture gives fd 2 back, so the next file's USD warning is still its IO009."""
+    from rigcheck.testing.cases.usd import io009_bad
+
+    bad = tmp_path / "bytes.usda"
+    bad.write_bytes(b'#usda 1.0\ndef Xform "Root"\n{\n    custom int foo = "\xff\xfe bad"\n}\n')
+    notice = tmp_path / "zz-notice.usda"
+    notice.write_text(io009_bad())
+    code, report, err = lint(tmp_path, bad, notice, env={_isolate.IN_PROCESS_ENV: in_process})
+    files = by_file(report)
+    assert code == 1 and err == ""
+    assert [c for c, _ in files["bytes.usda"]] == ["IO001"]
+    assert files["zz-notice.usda"] == [
+        (
+            "IO009",
+            "USD warning: For primvar attribute 'primvars:normals' on 'Mesh' prim </Character/Body>: Found 1 invalid "
+            "indices into authored array of size 1 with element size of 1: Invalid index 104 at position 1 refers "
+            "to index 104 of the authored array, which is out of bounds",
+        )
+    ]
