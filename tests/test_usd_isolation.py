@@ -149,7 +149,7 @@ def test_usd_segfault_in_a_crate_is_io001_naming_the_mesh(tmp_path: Path, privat
     assert code == 1 and err == ""
     assert by_file(report) == {
         "segfault.usdc": [
-            ("IO001", "the USD library crashed (SIGSEGV) while reading mesh </Character/Body>: not read")
+            ("IO001", "the USD library crashed (SIGSEGV) while reading skinned mesh </Character/Body>: not read")
         ],
         "zz-good.usda": [],
     }
@@ -188,7 +188,7 @@ def test_usd_segfault_is_io001_naming_the_prim_being_read(corpus: Path, tmp_path
     assert files["segfault.usdz"] == [
         (
             "IO001",
-            "the USD library crashed (SIGSEGV) while reading mesh "
+            "the USD library crashed (SIGSEGV) while reading skinned mesh "
             "</RiggedSimple/Geom/Z_UP/Armature/Bone_3/Cylinder_2>: not read",
         )
     ]
@@ -238,6 +238,24 @@ def test_one_worker_for_the_run_and_a_new_one_after_a_crash(tmp_path: Path) -> N
     assert crashed.issues[0].data == {"exitcode": -6, "stage": "checking the layers' composition arcs"}
     after = load(good, "c.usda")
     assert w.starts == 2 and after.issues == [] and len(after.rigs) == 1
+
+
+@pytest.mark.parametrize("board", [True, False], ids=["shared-memory", "messages"])
+def test_the_stage_is_known_with_and_without_shared_memory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, board: bool
+) -> None:
+    """The worker writes its stage into a ``memfd`` the parent maps; without one (no ``os.memfd_create``)
+    it sends each stage as a message: the crash names the same prim either way."""
+    _isolate._shutdown()
+    if not board:
+        monkeypatch.setattr(_isolate._Board, "create", classmethod(lambda cls: None))
+    try:
+        crashed = load(segfault_crate(tmp_path), "segfault.usdc")
+    finally:
+        _isolate._shutdown()
+    assert [(i.code, i.message) for i in crashed.issues] == [
+        ("IO001", "the USD library crashed (SIGSEGV) while reading skinned mesh </Character/Body>: not read")
+    ]
 
 
 def test_the_asset_comes_back_as_the_loader_made_it(tmp_path: Path) -> None:

@@ -157,7 +157,45 @@ class _ParentStderr:
         return reply if isinstance(reply, str) else ""
 
 
-def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str) -> None:
+class _Board:
+    """The loading stage, shared between the worker (which writes it, a copy into shared memory, no
+    system call) and the parent (which reads it once the worker is gone): a ``memfd`` both map."""
+
+    SIZE = 4096
+
+    def __init__(self, fd: int) -> None:
+        import mmap
+
+        self.fd = fd
+        self.map = mmap.mmap(fd, self.SIZE)
+
+    @classmethod
+    def create(cls) -> _Board | None:
+        """A new board, or None where ``os.memfd_create`` is missing (stages then go as messages)."""
+        try:
+            fd = os.memfd_create("rigcheck-usd-stage", os.MFD_CLOEXEC)
+            os.ftruncate(fd, cls.SIZE)
+        except (AttributeError, OSError):
+            return None
+        return cls(fd)
+
+    def write(self, text: str) -> None:
+        raw = text.encode("utf-8", "backslashreplace")[: self.SIZE - 4]
+        self.map[4 : 4 + len(raw)] = raw
+        self.map[:4] = len(raw).to_bytes(4, "little")
+
+    def read(self) -> str | None:
+        n = int.from_bytes(self.map[:4], "little")
+        if not 0 < n <= self.SIZE - 4:
+            return None
+        return self.map[4 : 4 + n].decode("utf-8", "replace")
+
+    def close(self) -> None:
+        self.map.close()
+        os.close(self.fd)
+
+
+def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int | None = None) -> None:
     """The worker's loop: (path, display, limits, head, memory) in, ("done", pickled Asset) out."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     os.dup2(err_fd, 1)
@@ -174,7 +212,8 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str) -> None:
     from . import usd
 
     usd._Capture.stderr_hook = _ParentStderr(conn, mark)
-    usd.progress = lambda stage: conn.send(("stage", stage))
+    board = _Board(board_fd) if board_fd is not None else None
+    usd.progress = board.write if board is not None else lambda stage: conn.send(("stage", stage))
     hard = resource.getrlimit(resource.RLIMIT_AS)[1]
     try:  # usd-core's import (about 0.5 s) before the first file: not counted in its time limit
         from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel  # noqa: F401
@@ -194,7 +233,7 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str) -> None:
             resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
         except (ValueError, OSError):
             pass
-        conn.send(("stage", "starting"))
+        usd.progress("starting")
         try:
             asset = usd.load_usd(Path(path), display, limits, head)
             data = dumps(asset)
@@ -221,17 +260,18 @@ def _zygote(ctl_fd: int) -> None:
 
     while True:
         try:
-            msg, fds, _, _ = socket.recv_fds(ctl, 8192, 2)
+            msg, fds, _, _ = socket.recv_fds(ctl, 8192, 3)
         except OSError:
             return
         if not msg:
             return
-        if msg[:1] == b"F" and len(fds) == 2:
+        if msg[:1] == b"F" and len(fds) in (2, 3):
             pid = os.fork()
             if pid == 0:
                 try:
                     ctl.close()
-                    _serve(fds[0], fds[1], msg[1 : 1 + _MARK_LEN], os.fsdecode(msg[1 + _MARK_LEN :]))
+                    board = fds[2] if len(fds) == 3 else None
+                    _serve(fds[0], fds[1], msg[1 : 1 + _MARK_LEN], os.fsdecode(msg[1 + _MARK_LEN :]), board)
                 finally:
                     os._exit(0)
             for fd in fds:
@@ -307,8 +347,8 @@ class _Zygote:
             data += chunk
         return int(_PID.unpack(data)[0])
 
-    def fork(self, sock_fd: int, err_fd: int, mark: bytes, private: str) -> int:
-        return self._ask(b"F" + mark + os.fsencode(private), [sock_fd, err_fd])
+    def fork(self, fds: list[int], mark: bytes, private: str) -> int:
+        return self._ask(b"F" + mark + os.fsencode(private), fds)
 
     def status(self, pid: int) -> int:
         return self._ask(b"W" + _PID.pack(pid), [])
@@ -335,6 +375,7 @@ class _Worker:
         self.err: int | None = None
         self.mark = b""
         self.private: str | None = None  # the worker's TMPDIR (USD's crash report), removed with it
+        self.board: _Board | None = None  # the worker's loading stage
         self.pending = bytearray()  # output read but not yet handed out
         self.starts = 0
         self.last_exitcode: int | None = None  # of the last worker that stopped
@@ -353,7 +394,9 @@ class _Worker:
         self.mark = b"\n\x00rigcheck-" + secrets.token_hex(16).encode() + b"\x00\n"
         self.private = tempfile.mkdtemp(prefix="rigcheck-usd-")
         try:
-            self.pid = self.zygote.fork(theirs.fileno(), err_w, self.mark, self.private)
+            self.board = _Board.create()
+            fds = [theirs.fileno(), err_w] + ([self.board.fd] if self.board is not None else [])
+            self.pid = self.zygote.fork(fds, self.mark, self.private)
         finally:
             theirs.close()
             os.close(err_w)
@@ -395,6 +438,9 @@ class _Worker:
                 self.last_exitcode = self.zygote.status(pid) if self.zygote is not None else None
             except OSError:
                 self.last_exitcode = None
+        board, self.board = self.board, None
+        if board is not None:
+            board.close()
         private, self.private = self.private, None
         if private is not None:  # after the worker is gone: nothing can write there any more
             shutil.rmtree(private, ignore_errors=True)
@@ -406,6 +452,10 @@ class _Worker:
             self.zygote = None
 
     # one file ----------------------------------------------------------------------------
+    def _now(self, stage: str) -> str:
+        """The worker's last loading stage (its board), else the last one it sent."""
+        return (self.board.read() if self.board is not None else None) or stage
+
     def _read_err(self) -> bool:
         """Read what the worker printed (``wait`` said it is readable); False at end of file."""
         assert self.err is not None
@@ -425,9 +475,9 @@ class _Worker:
         while self.pending.count(self.mark) < 2:
             left = deadline - time.monotonic()
             if left <= 0 or not wait([self.err], left):
-                raise _TimedOut(stage)
+                raise _TimedOut(self._now(stage))
             if not self._read_err():
-                raise _Died(stage, self._since_mark())
+                raise _Died(self._now(stage), self._since_mark())
         first = self.pending.find(self.mark)
         second = self.pending.find(self.mark, first + len(self.mark))
         text = bytes(self.pending[first + len(self.mark) : second][:_MAX_CAPTURE])
@@ -455,15 +505,17 @@ class _Worker:
                 self.start()
             assert self.conn is not None and self.err is not None
             deadline = time.monotonic() + timeout
+            if self.board is not None:
+                self.board.write("starting")
             try:
                 self.conn.send((str(path), display, limits, head, memory))
             except OSError:  # BrokenPipeError: it died between two files
-                raise _Died(stage, self._drain_tail()) from None
+                raise _Died(self._now(stage), self._drain_tail()) from None
             while True:
                 left = deadline - time.monotonic()
                 ready = wait([self.conn, self.err], left) if left > 0 else []
                 if not ready:
-                    raise _TimedOut(stage)
+                    raise _TimedOut(self._now(stage))
                 if self.err in ready:
                     self._read_err()
                 if self.conn not in ready:
@@ -471,7 +523,7 @@ class _Worker:
                 try:
                     msg = self.conn.recv()
                 except (EOFError, OSError):
-                    raise _Died(stage, self._drain_tail()) from None
+                    raise _Died(self._now(stage), self._drain_tail()) from None
                 kind = msg[0]
                 if kind == "stage":
                     stage = msg[1]
@@ -479,9 +531,9 @@ class _Worker:
                     try:
                         self.conn.send(self._captured(deadline, stage))
                     except OSError:
-                        raise _Died(stage, self._drain_tail()) from None
+                        raise _Died(self._now(stage), self._drain_tail()) from None
                 elif kind == "memory":
-                    raise MemoryError(stage)
+                    raise MemoryError(self._now(stage))
                 elif kind == "done":
                     return pickle.loads(msg[1])
         except BaseException:  # _Died, _TimedOut, MemoryError, Ctrl-C: this worker is done

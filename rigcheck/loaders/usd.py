@@ -945,7 +945,10 @@ class _UsdLoader:
         """``read(*args)``; a USD error while reading one prim is an IO001 for that prim, not a crash."""
         from pxr import Tf
 
-        _stage(f"reading {_READS.get(getattr(read, '__name__', ''), 'prim')} <{prim.GetPath()}>")
+        if progress is not None:
+            what = _READS.get(getattr(read, "__name__", ""), "prim")
+            what = "skinned mesh" if what == "mesh" and len(args) > 1 and args[1] is not None else what
+            _stage(f"reading {what} <{prim.GetPath()}>")
         try:
             return read(*args)
         except Tf.ErrorException as e:

@@ -26,7 +26,7 @@ joint transforms, so none is read).
 USD files are read by usd-core in a child process: when usd-core crashes on a file (a segfault in
 its crate reader, one of its fatal errors, which abort), that file is one IO001 naming the signal, the
 fatal error's message when usd-core printed one, and what was being read, e.g. "the USD library
-crashed (SIGSEGV) while reading mesh </Character/Body>: not read" or "the USD library crashed (SIGABRT:
+crashed (SIGSEGV) while reading skinned mesh </Character/Body>: not read" or "the USD library crashed (SIGABRT:
 USD fatal error 'Dereferenced an invalid SdfPrimSpec') while checking the layers' composition arcs: not
 read"; the other files of the run are read by a new child process. Running out of ``usd-memory-bytes``
 or ``usd-timeout-seconds`` there is IO005.
