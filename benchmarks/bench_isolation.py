@@ -5,7 +5,7 @@ process (``loaders.load`` repeated, after one warm-up load that starts the worke
 start-up (the first USD file of a run: fork server + fork + usd-core's import, against usd-core's import
 in process).
 
-    python benchmarks/bench_isolation.py [--runs 3] [--repeat 50] [--corpus ../shared/corpus/usd]
+    python benchmarks/bench_isolation.py [--runs 3] [--repeat 200] [--corpus ../shared/corpus/usd]
 """
 
 from __future__ import annotations
@@ -47,11 +47,11 @@ times = []
 for _ in range(n):
     t = time.perf_counter(); load(path, path.name); times.append(time.perf_counter() - t)
 times.sort()
-print(first, times[len(times) // 2])
+print(first, times[len(times) // 2], times[0])
 """
 
 
-def per_file(path: Path, repeat: int, in_process: bool) -> tuple[float, float]:
+def per_file(path: Path, repeat: int, in_process: bool) -> tuple[float, float, float]:
     env = dict(os.environ)
     env.pop("RIGCHECK_USD_IN_PROCESS", None)
     if in_process:
@@ -59,14 +59,14 @@ def per_file(path: Path, repeat: int, in_process: bool) -> tuple[float, float]:
     out = subprocess.run(
         [sys.executable, "-c", PER_FILE, str(path), str(repeat)], env=env, capture_output=True, text=True, check=True
     )
-    first, median = map(float, out.stdout.split())
-    return first, median
+    first, median, least = map(float, out.stdout.split())
+    return first, median, least
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument("--repeat", type=int, default=50)
+    ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--corpus", type=Path, default=ROOT.parent / "shared" / "corpus" / "usd")
     args = ap.parse_args(argv)
     files = corpus_files(args.corpus)
@@ -83,12 +83,18 @@ def main(argv: list[str] | None = None) -> int:
     iso, local = statistics.median(walls[False]), statistics.median(walls[True])
     print(f"rigcheck lint, all files: isolated {iso:.2f} s, in process {local:.2f} s (median of {args.runs}),")
     print(f"  overhead {iso - local:+.2f} s ({(iso / local - 1) * 100:+.0f}%)")
+    least_iso, least_local = min(walls[False]), min(walls[True])
+    gap = least_iso - least_local
+    print(f"  fastest runs: isolated {least_iso:.2f} s, in process {least_local:.2f} s: {gap:+.2f} s")
     smallest = min(files, key=lambda f: f.stat().st_size)
-    f_iso, m_iso = per_file(smallest, args.repeat, False)
-    f_loc, m_loc = per_file(smallest, args.repeat, True)
-    print(f"smallest file {smallest.name} ({smallest.stat().st_size} bytes), median of {args.repeat} loads:")
+    f_iso, m_iso, l_iso = per_file(smallest, args.repeat, False)
+    f_loc, m_loc, l_loc = per_file(smallest, args.repeat, True)
+    print(f"smallest file {smallest.name} ({smallest.stat().st_size} bytes), {args.repeat} loads (median, least):")
     extra = (m_iso - m_loc) * 1000
-    print(f"  isolated {m_iso * 1000:.1f} ms, in process {m_loc * 1000:.1f} ms: {extra:+.1f} ms per file")
+    print(
+        f"  isolated {m_iso * 1000:.2f} ms, {l_iso * 1000:.2f} ms; in process {m_loc * 1000:.2f} ms, "
+        f"{l_loc * 1000:.2f} ms: {extra:+.2f} ms per file (medians)"
+    )
     print(f"  first load (worker start-up vs usd-core's import): isolated {f_iso:.2f} s, in process {f_loc:.2f} s")
     return 0
 

@@ -353,11 +353,14 @@ class _Zygote:
     def status(self, pid: int) -> int:
         return self._ask(b"W" + _PID.pack(pid), [])
 
-    def stop(self) -> None:
+    def stop(self, wait: bool = True) -> None:
+        """Close the control socket (the server then exits); ``wait`` for it (at exit: not)."""
         try:
             self.ctl.close()
         except OSError:
             pass
+        if not wait:
+            return
         try:
             self.proc.wait(5)
         except subprocess.TimeoutExpired:
@@ -445,10 +448,10 @@ class _Worker:
         if private is not None:  # after the worker is gone: nothing can write there any more
             shutil.rmtree(private, ignore_errors=True)
 
-    def shutdown(self) -> None:
+    def shutdown(self, wait: bool = True) -> None:
         self.stop()
         if self.zygote is not None:
-            self.zygote.stop()
+            self.zygote.stop(wait)
             self.zygote = None
 
     # one file ----------------------------------------------------------------------------
@@ -544,14 +547,14 @@ class _Worker:
 _worker: _Worker | None = None
 
 
-def _shutdown() -> None:
+def _shutdown(wait: bool = True) -> None:
     global _worker
     if _worker is not None:
         w, _worker = _worker, None
-        w.shutdown()
+        w.shutdown(wait)
 
 
-atexit.register(_shutdown)
+atexit.register(_shutdown, False)  # the fork server exits by itself once its control socket closes
 
 
 def worker() -> _Worker:
