@@ -31,6 +31,10 @@ UsdValidation plugin (``rigcheck.usdvalidation``) always reads in process: it ru
 user's own USD process on stages that process has open (unsaved edits included), which a child
 could not see.
 
+The child is a crash boundary, not a sandbox: it runs with the user's rights, and the parent trusts
+the pickle it sends back (a file that could take control of usd-core inside the worker could do as
+much there as in the parent).
+
 Why a fork server: the calling process may already run usd-core's TBB thread pool (a host
 application, the test suite), and forking a process with running TBB workers can deadlock the
 child. ``_zygote`` is a fresh interpreter (started once per run, with numpy and the loader
@@ -78,10 +82,16 @@ _FATAL_RE = re.compile(r"FATAL ERROR: (.+)")
 _here: contextvars.ContextVar[bool] = contextvars.ContextVar("rigcheck_usd_in_process", default=False)
 
 
+_CAN_FORK = hasattr(os, "fork") and hasattr(socket, "send_fds")
+
+
 def in_process() -> bool:
-    """True when USD is read in this process: inside ``reading_in_process()``, or when the environment
-    variable ``RIGCHECK_USD_IN_PROCESS`` is set (not ``0``/``false``/``no``)."""
-    return _here.get() or os.environ.get(IN_PROCESS_ENV, "").strip().lower() not in ("", "0", "false", "no")
+    """True when USD is read in this process: inside ``reading_in_process()``, when the environment
+    variable ``RIGCHECK_USD_IN_PROCESS`` is set (not ``0``/``false``/``no``), or on a system without
+    ``fork`` and ``socket.send_fds`` (not POSIX)."""
+    if _here.get() or not _CAN_FORK:
+        return True
+    return os.environ.get(IN_PROCESS_ENV, "").strip().lower() not in ("", "0", "false", "no")
 
 
 @contextlib.contextmanager
