@@ -1,6 +1,6 @@
-"""The USD loader's capture of USD's diagnostics (fd 2 redirected to a temporary file while USD
-runs) always gives fd 2 back: an exception or Ctrl-C while it opens, while the stage is read, or
-while it closes must not leave the process's stderr going into a file."""
+"""The USD loader's capture of USD's diagnostics (fd 2 redirected to a pipe while USD runs, in
+process) always gives fd 2 back: an exception or Ctrl-C while it opens, while the stage is read, or
+while it closes must not leave the process's stderr going into the pipe."""
 
 from __future__ import annotations
 
