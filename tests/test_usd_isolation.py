@@ -394,3 +394,37 @@ def test_a_layer_with_bytes_that_are_not_utf8_then_the_next_files_warnings(tmp_p
             "to index 104 of the authored array, which is out of bounds",
         )
     ]
+
+
+def test_a_worker_that_prints_without_end_is_kept_bounded() -> None:
+    """What the worker prints is read as it comes (so it never blocks), and only the start of a load's
+    output (for the loader) and its end (for a crash message) are kept."""
+    import select
+
+    w = _isolate._Worker()
+    r, wr = os.pipe()
+    w.err, w.mark = r, b"\n\x00rigcheck-" + b"0" * 32 + b"\x00\n"
+
+    def read_all() -> None:
+        while select.select([r], [], [], 0)[0]:
+            assert w._read_err()
+
+    try:
+        os.write(wr, w.mark + b"start ")
+        read_all()
+        line = 1 << 14
+        for i in range(256):  # 4 MiB in 16 KiB lines, each read before the next
+            os.write(wr, (b"%06d" % i) * (line // 6) + b"\n")
+            read_all()
+            assert len(w.pending) < 9 * _isolate._MAX_CAPTURE
+        tail = w._since_mark()
+        assert len(tail) == _isolate._TAIL and tail.endswith(b"000255" * (line // 6) + b"\n")
+        os.write(wr, b"the end" + w.mark)
+        read_all()
+        text = w._captured(float("inf"), "reading")
+        assert text.startswith("start 000000") and len(text) == _isolate._MAX_CAPTURE
+        assert w.pending == bytearray()
+    finally:
+        os.close(r)
+        os.close(wr)
+        w.err = None

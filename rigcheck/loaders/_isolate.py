@@ -479,9 +479,21 @@ class _Worker:
         if not chunk:
             return False
         self.pending += chunk
-        if len(self.pending) > 4 * _MAX_CAPTURE and self.pending.count(self.mark) == 0:
-            del self.pending[: -2 * _MAX_CAPTURE]  # output before a load's mark: keep what a crash report needs
+        if len(self.pending) > 8 * _MAX_CAPTURE:
+            self._compact()
         return True
+
+    def _compact(self) -> None:
+        """Bound what is kept of a worker that prints without end: the start of the load's output (what
+        the loader may use) and its last ``_TAIL`` bytes (what a crash report needs), never a mark."""
+        keep = len(self.mark) + _TAIL  # a mark cut in two by a read stays whole in the tail
+        first = self.pending.find(self.mark)
+        if first < 0:
+            del self.pending[:-keep]
+        elif self.pending.find(self.mark, first + len(self.mark)) < 0:
+            head = first + len(self.mark) + _MAX_CAPTURE
+            if len(self.pending) > head + keep:
+                del self.pending[head:-keep]
 
     def _captured(self, deadline: float, stage: str) -> str:
         """What the worker printed between its two marks (it has written both): for the loader."""
