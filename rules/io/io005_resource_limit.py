@@ -47,7 +47,7 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
 - ``usd-memory-bytes`` (int, 4 GiB): the address space (``RLIMIT_AS``) of the child process
   that reads USD files. usd-core itself takes about 1.1 GiB of address space once a stage is
   open (its libraries and thread pools; far less is resident), so values below ~1.5 GiB leave
-  nothing to read with. Running out of it, in Python or inside USD, is an IO005 naming this setting.
+  little room to read with. Running out of it, in Python or inside USD, is an IO005 naming this setting.
 - ``usd-timeout-seconds`` (int, 300): how long the child may read one USD file; past it the
   child is killed and the file is an IO005 naming this setting (and what was being read).
 
