@@ -3,6 +3,7 @@ diagnostic with a code at the attribute, never a ``TypeError``/``UnicodeDecodeEr
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -251,6 +252,12 @@ CASES = [
 ]
 
 
+@pytest.fixture
+def in_process(monkeypatch: pytest.MonkeyPatch) -> None:
+    """USD read in this process (``RIGCHECK_USD_IN_PROCESS=1``), where a test's patches and spies apply."""
+    monkeypatch.setenv("RIGCHECK_USD_IN_PROCESS", "1")
+
+
 @pytest.mark.parametrize(("case", "edit", "site", "found", "want", "reader"), CASES, ids=[c[0] for c in CASES])
 def test_an_attribute_of_another_type_is_one_io001(
     tmp_path: Path, case: str, edit, site: str, found: str, want: str, reader: str
@@ -349,6 +356,7 @@ def test_string_values_and_parse_errors_that_are_not_utf8(tmp_path: Path) -> Non
 # -- out of memory ---------------------------------------------------------------------------
 
 
+@pytest.mark.usefixtures("in_process")  # it patches pxr or the loader: that reaches no child process
 @pytest.mark.parametrize(
     ("method", "reading"),
     [
@@ -379,6 +387,7 @@ def test_out_of_memory_is_io005_naming_what_was_read(
     assert a.rigs == [] and a.meshes == [] and a.clips == []
 
 
+@pytest.mark.usefixtures("in_process")  # it patches pxr or the loader: that reaches no child process
 def test_a_memory_error_in_any_loader_is_io005(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """``loaders.load`` turns a loader's ``MemoryError`` into IO005, not an internal loader error."""
     from rigcheck.loaders import usd
@@ -412,6 +421,7 @@ def _clip_set(template: str) -> str:
         }}"""
 
 
+@pytest.mark.usefixtures("in_process")  # it patches pxr or the loader: that reaches no child process
 def test_value_clips_holding_text_that_is_not_utf8_are_never_opened(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -481,9 +491,10 @@ def test_out_of_memory_under_a_memory_limit_is_io005(tmp_path: Path) -> None:
     layer.Export(str(path))
     size = path.stat().st_size
 
-    def run(limit: str) -> subprocess.CompletedProcess[str]:
+    def run(limit: str) -> subprocess.CompletedProcess[str]:  # the loader's own handling: in this process
         cmd = [sys.executable, "-c", _UNDER_LIMIT, str(path), limit]
-        return subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+        env = dict(os.environ, RIGCHECK_USD_IN_PROCESS="1")
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=30, env=env)
 
     base = int(run("probe").stdout)
     out = run(str(base + size // 2))
@@ -494,6 +505,7 @@ def test_out_of_memory_under_a_memory_limit_is_io005(tmp_path: Path) -> None:
 # -- USD errors outside a prim's read ----------------------------------------------------------
 
 
+@pytest.mark.usefixtures("in_process")  # it patches pxr or the loader: that reaches no child process
 @pytest.mark.parametrize(
     ("method", "site", "message", "kept"),
     [
