@@ -39,7 +39,7 @@ import re
 import numpy as np
 
 from .model import Channel, Clip, NodeGraph, Rig, cached
-from .xform import first_parents, joint_depths, matrix_to_trs, trs_to_matrix
+from .xform import compose_down, first_parents, joint_depths, matrix_to_trs, trs_to_matrix
 
 PATHS = ("translation", "rotation", "scale")
 """The channel paths that animate a joint's local TRS (``weights``/``pointer`` are not pose data)."""
@@ -419,10 +419,7 @@ def compose_globals(
             sel = np.flatnonzero(np.ones(jn, bool) if used is None else used)
             if sel.size:
                 out[..., sel, :, :] = offsets[sel] @ out[..., sel, :, :]
-        depth = joint_depths(parents)
-        for d in range(1, int(depth.max()) + 1):
-            idx = np.flatnonzero(depth == d)
-            out[..., idx, :, :] = out[..., parents[idx], :, :] @ out[..., idx, :, :]
+        compose_down(out, parents)
     return out
 
 

@@ -112,23 +112,60 @@ def is_affine(m: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     return np.all(np.abs(m[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])) <= tol, axis=-1)
 
 
+DEEP_LEVELS = 256  # beyond this many depth levels, compose by pointer doubling (log2(depth) passes)
+
+
 def global_transforms(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
     """Local matrices ``(J,4,4)`` and a parent forest ``(J,)`` -> global matrices ``(J,4,4)``.
 
-    Vectorized per depth level: all joints at depth d are composed in one matmul.
-    ``parents`` must be acyclic with valid indices (the model guarantees it).
+    ``compose_down`` on a copy: time linear in the joints however deep the forest (a 10^6-node chain
+    included). ``parents`` must be acyclic with valid indices (the model guarantees it).
     """
-    local = np.asarray(local, dtype=np.float64)
+    out = np.array(local, dtype=np.float64, copy=True)
     parents = np.asarray(parents, dtype=np.int64)
-    n = len(parents)
-    out = local.copy()
-    if n == 0:
-        return out
-    depth = joint_depths(parents)
-    for d in range(1, int(depth.max()) + 1):
-        idx = np.flatnonzero(depth == d)
-        out[idx] = out[parents[idx]] @ local[idx]
+    if len(parents):
+        compose_down(out, parents)
     return out
+
+
+def compose_down(out: np.ndarray, parents: np.ndarray, levels: list[np.ndarray] | None = None) -> None:
+    """In place: ``out (..., J, 4, 4)`` local matrices -> each one pre-multiplied by all its ancestors'
+    (any leading axes: sample times). ``parents (J,)`` a forest; ``levels`` its ``depth_levels`` when
+    the caller has them.
+
+    Up to ``DEEP_LEVELS`` levels, one matmul per depth level (all joints at depth d at once: each
+    joint's product is formed parent first, as a player does). Deeper forests (a hostile chain) use
+    pointer doubling instead: each joint is pre-multiplied by the product above it up to its 2^k-th
+    ancestor, k = 0, 1, ..., so ceil(log2(depth)) passes over the joints still below an ancestor,
+    never a Python step per level.
+    """
+    parents = np.asarray(parents, dtype=np.int64)
+    if levels is None:
+        levels = depth_levels(parents)
+    with np.errstate(all="ignore"):
+        if len(levels) <= DEEP_LEVELS:
+            for idx in levels[1:]:
+                out[..., idx, :, :] = out[..., parents[idx], :, :] @ out[..., idx, :, :]
+            return
+        anc = parents.copy()
+        active = np.flatnonzero(anc >= 0)
+        while active.size:
+            up = anc[active]
+            out[..., active, :, :] = out[..., up, :, :] @ out[..., active, :, :]
+            anc[active] = anc[up]
+            active = active[anc[active] >= 0]
+
+
+def depth_levels(parents: np.ndarray) -> list[np.ndarray]:
+    """The joints of a forest per depth: ``levels[d]`` the indices (ascending) of the joints at depth d,
+    roots first. One sort (no pass over the joints per level); parents before children."""
+    parents = np.asarray(parents, dtype=np.int64)
+    if not len(parents):
+        return []
+    depth = joint_depths(parents)
+    order = np.argsort(depth, kind="stable")
+    bounds = np.searchsorted(depth[order], np.arange(int(depth.max()) + 2))
+    return [order[bounds[d] : bounds[d + 1]] for d in range(len(bounds) - 1)]
 
 
 def joint_depths(parents: np.ndarray) -> np.ndarray:

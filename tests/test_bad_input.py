@@ -832,12 +832,13 @@ def test_skin_listing_70000_duplicate_joints_under_1_gb(tmp_path: Path) -> None:
     """A 236 KB file whose skin lists 70,000 more copies of its root joint, with a twisting clip. VIS001
     built a dense (triangles x joints) table of summed weights: 3,840 x 70,003 float64, 2.1 GB, a
     MemoryError under 1 GB (1.6 GB RSS without a limit). It now sums over each triangle's slots and skins
-    only the joints that weigh on the judged vertices. RIG005 reports the duplicates."""
+    only the joints that weigh on the judged vertices. RIG005 reports the duplicates. (60,000 copies here: a
+    skin of more than 65,536 joints is not read at all, IO005 max-joints-per-skin, see test_hostile_limits.)"""
     import subprocess
     import sys
 
     b, p = skinned_chain(rings=20, segments=32)
-    b.doc["skins"][0]["joints"] = p["joint_nodes"] + [p["joint_nodes"][0]] * 70000
+    b.doc["skins"][0]["joints"] = p["joint_nodes"] + [p["joint_nodes"][0]] * 60000
     del b.doc["skins"][0]["inverseBindMatrices"]
     ang = np.linspace(0.0, 3.0, 30)
     q = np.stack([0 * ang, np.sin(ang / 2), 0 * ang, np.cos(ang / 2)], 1)  # a twist about the bone

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import binascii
 import errno
+import gc
 import json
 import math
 import mmap
@@ -44,7 +45,7 @@ import numpy as np
 
 from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Resource, Rig, Site, SkinnedMesh
 from ..words import plural, word
-from ..xform import first_parents, global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
+from ..xform import first_parents, global_transforms, matrix_to_trs, trs_to_matrix
 from ._glb import GLB_MAGIC, parse_glb
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
@@ -222,6 +223,11 @@ class _Loader:
         self.max_data_uri = lim.max_data_uri_bytes
         self.max_elements = lim.max_accessor_elements
         self.max_nodes = lim.max_nodes
+        self.max_skins = lim.max_skins
+        self.max_joints = lim.max_joints_per_skin
+        self.max_joint_sets = lim.max_joint_sets
+        self.max_instances = lim.max_instances
+        self.max_channels = lim.max_channels
         self.path = path
         self.base_dir = path.parent
         self._real_base: str | None = None  # the real path of the asset's folder, on first need
@@ -243,6 +249,7 @@ class _Loader:
         self._prim_cache: dict[tuple[int, int], _Prim | None] = {}
         self._prims_cache: dict[int, list[dict[str, Any]]] = {}
         self.rigs: list[Rig | None] = []
+        self._tour: tuple[np.ndarray, np.ndarray] | None = None
         self._joint_of_node: dict[int, dict[int, int]] = {}
 
     # -- issues ---------------------------------------------------------------------
@@ -445,7 +452,11 @@ class _Loader:
 
     def _parse_json(self, text: bytes) -> dict[str, Any] | None:
         where = "JSON chunk" if self.is_glb else "JSON"
+        collecting = gc.isenabled()
         try:
+            # A document's objects hold no cycles: without the collector's passes over them as they
+            # are made, a 10^6-object document parses in half the time.
+            gc.disable()
             doc = json.loads(text)
         except json.JSONDecodeError as e:
             offset = e.pos + (20 if self.is_glb else 0)
@@ -464,6 +475,9 @@ class _Loader:
         except (RecursionError, ValueError) as e:
             self.issue("IO001", None, f"invalid {where}: {type(e).__name__}: {e}")
             return None
+        finally:
+            if collecting:
+                gc.enable()
         if not isinstance(doc, dict):
             self.issue("IO001", "", f"the glTF document must be a JSON object, got {_jtype(doc)}")
             return None
@@ -761,11 +775,19 @@ class _Loader:
             stride = self.get_int(bv, "byteStride", ptr)
             if stride == 0:
                 stride = None
+            bad_stride = stride is not None and not (4 <= stride <= 252 and stride % 4 == 0)
+            if bad_stride:  # the schema's bounds: 4 to 252, a multiple of 4
+                self.issue(
+                    "IO001",
+                    f"{ptr}/byteStride",
+                    f"byteStride {stride} is not a multiple of 4 from 4 to 252: the bufferView is not read",
+                    stride=stride,
+                )
             ext = bv.get("extensions")
             compressed = False
             if isinstance(ext, dict) and isinstance(ext.get(MESHOPT), dict) and b is not None and b < nbuf:
                 compressed = self.buffers[b].kind in ("fallback", "none")
-            ok = b is not None and length is not None
+            ok = b is not None and length is not None and not bad_stride
             if ok and b is not None and length is not None:
                 declared = self.buffers[b].declared
                 if declared is not None and offset + length > declared:
@@ -853,7 +875,17 @@ class _Loader:
             else:
                 acc.stride = bv.stride if bv.stride and count > 1 else elem  # one element: no stride
                 need = offset + acc.stride * (count - 1) + last if count else 0
-                if need > bv.length:
+                if acc.stride < elem:  # overlapping elements: more values than bytes (glTF 3.6.2.4)
+                    acc.ok = False
+                    self.issue(
+                        "IO007",
+                        ptr,
+                        f"bufferView {view}'s byteStride {acc.stride} is less than the accessor's "
+                        f"{plural(elem, 'byte')} per element: not read",
+                        stride=acc.stride,
+                        element=elem,
+                    )
+                elif need > bv.length:
                     acc.ok = False
                     self.issue(
                         "IO007",
@@ -1074,11 +1106,6 @@ class _Loader:
         self.forest = self._forest(children)
         with np.errstate(all="ignore"):
             self.world = global_transforms(local, self.forest) if n else np.zeros((0, 4, 4))
-        depth = joint_depths(self.forest) if n else np.zeros(0, np.int64)
-        order = np.argsort(depth, kind="stable")
-        bounds = np.searchsorted(depth[order], np.arange(int(depth.max()) + 2 if n else 1))
-        self.levels = [order[bounds[d] : bounds[d + 1]] for d in range(len(bounds) - 1)]
-        self.depth = depth
         graph = NodeGraph(
             names=names,
             children=children,
@@ -1108,7 +1135,17 @@ class _Loader:
     # -- skins ----------------------------------------------------------------------
     def _read_skins(self, graph: NodeGraph) -> None:
         self.rigs = []
-        for i, skin in enumerate(self.coll("skins")):
+        skins = self.coll("skins")
+        if len(skins) > self.max_skins:
+            self.issue(
+                "IO005",
+                "/skins",
+                f"{plural(len(skins), 'skin')}, more than max-skins ({self.max_skins}): skins {self.max_skins} to "
+                f"{len(skins) - 1} and the meshes they bind are not read",
+                count=len(skins),
+                limit=self.max_skins,
+            )
+        for i, skin in enumerate(skins[: self.max_skins]):
             self.rigs.append(self._rig(i, skin, graph))
         self.asset.rigs = [r for r in self.rigs if r is not None]
 
@@ -1118,13 +1155,14 @@ class _Loader:
         name = sname if sname else f"skin {i}"
         obj = f"skin '{sname}'" if sname else f"skin {i}"
         raw_joints = self.get_list(skin, "joints", ptr)
-        if len(raw_joints) > self.max_nodes:
+        if len(raw_joints) > self.max_joints:
             self.issue(
                 "IO005",
                 f"{ptr}/joints",
-                f"{plural(len(raw_joints), 'joint')}, more than max-nodes ({self.max_nodes})",
+                f"{plural(len(raw_joints), 'joint')}, more than max-joints-per-skin ({self.max_joints}): the skin "
+                "is not read",
                 count=len(raw_joints),
-                limit=self.max_nodes,
+                limit=self.max_joints,
             )
             return None
         nodes = np.asarray(
@@ -1137,23 +1175,13 @@ class _Loader:
         jn = len(nodes)
         valid = nodes >= 0
         vn = nodes[valid]
-        nn = graph.count
-        # Nearest strict ancestor of every node that is a joint of this skin (node index).
-        is_joint = np.zeros(nn, bool)
-        is_joint[vn] = True
-        nja = np.full(nn, -1, np.int64)
-        top = int(self.depth[vn].max()) if vn.size else 0
-        for d in range(1, top + 1):
-            idx = self.levels[d]
-            p = self.forest[idx]
-            nja[idx] = np.where(is_joint[p], p, nja[p])
-        jmap = np.full(nn, -1, np.int64)
+        # Each joint's parent: the first joint listing its nearest strict ancestor that is a joint.
+        parents = np.full(jn, -1, np.int64)
         if vn.size:
             uniq, first = np.unique(vn, return_index=True)
-            jmap[uniq] = np.flatnonzero(valid)[first]
-        parents = np.full(jn, -1, np.int64)
-        pn = nja[vn]
-        parents[valid] = np.where(pn >= 0, jmap[np.maximum(pn, 0)], -1)
+            near = self._nearest_listed_ancestor(uniq)
+            pu = np.where(near >= 0, np.flatnonzero(valid)[first][np.searchsorted(uniq, np.maximum(near, 0))], -1)
+            parents[valid] = pu[np.searchsorted(uniq, vn)]
         ident = np.eye(4)
         translation = np.zeros((jn, 3))
         rotation = np.tile([0.0, 0.0, 0.0, 1.0], (jn, 1))
@@ -1187,6 +1215,51 @@ class _Loader:
             graph=graph,
             index=i,
         )
+
+    def _nearest_listed_ancestor(self, nodes: np.ndarray) -> np.ndarray:
+        """``nodes`` (unique, ascending) -> for each, the nearest of them that is a strict ancestor in the
+        node forest (-1 for none). One sweep over ``nodes`` in preorder with a stack: time ``O(k log k)``
+        for ``k`` nodes, whatever the depth or size of the forest (no pass over all nodes per skin)."""
+        tin, tout = self._preorder()
+        o = nodes[np.argsort(tin[nodes], kind="stable")]
+        starts, ends = tin[o].tolist(), tout[o].tolist()
+        near = [-1] * len(o)
+        stack: list[int] = []
+        for i, start in enumerate(starts):  # a loop over the skin's listed joints
+            while stack and ends[stack[-1]] <= start:
+                stack.pop()
+            if stack:
+                near[i] = stack[-1]
+            stack.append(i)
+        ni = np.asarray(near, np.int64)
+        out = np.full(len(nodes), -1, np.int64)
+        out[np.searchsorted(nodes, o)] = np.where(ni >= 0, o[np.maximum(ni, 0)], -1)
+        return out
+
+    def _preorder(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(tin, tout)`` of the node forest, computed once: node ``x`` is below ``y`` exactly when
+        ``tin[y] < tin[x] < tout[y]`` (a depth-first walk, iterative: a 10^5-node chain included)."""
+        if self._tour is None:
+            n = len(self.forest)
+            kids: list[list[int]] = [[] for _ in range(n)]
+            roots = []
+            for c, p in enumerate(self.forest.tolist()):
+                (kids[p] if p >= 0 else roots).append(c)
+            order: list[int] = []
+            stack = roots[::-1]
+            while stack:
+                x = stack.pop()
+                order.append(x)
+                stack.extend(reversed(kids[x]))
+            size = [1] * n
+            parent = self.forest.tolist()
+            for x in reversed(order):  # children after parents in preorder: sizes bottom-up
+                if parent[x] >= 0:
+                    size[parent[x]] += size[x]
+            tin = np.empty(n, np.int64)
+            tin[np.asarray(order, np.int64)] = np.arange(n)
+            self._tour = (tin, tin + np.asarray(size, np.int64))
+        return self._tour
 
     def _bind(self, i: int, skin: dict[str, Any], ptr: str, jn: int) -> tuple[np.ndarray | None, np.ndarray | None]:
         if skin.get("inverseBindMatrices") is None:
@@ -1227,6 +1300,8 @@ class _Loader:
         users: dict[int, int] = {}  # mesh -> how many nodes instance it (with a skin or not)
         unskinned: dict[int, int] = {}  # mesh -> the first node that instances it without a skin
         plan: list[tuple[int, int, int, Rig]] = []  # (node, mesh, primitive, rig)
+        instances = 0  # nodes with a mesh and a skin that is read
+        skipped = 0
         for n, node in enumerate(self.coll("nodes")):
             ptr = f"/nodes/{n}"
             m = self.get_ref(node, "mesh", ptr, "meshes", "mesh")
@@ -1234,19 +1309,38 @@ class _Loader:
             if m is None:
                 continue
             users[m] = users.get(m, 0) + 1
-            rig = self.rigs[s] if s is not None and s < len(self.rigs) else None
+            if s is not None and (s >= len(self.rigs) or self.rigs[s] is None):
+                continue  # a skin not read (IO005: past max-skins, or max-joints-per-skin): nor its meshes
+            rig = self.rigs[s] if s is not None else None
             if rig is None:
                 unskinned.setdefault(m, n)
                 continue
+            instances += 1
+            if instances > self.max_instances:
+                skipped += 1
+                continue
             for p in range(len(self._prims(m))):
                 plan.append((n, m, p, rig))
+        if skipped:
+            self.issue(
+                "IO005",
+                "/nodes",
+                f"{plural(instances, 'node instances', 'nodes instance')} a skinned mesh, more than max-instances "
+                f"({self.max_instances}): the last {plural(skipped, 'instance')} are not read",
+                count=instances,
+                limit=self.max_instances,
+            )
         # A mesh several nodes instance gives one SkinnedMesh per skinned node (and one for its
         # nodes without a skin): each names its node, so that their diagnostics are told apart.
+        # Instances of one primitive with one skin share one cache: what rules derive from its arrays
+        # (used joints, influence statistics) is computed once, not once per node.
         done: set[tuple[int, int]] = set()
         out: list[SkinnedMesh] = []
+        shared: dict[tuple[int, int, int], dict[str, Any]] = {}
         for n, m, p, rig in plan:
             sm = self._skinned_mesh(m, p, rig, n if users[m] > 1 else None)
             if sm is not None:
+                sm.cache = shared.setdefault((m, p, id(rig)), sm.cache)
                 out.append(sm)
                 done.add((m, p))
         # Influences without a skin: meshes instanced by a node without one, or by no node.
@@ -1319,6 +1413,17 @@ class _Loader:
         aptr = f"{ptr}/attributes"
         refs: dict[str, int | None] = {}
         sets: dict[str, dict[int, int | None]] = {"JOINTS": {}, "WEIGHTS": {}}
+        nsets = max(sum(1 for a in attrs if a.startswith(f"{g}_")) for g in sets)
+        if nsets > self.max_joint_sets:
+            self.issue(
+                "IO005",
+                aptr,
+                f"{plural(nsets, 'JOINTS_n/WEIGHTS_n set')}, more than max-joint-sets ({self.max_joint_sets}): the "
+                "primitive is not read",
+                count=nsets,
+                limit=self.max_joint_sets,
+            )
+            return None
         for sem in attrs:
             mt = INFLUENCE_RE.match(sem)
             if sem in ("POSITION", "NORMAL") or mt:
@@ -1500,6 +1605,17 @@ class _Loader:
     def _read_animations(self) -> None:
         clips = []
         for a, anim in enumerate(self.coll("animations")):
+            declared = anim.get("channels")
+            if isinstance(declared, list) and len(declared) > self.max_channels:
+                self.issue(
+                    "IO005",
+                    f"/animations/{a}/channels",
+                    f"{plural(len(declared), 'channel')}, more than max-channels ({self.max_channels}): the "
+                    "animation is not read",
+                    count=len(declared),
+                    limit=self.max_channels,
+                )
+                continue
             clips.append(self._clip(a, anim))
         self.asset.clips = clips
 

@@ -12,7 +12,7 @@ import numpy as np
 from rigcheck.model import Asset, Clip, NodeGraph, Rig, cached
 from rigcheck.pose import graph_plan, joint_offsets
 from rigcheck.rules.rig._usage import weighted_anywhere
-from rigcheck.xform import first_parents, global_transforms, joint_depths
+from rigcheck.xform import depth_levels, first_parents, global_transforms, joint_depths
 
 
 def deforming(rig: Rig, asset: Asset | None) -> np.ndarray | None:
@@ -31,10 +31,8 @@ def deforming(rig: Rig, asset: Asset | None) -> np.ndarray | None:
     def compute() -> np.ndarray:
         out = np.array(used, bool)
         parents = np.asarray(rig.parents, np.int64)
-        depth = joint_depths(parents)
-        for d in range(int(depth.max()) if depth.size else 0, 0, -1):  # leaves up, one level at a time
-            idx = np.flatnonzero((depth == d) & out)
-            out[parents[idx]] = True
+        for lv in depth_levels(parents)[:0:-1]:  # leaves up, one level at a time
+            out[parents[lv[out[lv]]]] = True
         out.flags.writeable = False
         return out
 
@@ -53,14 +51,12 @@ def basis_joints(rig: Rig, asset: Asset | None) -> np.ndarray:
 
     def compute() -> np.ndarray:
         parents = np.asarray(rig.parents, np.int64)
-        depth = joint_depths(parents)
         if used is None:
-            out = depth <= 1
+            out = joint_depths(parents) <= 1
         else:
             # weighted_above[j]: some strict ancestor of j carries a weight (root-down, one level at a time)
             weighted_above = np.zeros(rig.joint_count, bool)
-            for d in range(1, int(depth.max()) + 1 if depth.size else 1):
-                idx = np.flatnonzero(depth == d)
+            for idx in depth_levels(parents)[1:]:
                 p = parents[idx]
                 weighted_above[idx] = weighted_above[p] | used[p]
             out = ~weighted_above

@@ -13,7 +13,12 @@ OPTIONS = {
     "max-json-bytes": 512 * MIB,
     "max-data-uri-bytes": 512 * MIB,
     "max-accessor-elements": 100_000_000,
-    "max-nodes": 1_000_000,
+    "max-nodes": 200_000,
+    "max-skins": 1_000,
+    "max-joints-per-skin": 65_536,
+    "max-joint-sets": 16,
+    "max-instances": 1_000,
+    "max-channels": 20_000,
 }
 
 DOC = """## What it does
@@ -41,7 +46,21 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
   against the declared ``byteLength`` and the URI length before decoding).
 - ``max-accessor-elements`` (int, 100000000): largest accessor ``count`` (and sparse
   ``count``) read.
-- ``max-nodes`` (int, 1000000): largest number of nodes (and joints per skin).
+- ``max-nodes`` (int, 200000): largest number of nodes (glTF; USD: joints per skeleton, layers,
+  usdz entries). The document is parsed, its nodes are not read.
+- ``max-skins`` (int, 1000): most glTF skins read; the later ones, and the meshes they bind, are not.
+- ``max-joints-per-skin`` (int, 65536): largest glTF skin read (``JOINTS_n`` are 8- or 16-bit: a
+  joint past 65535 cannot be weighted).
+- ``max-joint-sets`` (int, 16): most ``JOINTS_n``/``WEIGHTS_n`` sets of a primitive (64
+  influences); a primitive with more is not read.
+- ``max-instances`` (int, 1000): most nodes instancing a skinned mesh (a mesh with a skin) read;
+  each is checked on its own, so the later ones are not read.
+- ``max-channels`` (int, 20000): most channels of one animation; an animation with more is not read.
+
+The real assets of the test corpus have at most 924 nodes, 84 skins, 53 joints per skin, 3 joint
+sets, 84 skinned instances and 840 channels per animation; the defaults leave ample room (a
+production character has a few hundred joints and one to three joint sets). Each limit is checked
+before the object is read, so the cost of a file stays linear in what it holds.
 """
 
 RULE = io_rule(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from rigcheck.model import Asset, Rig, SkinnedMesh, cached
-from rigcheck.xform import joint_depths
+from rigcheck.xform import depth_levels
 
 CHUNK_ROWS = 1 << 16  # vertices per pass: bounded temporaries, and an early exit once every joint is used
 ROW_TYPES = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}
@@ -24,7 +24,11 @@ def weighted_joints(rig: Rig, asset: Asset | None) -> tuple[np.ndarray | None, b
     reference cycle and the Asset's arrays are still freed by reference counting).
     ``used`` is read-only.
     """
-    meshes = [m for m in (asset.meshes if asset is not None else []) if m.rig is rig]
+    return _weighted(rig, [m for m in (asset.meshes if asset is not None else []) if m.rig is rig])
+
+
+def _weighted(rig: Rig, meshes: list[SkinnedMesh]) -> tuple[np.ndarray | None, bool]:
+    """``weighted_joints`` over ``meshes``, the meshes bound to ``rig``."""
     plain = [m for m in meshes if not m.compressed]
     if not plain:
         return None, False
@@ -43,50 +47,65 @@ def weighted_anywhere(rig: Rig, asset: Asset | None) -> tuple[np.ndarray | None,
     one joint list, or overlapping joint sets. ``(used (J,) read-only, complete)`` as
     ``weighted_joints``, over the meshes of ``rig`` and of every rig sharing a node with it (None
     when none of them has an uncompressed mesh; ``complete`` False when one of their meshes is
-    compressed).
+    compressed, or when one of them has no uncompressed mesh).
 
     What deforms (RIG010, CLP004/CLP006 exemptions) asks this; what the rig's own inverse bind
     matrices reach (RIG007, RIG008) asks ``weighted_joints``. Without node indices (USD, in-memory
-    rigs without ``nodes``) it is ``weighted_joints``. Memoized on ``rig.cache``.
+    rigs without ``nodes``) it is ``weighted_joints``.
+
+    Computed for every rig of the asset at once, in time linear in their joints and meshes (not per
+    pair of rigs: 10^5 skins on the same nodes): a node is used when some rig listing it weights the
+    joint there, and a rig's peers are the rigs that list one of its nodes. Memoized on each
+    ``rig.cache``.
     """
     if asset is None or rig.nodes is None or len(asset.rigs) < 2:
         return weighted_joints(rig, asset)
-    nodes = np.asarray(rig.nodes, np.int64)
-    if len(nodes) != rig.joint_count:
+    if len(rig.nodes) != rig.joint_count:
         return weighted_joints(rig, asset)
     key = f"rig.weighted_anywhere.{id(asset)}"
-    if key in rig.cache:
-        return rig.cache[key]
-    own = set(nodes[nodes >= 0].tolist())
-    peers = []
-    for other in asset.rigs:
-        if other is rig:
+    if key not in rig.cache:
+        _weighted_all(asset, key)
+    return rig.cache[key]
+
+
+def _weighted_all(asset: Asset, key: str) -> None:
+    """``weighted_anywhere`` of every rig of ``asset`` with node indices, stored under ``key`` in each
+    ``rig.cache``: per node, whether some rig listing it weights it, has known weights, or has
+    incomplete ones; per rig, its answer from its own nodes."""
+    by_rig: dict[int, list[SkinnedMesh]] = {}
+    for m in asset.meshes:
+        if m.rig is not None:
+            by_rig.setdefault(id(m.rig), []).append(m)
+    rigs = []
+    for r in asset.rigs:
+        if r.nodes is None or len(r.nodes) != r.joint_count:
             continue
-        on = None if other.nodes is None else np.asarray(other.nodes, np.int64)
-        if on is not None and len(on) == other.joint_count and own.intersection(on[on >= 0].tolist()):
-            peers.append((other, on))
-    used, complete = weighted_joints(rig, asset)
-    if peers:
-        top = max(int(nodes.max()), *(int(on.max()) for _, on in peers)) + 1 if len(nodes) else 0
-        node_used = np.zeros(max(top, 1), bool)
-        found = used is not None
+        nodes = np.asarray(r.nodes, np.int64)
+        rigs.append((r, nodes, *_weighted(r, by_rig.get(id(r), []))))
+    top = max((int(nodes.max()) + 1 for _, nodes, _, _ in rigs if len(nodes)), default=1)
+    listed = np.zeros(top, np.int64)  # how many rigs list each node
+    node_used = np.zeros(top, bool)  # some rig listing it weights it
+    node_known = np.zeros(top, bool)  # some rig listing it has uncompressed meshes
+    node_partial = np.zeros(top, bool)  # some rig listing it has no or incomplete weights
+    for _, nodes, used, complete in rigs:
+        own = np.unique(nodes[nodes >= 0])
+        listed[own] += 1
+        node_known[own] |= used is not None
+        node_partial[own] |= not complete
         if used is not None:
             node_used[nodes[used & (nodes >= 0)]] = True
-        for other, on in peers:
-            u, c = weighted_joints(other, asset)
-            complete = complete and c
-            if u is None:
-                complete = complete and not any(m.rig is other for m in asset.meshes)
-                continue
-            found = True
-            node_used[on[u & (on >= 0)]] = True
-        if found:
-            used = np.where(nodes >= 0, node_used[np.maximum(nodes, 0)], False)
-            used.flags.writeable = False
+    for r, nodes, used, complete in rigs:
+        valid = nodes[nodes >= 0]
+        if not np.any(listed[valid] > 1):  # no peer: its own weights
+            r.cache[key] = (used, complete)
+            continue
+        complete = complete and not bool(np.any(node_partial[valid]))
+        if np.any(node_known[valid]):
+            out = np.where(nodes >= 0, node_used[np.maximum(nodes, 0)], False)
+            out.flags.writeable = False
         else:
-            used = None
-    rig.cache[key] = (used, complete)
-    return used, complete
+            out = None
+        r.cache[key] = (out, complete)
 
 
 def _used_joints(n: int, mesh: SkinnedMesh) -> np.ndarray:
@@ -157,8 +176,6 @@ def with_ancestors(rig: Rig, used: np.ndarray) -> np.ndarray:
     parents = np.asarray(rig.parents, np.int64)
     if not len(parents):
         return out
-    depth = joint_depths(parents)
-    for d in range(int(depth.max()), 0, -1):
-        idx = np.flatnonzero((depth == d) & out)
-        out[parents[idx]] = True
+    for lv in depth_levels(parents)[:0:-1]:
+        out[parents[lv[out[lv]]]] = True
     return out

@@ -8,7 +8,7 @@ import numpy as np
 
 from rigcheck.engine import Reporter, rule
 from rigcheck.model import WARNING, Rig
-from rigcheck.xform import is_affine, joint_depths
+from rigcheck.xform import depth_levels, is_affine
 
 from ._report import report_joints
 from ._usage import weighted_joints
@@ -33,9 +33,7 @@ def bind_local(rig: Rig, relevant: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
         valid &= is_affine(np.where(np.isfinite(ibm), ibm, 0.0))  # projective rows: RIG006
     # Nearest relevant strict ancestor, one depth level at a time.
     ref = np.full(n, -1, np.int64)
-    depth = joint_depths(parents) if n else np.zeros(0, np.int64)
-    for d in range(1, int(depth.max()) + 1 if n else 1):
-        idx = np.flatnonzero(depth == d)
+    for idx in depth_levels(parents)[1:]:
         p = parents[idx]
         ref[idx] = np.where(valid[p], p, ref[p])
     has_ref = ref >= 0
