@@ -780,7 +780,7 @@ class _Loader:
                 self.issue(
                     "IO001",
                     f"{ptr}/byteStride",
-                    f"byteStride {stride} is not a multiple of 4 from 4 to 252: the bufferView is not read",
+                    f"byteStride {stride} is not a multiple of 4 between 4 and 252: the bufferView is not read",
                     stride=stride,
                 )
             ext = bv.get("extensions")
@@ -1054,9 +1054,11 @@ class _Loader:
             self.issue(
                 "IO005",
                 "/nodes",
-                f"{plural(len(nodes_raw), 'node')}, more than max-nodes ({self.max_nodes})",
+                f"{plural(len(nodes_raw), 'node')}, more than max-nodes ({self.max_nodes}): no node, skin, mesh or "
+                "animation is read",
                 count=len(nodes_raw),
                 limit=self.max_nodes,
+                setting="max-nodes",
             )
             return None
         nodes = self.coll("nodes")
@@ -1077,22 +1079,18 @@ class _Loader:
             names.append(name)
             sites.append(Site(pointer=ptr, object=f"node '{name}'" if name else f"node {i}", joint=name or None))
             kids: list[int] = []
-            for c, child in enumerate(self.get_list(node, "children", ptr)):
+            for c, child in enumerate(self.get_list(node, "children", ptr) if "children" in node else ()):
                 ref = self.check_ref(child, f"{ptr}/children/{c}", "nodes", "node")
                 if ref is not None:
                     kids.append(ref)
             children.append(kids)
-            m = self.get_numbers(node, "matrix", ptr, 16)
-            if m is not None:
+            if "matrix" in node and (m := self.get_numbers(node, "matrix", ptr, 16)) is not None:
                 mats[i] = m
-            tv = self.get_numbers(node, "translation", ptr, 3)
-            if tv is not None:
+            if "translation" in node and (tv := self.get_numbers(node, "translation", ptr, 3)) is not None:
                 t[i] = tv
-            rv = self.get_numbers(node, "rotation", ptr, 4)
-            if rv is not None:
+            if "rotation" in node and (rv := self.get_numbers(node, "rotation", ptr, 4)) is not None:
                 r[i] = rv
-            sv = self.get_numbers(node, "scale", ptr, 3)
-            if sv is not None:
+            if "scale" in node and (sv := self.get_numbers(node, "scale", ptr, 3)) is not None:
                 s[i] = sv
         with np.errstate(all="ignore"):
             local = trs_to_matrix(t, r, s) if n else np.zeros((0, 4, 4))
@@ -1144,6 +1142,7 @@ class _Loader:
                 f"{len(skins) - 1} and the meshes they bind are not read",
                 count=len(skins),
                 limit=self.max_skins,
+                setting="max-skins",
             )
         for i, skin in enumerate(skins[: self.max_skins]):
             self.rigs.append(self._rig(i, skin, graph))
@@ -1163,6 +1162,7 @@ class _Loader:
                 "is not read",
                 count=len(raw_joints),
                 limit=self.max_joints,
+                setting="max-joints-per-skin",
             )
             return None
         nodes = np.asarray(
@@ -1329,6 +1329,7 @@ class _Loader:
                 f"({self.max_instances}): the last {plural(skipped, 'instance')} are not read",
                 count=instances,
                 limit=self.max_instances,
+                setting="max-instances",
             )
         # A mesh several nodes instance gives one SkinnedMesh per skinned node (and one for its
         # nodes without a skin): each names its node, so that their diagnostics are told apart.
@@ -1422,6 +1423,7 @@ class _Loader:
                 "primitive is not read",
                 count=nsets,
                 limit=self.max_joint_sets,
+                setting="max-joint-sets",
             )
             return None
         for sem in attrs:
@@ -1614,6 +1616,7 @@ class _Loader:
                     "animation is not read",
                     count=len(declared),
                     limit=self.max_channels,
+                    setting="max-channels",
                 )
                 continue
             clips.append(self._clip(a, anim))
