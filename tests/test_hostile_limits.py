@@ -297,3 +297,17 @@ def test_skin_parents_from_the_listed_joints_in_any_order(tmp_path: Path) -> Non
             x = par[x]
         want.append(first[x] if x >= 0 else -1)
     assert rig.parents.tolist() == want
+
+
+def test_limits_are_settings_of_io005(tmp_path: Path) -> None:
+    """``[tool.rigcheck.rules.resource-limit]`` raises a limit: the 500-set file is read (the slow way
+    it always was, here with 20 sets)."""
+    from rigcheck.testing.hostile import many_joint_sets
+
+    path = many_joint_sets(tmp_path / "sets.glb", sets=20, vertices=30)
+    rc, _, diags = lint_limited(path)
+    assert [(d["code"], d["data"]["setting"]) for d in diags if d["code"] == "IO005"] == [("IO005", "max-joint-sets")]
+    (tmp_path / "rigcheck.toml").write_text('[tool.rigcheck.rules.resource-limit]\n"max-joint-sets" = 20\n')
+    rc, _, diags = lint_limited(path)
+    assert "IO005" not in counts(diags)
+    assert counts(diags).get("SKN005") == 1  # 20 copies of one set: every joint repeated in each vertex
