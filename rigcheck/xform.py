@@ -141,9 +141,13 @@ def compose_down(out: np.ndarray, parents: np.ndarray, levels: list[np.ndarray] 
     """
     parents = np.asarray(parents, dtype=np.int64)
     if levels is None:
-        levels = depth_levels(parents)
+        depth = joint_depths(parents)
+        deep = int(depth.max()) + 1 > DEEP_LEVELS if len(depth) else False
+        levels = [] if deep else depth_levels(parents, depth)
+    else:
+        deep = len(levels) > DEEP_LEVELS
     with np.errstate(all="ignore"):
-        if len(levels) <= DEEP_LEVELS:
+        if not deep:
             for idx in levels[1:]:
                 out[..., idx, :, :] = out[..., parents[idx], :, :] @ out[..., idx, :, :]
             return
@@ -156,13 +160,15 @@ def compose_down(out: np.ndarray, parents: np.ndarray, levels: list[np.ndarray] 
             active = active[anc[active] >= 0]
 
 
-def depth_levels(parents: np.ndarray) -> list[np.ndarray]:
+def depth_levels(parents: np.ndarray, depth: np.ndarray | None = None) -> list[np.ndarray]:
     """The joints of a forest per depth: ``levels[d]`` the indices (ascending) of the joints at depth d,
-    roots first. One sort (no pass over the joints per level); parents before children."""
+    roots first. One sort (no pass over the joints per level); parents before children. ``depth``: the
+    forest's ``joint_depths`` when the caller has them."""
     parents = np.asarray(parents, dtype=np.int64)
     if not len(parents):
         return []
-    depth = joint_depths(parents)
+    if depth is None:
+        depth = joint_depths(parents)
     order = np.argsort(depth, kind="stable")
     bounds = np.searchsorted(depth[order], np.arange(int(depth.max()) + 2))
     return [order[bounds[d] : bounds[d + 1]] for d in range(len(bounds) - 1)]

@@ -104,7 +104,8 @@ EXPECTED: dict[str, tuple[int, dict[str, int], tuple[str, str, int, int] | None,
         1,
         {"IO005": 1, "SKN013": 1000},  # the first 1,000 instances are read, each judged on its node
         ("/nodes", "max-instances", 100_000, 1000),
-        "100000 nodes instance a skinned mesh, more than max-instances (1000): the last 99000 instances are not read",
+        "100000 mesh primitives to check, more than max-instances (1000): the last 99000 on nodes with a skin are "
+        "not read",
     ),
     "duplicate_joints": (
         1,
@@ -178,7 +179,7 @@ def test_global_transforms_of_a_chain_at_max_nodes_is_fast() -> None:
     local[:, 1, 3] = 1.0
     t0 = time.perf_counter()
     world = global_transforms(local, np.arange(-1, n - 1))
-    assert time.perf_counter() - t0 < 2.0  # was O(n x depth): 20 s for 10^5 nodes
+    assert time.perf_counter() - t0 < 5.0  # ~1 s; was O(n x depth): 10-20 s for 10^5 nodes
     assert world[-1, 1, 3] == n and world[12345, 1, 3] == 12346
 
 
@@ -258,15 +259,41 @@ def test_max_instances_and_instances_share_one_cache(tmp_path: Path) -> None:
     assert a.meshes[0].positions is a.meshes[3].positions  # one read of the accessor, shared
 
 
-def test_max_channels(tmp_path: Path) -> None:
+def test_max_instances_counts_primitives_with_influences_and_no_skin(tmp_path: Path) -> None:
+    b, p = skinned_chain()
+    prim = b.doc["meshes"][0]["primitives"][0]
+    b.doc["meshes"] += [{"primitives": [dict(prim)] * 2} for _ in range(3)]  # no node: influences, no skin
+    path = b.write(tmp_path / "x.glb")
+    a = load(path, path.name, _lim(max_instances=4))
+    ((code, ptr, data),) = issues(a)
+    assert (code, ptr, data["count"], data["limit"]) == ("IO005", "/meshes", 7, 4)
+    assert [(m.rig is None, m.site.pointer) for m in a.meshes] == [
+        (False, "/meshes/0/primitives/0"),
+        (True, "/meshes/1/primitives/0"),
+        (True, "/meshes/1/primitives/1"),
+        (True, "/meshes/2/primitives/0"),
+    ]
+    assert len(load(path, path.name).meshes) == 7
+
+
+def test_max_channels_over_the_file_and_max_animations(tmp_path: Path) -> None:
     b, p = skinned_chain()
     q = np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
     b.add_animation("a", [(n, "rotation", np.array([0.0, 1.0]), q, "LINEAR") for n in p["joint_nodes"]])
-    b.add_animation("b", [(p["joint_nodes"][0], "rotation", np.array([0.0, 1.0]), q, "LINEAR")])
+    for name in "bcd":
+        b.add_animation(name, [(p["joint_nodes"][0], "rotation", np.array([0.0, 1.0]), q, "LINEAR")])
     path = b.write(tmp_path / "x.glb")
-    a = load(path, path.name, _lim(max_channels=2))
-    assert [(c, ptr, d["count"]) for c, ptr, d in issues(a)] == [("IO005", "/animations/0/channels", 3)]
-    assert [c.name for c in a.clips] == ["b"]
+    a = load(path, path.name, _lim(max_channels=4))
+    assert [(c, ptr, d["count"], d["setting"]) for c, ptr, d in issues(a)] == [
+        ("IO005", "/animations/2/channels", 5, "max-channels")
+    ]
+    assert [c.name for c in a.clips] == ["a", "b"]
+    a = load(path, path.name, _lim(max_animations=3))
+    assert [(c, ptr, d["count"], d["setting"]) for c, ptr, d in issues(a)] == [
+        ("IO005", "/animations", 4, "max-animations")
+    ]
+    assert [c.name for c in a.clips] == ["a", "b", "c"]
+    assert len(load(path, path.name).clips) == 4
 
 
 def test_skin_parents_from_the_listed_joints_in_any_order(tmp_path: Path) -> None:

@@ -228,6 +228,7 @@ class _Loader:
         self.max_joint_sets = lim.max_joint_sets
         self.max_instances = lim.max_instances
         self.max_channels = lim.max_channels
+        self.max_animations = lim.max_animations
         self.path = path
         self.base_dir = path.parent
         self._real_base: str | None = None  # the real path of the asset's folder, on first need
@@ -1300,8 +1301,9 @@ class _Loader:
         users: dict[int, int] = {}  # mesh -> how many nodes instance it (with a skin or not)
         unskinned: dict[int, int] = {}  # mesh -> the first node that instances it without a skin
         plan: list[tuple[int, int, int, Rig]] = []  # (node, mesh, primitive, rig)
-        instances = 0  # nodes with a mesh and a skin that is read
-        skipped = 0
+        # max-instances bounds the SkinnedMesh objects made (every rule runs on each): a primitive on each
+        # node that instances its mesh with a skin, then a primitive with influences and no skin.
+        made = skipped = 0
         for n, node in enumerate(self.coll("nodes")):
             ptr = f"/nodes/{n}"
             m = self.get_ref(node, "mesh", ptr, "meshes", "mesh")
@@ -1315,22 +1317,13 @@ class _Loader:
             if rig is None:
                 unskinned.setdefault(m, n)
                 continue
-            instances += 1
-            if instances > self.max_instances:
-                skipped += 1
+            k = len(self._prims(m))
+            if skipped or made + k > self.max_instances:
+                skipped += k
                 continue
-            for p in range(len(self._prims(m))):
-                plan.append((n, m, p, rig))
-        if skipped:
-            self.issue(
-                "IO005",
-                "/nodes",
-                f"{plural(instances, 'node instances', 'nodes instance')} a skinned mesh, more than max-instances "
-                f"({self.max_instances}): the last {plural(skipped, 'instance')} are not read",
-                count=instances,
-                limit=self.max_instances,
-                setting="max-instances",
-            )
+            made += k
+            plan.extend((n, m, p, rig) for p in range(k))
+        self._instance_limit("/nodes", made, skipped, "on nodes with a skin")
         # A mesh several nodes instance gives one SkinnedMesh per skinned node (and one for its
         # nodes without a skin): each names its node, so that their diagnostics are told apart.
         # Instances of one primitive with one skin share one cache: what rules derive from its arrays
@@ -1345,19 +1338,38 @@ class _Loader:
                 out.append(sm)
                 done.add((m, p))
         # Influences without a skin: meshes instanced by a node without one, or by no node.
+        made, skipped = len(out), 0
         for m in sorted(set(unskinned) | (set(range(len(meshes))) - set(users))):
             for p, prim in enumerate(self._prims(m)):
                 attrs = prim.get("attributes")
                 if not isinstance(attrs, dict) or not any(INFLUENCE_RE.match(a) for a in attrs):
                     continue
+                if skipped or made >= self.max_instances:
+                    skipped += 1
+                    continue
+                made += 1
                 sm = self._skinned_mesh(m, p, None, unskinned[m] if users.get(m, 0) > 1 else None)
                 if sm is not None:
                     out.append(sm)
                     done.add((m, p))
+        self._instance_limit("/meshes", made, skipped, "with influences and no skin")
         self.asset.meshes = out
         self.asset.vertices = sum(
             prim.vertices for key, prim in self._prim_cache.items() if prim is not None and key in done
         )
+
+    def _instance_limit(self, pointer: str, made: int, skipped: int, what: str) -> None:
+        """One IO005 when ``skipped`` mesh primitives ``what`` (after ``made`` SkinnedMesh objects) are not read."""
+        if skipped:
+            self.issue(
+                "IO005",
+                pointer,
+                f"{plural(made + skipped, 'mesh primitive')} to check, more than max-instances ({self.max_instances}): "
+                f"the last {skipped} {what} {word(skipped, 'is', 'are')} not read",
+                count=made + skipped,
+                limit=self.max_instances,
+                setting="max-instances",
+            )
 
     def _prims(self, m: int) -> list[dict[str, Any]]:
         if m in self._prims_cache:
@@ -1606,19 +1618,32 @@ class _Loader:
     # -- animations -----------------------------------------------------------------
     def _read_animations(self) -> None:
         clips = []
-        for a, anim in enumerate(self.coll("animations")):
+        anims = self.coll("animations")
+        if len(anims) > self.max_animations:
+            self.issue(
+                "IO005",
+                "/animations",
+                f"{plural(len(anims), 'animation')}, more than max-animations ({self.max_animations}): animations "
+                f"{self.max_animations} to {len(anims) - 1} are not read",
+                count=len(anims),
+                limit=self.max_animations,
+                setting="max-animations",
+            )
+        total = 0  # channels of the animations read so far
+        for a, anim in enumerate(anims[: self.max_animations]):
             declared = anim.get("channels")
-            if isinstance(declared, list) and len(declared) > self.max_channels:
+            total += len(declared) if isinstance(declared, list) else 0
+            if total > self.max_channels:
                 self.issue(
                     "IO005",
                     f"/animations/{a}/channels",
-                    f"{plural(len(declared), 'channel')}, more than max-channels ({self.max_channels}): the "
-                    "animation is not read",
-                    count=len(declared),
+                    f"{plural(total, 'channel')} in animations 0 to {a}, more than max-channels ({self.max_channels}): "
+                    f"animations {a} to {len(anims) - 1} are not read",
+                    count=total,
                     limit=self.max_channels,
                     setting="max-channels",
                 )
-                continue
+                break
             clips.append(self._clip(a, anim))
         self.asset.clips = clips
 

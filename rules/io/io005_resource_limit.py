@@ -18,7 +18,8 @@ OPTIONS = {
     "max-joints-per-skin": 65_536,
     "max-joint-sets": 16,
     "max-instances": 1_000,
-    "max-channels": 20_000,
+    "max-channels": 50_000,
+    "max-animations": 1_000,
 }
 
 DOC = """## What it does
@@ -53,12 +54,15 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
   joint past 65535 cannot be weighted).
 - ``max-joint-sets`` (int, 16): most ``JOINTS_n``/``WEIGHTS_n`` sets of a primitive (64
   influences); a primitive with more is not read.
-- ``max-instances`` (int, 1000): most nodes instancing a skinned mesh (a mesh with a skin) read;
-  each is checked on its own, so the later ones are not read.
-- ``max-channels`` (int, 20000): most channels of one animation; an animation with more is not read.
+- ``max-instances`` (int, 1000): most skinned mesh primitives checked, each on its own: every
+  primitive of a mesh on every node that instances it with a skin, then the primitives with
+  influences and no skin; the later ones are not read.
+- ``max-channels`` (int, 50000): most animation channels read, over all the animations of a file in
+  order; the animation that passes the limit and the ones after it are not read.
+- ``max-animations`` (int, 1000): most animations read; the later ones are not.
 
 The real assets of the test corpus have at most 924 nodes, 84 skins, 53 joints per skin, 3 joint
-sets, 84 skinned instances and 840 channels per animation; the defaults leave ample room (a
+sets, 84 skinned instances, 14 animations and 1806 channels; the defaults leave ample room (a
 production character has a few hundred joints and one to three joint sets). Each limit is checked
 before the object is read, so the cost of a file stays linear in what it holds.
 """
