@@ -39,7 +39,7 @@ import re
 import numpy as np
 
 from .model import Channel, Clip, NodeGraph, Rig, cached
-from .xform import compose_down, first_parents, joint_depths, matrix_to_trs, trs_to_matrix
+from .xform import DEEP_LEVELS, compose_down, first_parents, joint_depths, matrix_to_trs, spread_down, trs_to_matrix
 
 PATHS = ("translation", "rotation", "scale")
 """The channel paths that animate a joint's local TRS (``weights``/``pointer`` are not pose data)."""
@@ -526,9 +526,7 @@ class GraphPlan:
         self.trs = (t, r, s)
         self.local = local
         world = local.copy()
-        with np.errstate(all="ignore"):
-            for idx in self.levels:
-                world[idx] = world[self.parent[idx]] @ local[idx]
+        compose_down(world, self.parent, [np.zeros(0, np.int64), *self.levels])
         self.world = world
         self.valid = valid
 
@@ -543,8 +541,12 @@ class GraphPlan:
         k = len(self.nodes)
         moved = np.zeros(k, bool)
         moved[list(animated)] = True
-        for idx in self.levels:  # a node moves when it or an ancestor is animated
-            moved[idx] |= moved[self.parent[idx]]
+        deep = len(self.levels) >= DEEP_LEVELS
+        if deep:
+            moved = spread_down(moved, self.parent)
+        else:
+            for idx in self.levels:  # a node moves when it or an ancestor is animated
+                moved[idx] |= moved[self.parent[idx]]
         g = np.empty((nt, k, 4, 4))
         g[...] = np.where(moved[:, None, None], self.local, self.world)  # static nodes: their rest global
         apos = np.fromiter(animated, np.int64, len(animated))
@@ -558,10 +560,22 @@ class GraphPlan:
                 dest[path][:, col] = v
         with np.errstate(all="ignore"):
             g[:, apos] = trs_to_matrix(tr, rot, sc)
-            for idx in self.levels:
-                idx = idx[moved[idx]]
-                if idx.size:
-                    g[:, idx] = g[:, self.parent[idx]] @ g[:, idx]
+            if deep:  # the moved nodes as a forest of their own, under their static parents' rest globals
+                mv = np.flatnonzero(moved)
+                par = self.parent[mv]
+                below_static = (par >= 0) & ~moved[np.maximum(par, 0)]
+                top = mv[below_static]
+                g[:, top] = g[:, self.parent[top]] @ g[:, top]
+                at = np.full(k, -1, np.int64)
+                at[mv] = np.arange(len(mv))
+                sub = g[:, mv]
+                compose_down(sub, np.where((par >= 0) & ~below_static, at[np.maximum(par, 0)], -1))
+                g[:, mv] = sub
+            else:
+                for idx in self.levels:
+                    idx = idx[moved[idx]]
+                    if idx.size:
+                        g[:, idx] = g[:, self.parent[idx]] @ g[:, idx]
         row = self.row
         if self.valid.all():
             return g[:, row]

@@ -6,6 +6,8 @@ and returns stacked float64 outputs; there are no Python loops over elements.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -134,30 +136,56 @@ def compose_down(out: np.ndarray, parents: np.ndarray, levels: list[np.ndarray] 
     the caller has them.
 
     Up to ``DEEP_LEVELS`` levels, one matmul per depth level (all joints at depth d at once: each
-    joint's product is formed parent first, as a player does). Deeper forests (a hostile chain) use
-    pointer doubling instead: each joint is pre-multiplied by the product above it up to its 2^k-th
-    ancestor, k = 0, 1, ..., so ceil(log2(depth)) passes over the joints still below an ancestor,
-    never a Python step per level.
+    joint's product is formed parent first, as a player does). Deeper forests (a hostile chain) with
+    few matrices per joint (leading axes) use pointer doubling instead: each joint is pre-multiplied by
+    the product above it up to its 2^k-th ancestor, k = 0, 1, ..., so ceil(log2(depth)) passes over
+    the joints still below an ancestor, never a Python step per level.
     """
     parents = np.asarray(parents, dtype=np.int64)
+    depth = None
     if levels is None:
         depth = joint_depths(parents)
-        deep = int(depth.max()) + 1 > DEEP_LEVELS if len(depth) else False
-        levels = [] if deep else depth_levels(parents, depth)
+        nlev = int(depth.max()) + 1 if len(depth) else 0
     else:
-        deep = len(levels) > DEEP_LEVELS
+        nlev = len(levels)
+    # Doubling costs ~log2(levels) matmuls per matrix, per level 5-20 us of Python per level: doubling only
+    # when the forest is deep and there are few leading matrices (a pose at 30 times goes per level).
+    lead = math.prod(out.shape[:-3])
+    deep = nlev > DEEP_LEVELS and 200 * nlev > len(parents) * lead * (math.log2(nlev) - 1)
+    if not deep and levels is None:
+        levels = depth_levels(parents, depth)
     with np.errstate(all="ignore"):
         if not deep:
+            assert levels is not None
             for idx in levels[1:]:
                 out[..., idx, :, :] = out[..., parents[idx], :, :] @ out[..., idx, :, :]
             return
+        # Joints first and contiguous: gathering whole (..., 4, 4) blocks along the first axis is
+        # many times faster than along a middle axis (30 sample times x 60,000 joints: 12 s -> 1 s).
+        work = out if out.ndim == 3 else np.ascontiguousarray(np.moveaxis(out, -3, 0))
         anc = parents.copy()
         active = np.flatnonzero(anc >= 0)
         while active.size:
             up = anc[active]
-            out[..., active, :, :] = out[..., up, :, :] @ out[..., active, :, :]
+            work[active] = work[up] @ work[active]
             anc[active] = anc[up]
             active = active[anc[active] >= 0]
+        if work is not out:
+            out[...] = np.moveaxis(work, 0, -3)
+
+
+def spread_down(flags: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """``flags (J,)`` bool -> a new array, True where the joint or one of its ancestors is flagged.
+    Pointer doubling: ceil(log2(depth)) whole-array passes, however deep the forest."""
+    out = np.array(flags, bool)
+    anc = np.asarray(parents, np.int64).copy()
+    active = np.flatnonzero(anc >= 0)
+    while active.size:
+        up = anc[active]
+        out[active] |= out[up]
+        anc[active] = anc[up]
+        active = active[anc[active] >= 0]
+    return out
 
 
 def depth_levels(parents: np.ndarray, depth: np.ndarray | None = None) -> list[np.ndarray]:

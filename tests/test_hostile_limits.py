@@ -26,7 +26,7 @@ import pytest
 from rigcheck.loaders import load
 from rigcheck.loaders.gltf import default_limits
 from rigcheck.testing.gltf_builder import skinned_chain
-from rigcheck.testing.hostile import EXAMPLES, node_chain, write_all
+from rigcheck.testing.hostile import EXAMPLES, deep_skin, node_chain, write_all
 from rigcheck.xform import DEEP_LEVELS, depth_levels, global_transforms, joint_depths, trs_to_matrix
 
 GIB = 1 << 30
@@ -37,6 +37,7 @@ def hostile(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("hostile")
     files = write_all(folder)
     files["chain_150k"] = node_chain(folder / "chain150k.gltf", 150_000)  # below max-nodes: linear, read
+    files["deep_skin"] = deep_skin(folder / "deep10k.glb", 10_000)  # the bench's 30,000 take ~3-5 s here
     return files
 
 
@@ -113,6 +114,7 @@ EXPECTED: dict[str, tuple[int, dict[str, int], tuple[str, str, int, int] | None,
         ("/skins/0/joints", "max-joints-per-skin", 70_000, 65_536),
         "70000 joints, more than max-joints-per-skin (65536): the skin is not read",
     ),
+    "deep_skin": (0, {"CLP009": 1, "RIG007": 1, "RIG009": 1}, None, "the rig has 10000 joints"),
     "chain_150k": (0, {}, None, ""),  # 150,000 nodes deep, below max-nodes: read, linear
 }
 
@@ -338,3 +340,28 @@ def test_limits_are_settings_of_io005(tmp_path: Path) -> None:
     rc, _, diags = lint_limited(path)
     assert "IO005" not in counts(diags)
     assert counts(diags).get("SKN005") == 1  # 20 copies of one set: every joint repeated in each vertex
+
+
+def test_deep_pose_by_doubling_equals_per_level(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A 400-joint chain with a clip on its second joint: posed through the node graph by pointer doubling
+    (over DEEP_LEVELS levels) and one level at a time, the same globals."""
+    from rigcheck import pose, xform
+    from rigcheck.testing.hostile import deep_skin
+
+    path = deep_skin(tmp_path / "deep.glb", joints=400)
+    t = np.linspace(0.0, 1.0, 7)
+
+    def posed() -> np.ndarray:
+        a = load(path, path.name)
+        (rig,), (clip,) = a.rigs, a.clips
+        return pose.global_pose(rig, clip, t)
+
+    deep = posed()
+    monkeypatch.setattr(pose, "DEEP_LEVELS", 10_000)
+    monkeypatch.setattr(xform, "DEEP_LEVELS", 10_000)
+    flat = posed()
+    np.testing.assert_allclose(deep, flat, atol=1e-9)
+    assert not np.allclose(deep[0], deep[-1])  # the clip moves the chain
+    np.testing.assert_array_equal(
+        xform.spread_down(np.eye(1, 400, 5, dtype=bool)[0], np.arange(-1, 399)), np.arange(400) >= 5
+    )

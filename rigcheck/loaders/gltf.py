@@ -1071,14 +1071,16 @@ class _Loader:
         r = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
         s = np.ones((n, 3))
         mats: dict[int, list[float]] = {}
-        attached = np.zeros(n, bool)
-        for i, node in enumerate(nodes):
+        attached_l: list[bool] = []
+        for i, node in enumerate(nodes):  # per node: only the properties it has (10^5 nodes: ~1 s)
             ptr = f"/nodes/{i}"
             ext = node.get("extensions")
-            attached[i] = "mesh" in node or "camera" in node or (isinstance(ext, dict) and "KHR_lights_punctual" in ext)
-            name = self.get_str(node, "name", ptr, "") or ""
+            attached_l.append(
+                "mesh" in node or "camera" in node or (isinstance(ext, dict) and "KHR_lights_punctual" in ext)
+            )
+            name = (self.get_str(node, "name", ptr, "") or "") if "name" in node else ""
             names.append(name)
-            sites.append(Site(pointer=ptr, object=f"node '{name}'" if name else f"node {i}", joint=name or None))
+            sites.append(Site(ptr, None, None, f"node '{name}'" if name else f"node {i}", name or None))
             kids: list[int] = []
             for c, child in enumerate(self.get_list(node, "children", ptr) if "children" in node else ()):
                 ref = self.check_ref(child, f"{ptr}/children/{c}", "nodes", "node")
@@ -1093,6 +1095,7 @@ class _Loader:
                 r[i] = rv
             if "scale" in node and (sv := self.get_numbers(node, "scale", ptr, 3)) is not None:
                 s[i] = sv
+        attached = np.asarray(attached_l, bool).reshape(n)
         with np.errstate(all="ignore"):
             local = trs_to_matrix(t, r, s) if n else np.zeros((0, 4, 4))
             if mats:

@@ -197,6 +197,45 @@ def duplicate_joints(path: Path, joints: int = 70_000) -> Path:
     return path
 
 
+def deep_skin(path: Path, joints: int = 30_000, keys: int = 30) -> Path:
+    """A GLB whose one skin is a chain of ``joints`` joints (as deep as it is long), the mesh weighted to
+    its root and its tip, and a clip turning the second joint: every per-level pass is ``joints`` deep."""
+    doc, binary = _skinned_triangle(3)
+    doc["nodes"] = [{"name": f"j{k}", "translation": [0, 0.001, 0], "children": [k + 1]} for k in range(joints)]
+    doc["nodes"][-1].pop("children")
+    doc["nodes"].append({"name": "body", "mesh": 0, "skin": 0})
+    doc["scenes"][0]["nodes"] = [0, joints]
+    doc["skins"] = [{"joints": list(range(joints))}]
+    joints_acc = np.zeros((3, 4), np.uint16)
+    joints_acc[:, 1] = joints - 1
+    off = doc["bufferViews"][1]["byteOffset"]
+    binary = binary[:off] + joints_acc.tobytes() + binary[off + joints_acc.nbytes :]
+    t = np.arange(keys, dtype=np.float32) / 30
+    ang = np.linspace(0, 1, keys)
+    q = np.zeros((keys, 4), np.float32)
+    q[:, 0], q[:, 3] = np.sin(ang / 2), np.cos(ang / 2)
+    off = len(binary)
+    binary += t.tobytes() + q.tobytes()
+    nv, na = len(doc["bufferViews"]), len(doc["accessors"])
+    doc["bufferViews"] += [
+        {"buffer": 0, "byteOffset": off, "byteLength": t.nbytes},
+        {"buffer": 0, "byteOffset": off + t.nbytes, "byteLength": q.nbytes},
+    ]
+    doc["accessors"] += [
+        {"bufferView": nv, "componentType": 5126, "count": keys, "type": "SCALAR", "min": [0], "max": [float(t[-1])]},
+        {"bufferView": nv + 1, "componentType": 5126, "count": keys, "type": "VEC4"},
+    ]
+    doc["animations"] = [
+        {
+            "name": "bend",
+            "samplers": [{"input": na, "output": na + 1}],
+            "channels": [{"sampler": 0, "target": {"node": 1, "path": "rotation"}}],
+        }
+    ]
+    path.write_bytes(_glb(doc, binary))
+    return path
+
+
 EXAMPLES: dict[str, tuple[str, Callable[[Path], Path]]] = {
     "node_chain": ("chain.gltf", node_chain),
     "many_skins": ("skins.gltf", many_skins),
@@ -205,6 +244,7 @@ EXAMPLES: dict[str, tuple[str, Callable[[Path], Path]]] = {
     "shared_sampler": ("sampler.glb", shared_sampler),
     "many_instances": ("instances.glb", many_instances),
     "duplicate_joints": ("dup_joints.glb", duplicate_joints),
+    "deep_skin": ("deep_skin.glb", deep_skin),
 }
 
 
