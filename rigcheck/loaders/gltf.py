@@ -876,7 +876,7 @@ class _Loader:
             else:
                 acc.stride = bv.stride if bv.stride and count > 1 else elem  # one element: no stride
                 need = offset + acc.stride * (count - 1) + last if count else 0
-                if acc.stride < elem:  # overlapping elements: more values than bytes (glTF 3.6.2.4)
+                if acc.stride < elem:  # overlapping elements (glTF: byteStride >= the element size)
                     acc.ok = False
                     self.issue(
                         "IO007",
