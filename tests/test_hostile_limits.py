@@ -298,14 +298,17 @@ def test_max_channels_over_the_file_and_max_animations(tmp_path: Path) -> None:
     assert len(load(path, path.name).clips) == 4
 
 
-def test_skin_parents_from_the_listed_joints_in_any_order(tmp_path: Path) -> None:
-    """A tree of 2,000 nodes (a deep chain with branches); a skin listing a random third of them in random
-    order, some twice: each joint's parent is the first listing of its nearest listed ancestor."""
+@pytest.mark.parametrize("deep", [True, False])
+def test_skin_parents_from_the_listed_joints_in_any_order(tmp_path: Path, deep: bool) -> None:
+    """A tree of 2,000 nodes (deep: a chain with branches, the preorder sweep; else a random shallow tree,
+    the walk up); a skin listing a random third of them in random order, some twice: each joint's parent
+    is the first listing of its nearest listed ancestor."""
     rng = np.random.default_rng(3)
     b, p = skinned_chain()
     base = len(b.doc["nodes"])
     n = 2000
-    par = [-1] + [int(rng.integers(max(0, k - 3), k)) for k in range(1, n)]
+    par = [-1] + [int(rng.integers(max(0, k - 3) if deep else 0, k)) for k in range(1, n)]
+    assert (max(joint_depths(np.asarray(par))) > 64) == deep
     for k in range(n):
         b.add_node(f"x{k}")
     for k in range(1, n):

@@ -45,12 +45,13 @@ import numpy as np
 
 from ..model import Asset, Channel, Clip, InfluenceSet, LoadIssue, NodeGraph, Resource, Rig, Site, SkinnedMesh
 from ..words import plural, word
-from ..xform import first_parents, global_transforms, matrix_to_trs, trs_to_matrix
+from ..xform import first_parents, global_transforms, joint_depths, matrix_to_trs, trs_to_matrix
 from ._glb import GLB_MAGIC, parse_glb
 from ._lfs import describe as lfs_describe
 from ._lfs import file_pointer_size
 from ._uri import real_inside, split_uri
 
+SHALLOW = 64  # node forests up to this deep find a skin's joint parents by walking up (else a preorder sweep)
 SINGULAR = {"indices": "index", "values": "value"}  # of the sparse accessor's parts, in messages
 COMPONENT_DTYPES = {
     5120: np.dtype("<i1"),
@@ -251,6 +252,7 @@ class _Loader:
         self._prims_cache: dict[int, list[dict[str, Any]]] = {}
         self.rigs: list[Rig | None] = []
         self._tour: tuple[np.ndarray, np.ndarray] | None = None
+        self._forest_depth: int | None = None
         self._joint_of_node: dict[int, dict[int, int]] = {}
 
     # -- issues ---------------------------------------------------------------------
@@ -1222,8 +1224,25 @@ class _Loader:
 
     def _nearest_listed_ancestor(self, nodes: np.ndarray) -> np.ndarray:
         """``nodes`` (unique, ascending) -> for each, the nearest of them that is a strict ancestor in the
-        node forest (-1 for none). One sweep over ``nodes`` in preorder with a stack: time ``O(k log k)``
-        for ``k`` nodes, whatever the depth or size of the forest (no pass over all nodes per skin)."""
+        node forest (-1 for none). A shallow forest (at most ``SHALLOW`` levels): all of them walk up one
+        level at a time together, ``O(depth k log k)``; a deeper one: one sweep over ``nodes`` in preorder
+        with a stack, ``O(k log k)`` after one walk of the forest. Never a pass over all nodes per skin."""
+        if self._forest_depth is None:
+            self._forest_depth = int(joint_depths(self.forest).max()) if len(self.forest) else 0
+        if self._forest_depth <= SHALLOW:
+            out = np.full(len(nodes), -1, np.int64)
+            pending = np.arange(len(nodes))
+            cur = self.forest[nodes]
+            while pending.size:
+                c = cur[pending]
+                keep = c >= 0
+                pending, c = pending[keep], c[keep]
+                pos = np.minimum(np.searchsorted(nodes, c), len(nodes) - 1)
+                hit = nodes[pos] == c
+                out[pending[hit]] = c[hit]
+                pending, c = pending[~hit], c[~hit]
+                cur[pending] = self.forest[c]
+            return out
         tin, tout = self._preorder()
         o = nodes[np.argsort(tin[nodes], kind="stable")]
         starts, ends = tin[o].tolist(), tout[o].tolist()
