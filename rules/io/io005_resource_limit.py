@@ -13,7 +13,13 @@ OPTIONS = {
     "max-json-bytes": 512 * MIB,
     "max-data-uri-bytes": 512 * MIB,
     "max-accessor-elements": 100_000_000,
-    "max-nodes": 1_000_000,
+    "max-nodes": 200_000,
+    "max-skins": 1_000,
+    "max-joints-per-skin": 65_536,
+    "max-joint-sets": 16,
+    "max-instances": 1_000,
+    "max-channels": 50_000,
+    "max-animations": 1_000,
     "usd-memory-bytes": 4 * GIB,
     "usd-timeout-seconds": 300,
 }
@@ -47,7 +53,19 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
   against the declared ``byteLength`` and the URI length before decoding).
 - ``max-accessor-elements`` (int, 100000000): largest accessor ``count`` (and sparse
   ``count``) read.
-- ``max-nodes`` (int, 1000000): largest number of nodes (and joints per skin).
+- ``max-nodes`` (int, 200000): largest number of nodes (glTF; USD: joints per skeleton, layers,
+  usdz entries). The document is parsed, its nodes are not read.
+- ``max-skins`` (int, 1000): most glTF skins read; the later ones, and the meshes they bind, are not.
+- ``max-joints-per-skin`` (int, 65536): largest glTF skin read (``JOINTS_n`` are 8- or 16-bit: a
+  joint past 65535 cannot be weighted).
+- ``max-joint-sets`` (int, 16): most ``JOINTS_n``/``WEIGHTS_n`` sets of a primitive (64
+  influences); a primitive with more is not read.
+- ``max-instances`` (int, 1000): most skinned mesh primitives checked, each on its own: every
+  primitive of a mesh on every node that instances it with a skin, then the primitives with
+  influences and no skin; the later ones are not read.
+- ``max-channels`` (int, 50000): most animation channels read, over all the animations of a file in
+  order; the animation that passes the limit and the ones after it are not read.
+- ``max-animations`` (int, 1000): most animations read; the later ones are not.
 - ``usd-memory-bytes`` (int, 4 GiB): the address space (``RLIMIT_AS``) of the child process
   that reads USD files. usd-core itself takes about 1.1 GiB of address space once a stage is
   open (its libraries and thread pools; far less is resident), so values below ~1.5 GiB leave
@@ -59,6 +77,11 @@ USD files are read in a child process (a crash of the native USD library is then
 file, naming the signal and what was being read, and the run goes on); set the environment
 variable ``RIGCHECK_USD_IN_PROCESS=1`` to read them in the rigcheck process instead (for debugging;
 the two limits above then do not apply).
+
+The real assets of the test corpus have at most 924 nodes, 84 skins, 53 joints per skin, 3 joint
+sets, 84 skinned instances, 14 animations and 1806 channels; the defaults leave ample room (a
+production character has a few hundred joints and one to three joint sets). Each limit is checked
+before the object is read, so the cost of a file stays linear in what it holds.
 """
 
 RULE = io_rule(
