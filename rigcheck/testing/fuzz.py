@@ -311,24 +311,24 @@ FIELD_VALUES: dict[str, tuple[Any, ...]] = {
 }
 
 
-class Pairs(list):
-    """A JSON object written from its (key, value) pairs, so that a key can be duplicated."""
+class DupDict(dict):
+    """A JSON object that ``dump_json`` writes with some keys twice (``extra``, after its own items)."""
+
+    extra: list[tuple[str, Any]]
 
 
 def dump_json(obj: Any) -> str:
-    """JSON text that can hold what ``json.dumps`` refuses: duplicate keys (``Pairs``), NaN and
+    """JSON text that can hold what ``json.dumps`` refuses: duplicate keys (``DupDict``), NaN and
     Infinity (as Python's json module reads them), lone surrogates (``\\ud800``)."""
     out: list[str] = []
 
     def w(o: Any) -> None:
-        if isinstance(o, Pairs):
+        if isinstance(o, dict):
             out.append("{")
-            for i, (k, v) in enumerate(o):
+            for i, (k, v) in enumerate(list(o.items()) + list(getattr(o, "extra", []))):
                 out.append(("," if i else "") + json.dumps(str(k)) + ":")
                 w(v)
             out.append("}")
-        elif isinstance(o, dict):
-            w(Pairs(o.items()))
         elif isinstance(o, list | tuple):
             out.append("[")
             for i, v in enumerate(o):
@@ -385,9 +385,11 @@ def mutate_json_tree(doc: Any, rng: random.Random) -> Any:
         if isinstance(parent, list):
             parent.insert(key, json.loads(dump_json(value)) if _small(value) else value)
         else:
-            pairs = Pairs(parent.items())
-            pairs.insert(rng.randrange(len(pairs) + 1), (key, _other_type(rng, value)))
-            _replace(doc, parent, pairs)
+            dup = DupDict(parent)
+            dup.extra = [(key, _other_type(rng, value))]
+            if parent is doc:
+                return dup
+            _replace(doc, parent, dup)
     elif op == 2:  # another type
         parent[key] = _other_type(rng, value)
     elif op == 3 and isinstance(value, int | float) and not isinstance(value, bool):  # numbers
@@ -438,7 +440,7 @@ def _small(value: Any) -> bool:
 
 
 def _replace(doc: Any, old: Any, new: Any) -> None:
-    """Put ``new`` where the container ``old`` is in ``doc`` (for a dict turned into ``Pairs``)."""
+    """Put ``new`` where the container ``old`` is in ``doc`` (a dict turned into a ``DupDict``)."""
     for p, k in _paths(doc):
         if p[k] is old:
             p[k] = new
@@ -903,6 +905,7 @@ def _tb_top(tb: str, lines: int = 6) -> str:
 def _where(tb: str) -> str:
     """``file.py:function`` of the innermost frame of rigcheck's code (or the innermost one)."""
     frames = re.findall(r'File "([^"]+)", line \d+, in (\S+)', tb)
+    frames = [f for f in frames if Path(f[0]) != Path(__file__)]  # not the harness's own wrappers
     ours = [f for f in frames if "rigcheck" in f[0] or "/rules/" in f[0]]
     f = (ours or frames or [("?", "?")])[-1]
     return f"{Path(f[0]).name}:{f[1]}"
@@ -917,6 +920,10 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
     from rigcheck import api, engine, loaders
 
     engine.load_builtin_rules()
+    if os.environ.get("RIGCHECK_FUZZ_PRELOAD"):  # the harness's own tests: a module that plants failures
+        import importlib
+
+        importlib.import_module(os.environ["RIGCHECK_FUZZ_PRELOAD"])
     try:  # USD's libraries in the address space before the limit is measured
         from pxr import Usd  # noqa: F401
 
@@ -1060,9 +1067,12 @@ class Worker:
     """One worker subprocess: ``run(inp)`` sends an input and waits for its outcome, restarting the
     worker after a crash or a time-out (the input is blamed)."""
 
-    def __init__(self, timeout: float = DEFAULT_TIMEOUT, memory_mb: int = DEFAULT_MEMORY_MB) -> None:
+    def __init__(
+        self, timeout: float = DEFAULT_TIMEOUT, memory_mb: int = DEFAULT_MEMORY_MB, env: dict[str, str] | None = None
+    ) -> None:
         self.timeout = timeout
         self.memory_mb = memory_mb
+        self.env = env or {}  # more environment (tests: RIGCHECK_FUZZ_PRELOAD, a module the worker imports)
         self.proc: subprocess.Popen[bytes] | None = None
         self.root = ""
         self.restarts = 0
@@ -1086,8 +1096,8 @@ class Worker:
             OPENBLAS_NUM_THREADS="1",
             OMP_NUM_THREADS="1",
             MKL_NUM_THREADS="1",
-            PYTHONWARNINGS="default",
         )
+        env.update(self.env)
         self.started = time.time()
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "rigcheck.testing.fuzz", "--worker", self.root, str(self.memory_mb), str(w)],
@@ -1190,7 +1200,8 @@ class Worker:
             pass
 
     def receive(self) -> Outcome:
-        """The outcome of the input sent last (blocks up to the time limit)."""
+        """The outcome of the input sent last (blocks up to the time limit). A worker that timed out is
+        killed; one that died is reaped; either is started again with the next input."""
         assert self.proc is not None
         left = self.timeout - (time.monotonic() - self.sent_at)
         failures: list[Failure] = []
@@ -1198,18 +1209,19 @@ class Worker:
             msg = self._read(max(left, 0.001))
         except TimeoutError:
             msg = "timeout"
+        dead = not isinstance(msg, Outcome)
         if isinstance(msg, Outcome):
             outcome = msg
         else:
             outcome = Outcome(seconds=time.monotonic() - self.sent_at)
             if msg == "timeout":
                 failures.append(Failure("timeout", f"no answer in {self.timeout:g} s"))
-                self._kill()
+                self._terminate()
             else:  # EOF: the worker died
                 rc = self.proc.wait()
+                self._terminate()  # what it started (a crash handler) too
                 name = signal.Signals(-rc).name if rc < 0 and -rc in signal.Signals._value2member_map_ else None
-                what = f"crash:{name}" if name else f"crash:exit-{rc}"
-                failures.append(Failure(what, f"the worker died ({name or f'exit status {rc}'})"))
+                failures.append(Failure(f"crash:{name}" if name else f"crash:exit-{rc}", ""))
             for p in self._crash_reports():
                 failures.append(Failure("stray-write:crash-report", f"{p} written by the worker"))
                 try:
@@ -1218,19 +1230,29 @@ class Worker:
                     pass
         text = self._new_stderr()
         outcome.stderr = text
+        if failures and failures[0].kind == "crash":
+            rc = self.proc.returncode
+            tail = "\n".join(line for line in text.strip().splitlines()[-8:])
+            failures[0].message = f"the worker died (status {rc}); its stderr ends:\n{tail}"[:2000]
         if _TRACEBACK_RE.search(text):
             failures.append(Failure("stderr-traceback", "a Python traceback on stderr", _tb_top(text)))
         for m in dict.fromkeys(_PYWARNING_RE.findall(text)):
             failures.append(Failure(f"stderr-warning:{m}", f"a Python {m} on stderr", _tb_top(text, 4)))
         outcome.failures = list(outcome.failures) + failures
-        if self.proc is not None and self.proc.poll() is not None:
-            self._kill()
+        if dead or self.proc.poll() is not None:
+            self.restarts += 1
+            self.stop()
         self.pending = None
         return outcome
 
-    def _kill(self) -> None:
-        self.restarts += 1
-        self.stop()
+    def _terminate(self) -> None:
+        """Kill the worker's process group and reap it (its pipes and log stay open)."""
+        assert self.proc is not None
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        self.proc.wait()
 
     def run(self, inp: Input) -> Outcome:
         self.send(inp)
@@ -1257,6 +1279,7 @@ class Stats:
     restarts: int = 0
     new_signatures: int = 0
     seeds: int = 0
+    mutator_errors: int = 0  # a mutator that raised (its input fell back to a byte mutation)
 
     @property
     def rate(self) -> float:
@@ -1271,7 +1294,9 @@ class Stats:
         return (
             f"fuzz {self.target}: {self.execs} execs in {self.seconds:.1f} s ({self.rate:.1f} exec/s), "
             f"{self.seeds} seeds, {self.new_signatures} new signatures, {self.restarts} worker restarts, "
-            f"{len(self.failures)} failure classes" + (f": {classes}" if classes else "")
+            + (f"{self.mutator_errors} mutator errors, " if self.mutator_errors else "")
+            + f"{len(self.failures)} failure classes"
+            + (f": {classes}" if classes else "")
         )
 
 
@@ -1388,9 +1413,9 @@ def fuzz(
             if more and idle:
                 rng = random.Random(f"{seed}:{target}:{i}")
                 src = rng.choice(pool) if pool and (not base or rng.random() < 0.5) else rng.choice(base)
-                inp = mutate(src, rng, donors)
+                inp = _mutate_safely(src, rng, donors, stats)
                 if inp.files[inp.main] == src.files[src.main]:
-                    inp = mutate(src, rng, donors)
+                    inp = _mutate_safely(src, rng, donors, stats)
                 idle[0].send(inp)
                 busy[id(idle[0])] = idle[0]
                 i += 1
@@ -1411,6 +1436,15 @@ def fuzz(
             w.stop()
     stats.seconds = time.monotonic() - start
     return stats
+
+
+def _mutate_safely(src: Input, rng: random.Random, donors: list[bytes], stats: Stats) -> Input:
+    """``mutate``; a mutator's own bug (counted in ``stats.mutator_errors``) falls back to bytes."""
+    try:
+        return mutate(src, rng, donors)
+    except Exception:
+        stats.mutator_errors += 1
+        return src.with_main(mutate_bytes(src.files[src.main], rng, donors))
 
 
 def replay(

@@ -1,0 +1,47 @@
+"""Imported by a fuzz worker in ``tests/test_fuzz.py`` (``RIGCHECK_FUZZ_PRELOAD``): plants one failure of
+each kind the harness must catch, chosen by a marker in the linted file, so that the failure definition
+itself is tested (a harness that sees nothing would pass every fuzz run)."""
+
+import os
+import signal
+import tempfile
+import time
+import traceback
+import warnings
+
+from rigcheck import loaders
+
+_load = loaders.load
+
+
+class Escape(BaseException):
+    """Not an Exception: api.load_asset lets it through, so it escapes lint_files."""
+
+
+def load(path, *args, **kwargs):
+    with open(path, "rb") as f:
+        data = f.read()
+    if b"SABOTAGE-SEGV" in data:
+        os.kill(os.getpid(), signal.SIGSEGV)
+    if b"SABOTAGE-HANG" in data:
+        time.sleep(60)
+    if b"SABOTAGE-WRITE" in data:
+        with open(os.path.join(tempfile.gettempdir(), "stray.txt"), "w") as f:
+            f.write("x")
+    if b"SABOTAGE-RAISE" in data:
+        raise KeyError("planted")
+    if b"SABOTAGE-ESCAPE" in data:
+        raise Escape("planted")
+    if b"SABOTAGE-WARN" in data:
+        warnings.warn("planted", RuntimeWarning, stacklevel=1)
+    if b"SABOTAGE-TRACEBACK" in data:
+        try:
+            raise ValueError("planted")
+        except ValueError:
+            traceback.print_exc()
+    if b"SABOTAGE-OOM" in data:
+        bytearray(8 << 30)
+    return _load(path, *args, **kwargs)
+
+
+loaders.load = load
