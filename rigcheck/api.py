@@ -473,7 +473,8 @@ def lint_files(
         if thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
             with quiet_numpy():
                 entry.thumbnails, entry.thumbnail_titles = thumbs.render(asset, index, path, display)
-        xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
+        with quiet_numpy():  # the summary measures bones too (a 1e308 scale overflows their lengths)
+            xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
         entries.append((entry, compiled))
         del asset, run
         interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run

@@ -326,3 +326,26 @@ def test_a_gitignore_pattern_that_is_not_utf8_matches_the_name_git_matches(tmp_p
         p = subprocess.run(["git", "ls-files", "-z", "--others", "--exclude-standard"], cwd=root, capture_output=True)
         assert sorted(p.stdout.split(b"\0")) == [b"", b".gitignore", b"ok.glb"]  # git ignores it
     assert selected(root) == ["ok.glb"]
+
+
+def test_overflowing_bone_length_in_the_cross_asset_summary_warns_nothing(tmp_path):
+    """Found by the fuzzer (tests/fuzz_corpus/gltf/stderr-warning-RuntimeWarning): a joint whose parent is
+    scaled 1e308 has an infinite rest bone length; lint_files built the cross-asset summary outside the
+    numpy silence of the loader and the rules, and numpy warned "overflow encountered in dot" (the CLI
+    silences numpy for the whole command, the API did not)."""
+    import warnings
+
+    doc = {
+        "asset": {"version": "2.0"},
+        "meshes": [{"primitives": [{}]}],
+        "nodes": [{}, {"scale": [1, 1e308, 18], "children": [2]}, {"translation": [0, 1, 0]}, {"skin": 0, "mesh": 0}],
+        "skins": [{"joints": [1, 2]}],
+    }
+    path = tmp_path / "overflow.gltf"
+    path.write_text(json.dumps(doc))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = lint_files([path], isolated=True)
+    assert [str(w.message) for w in caught] == []
+    assert res.internal_errors == []
+    assert sorted(d.code for d in res.files[0].diagnostics) == ["RIG008", "RIG010", "SKN012"]

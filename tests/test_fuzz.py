@@ -77,6 +77,12 @@ def test_clean_input_has_no_failure(sabotaged):
     assert outcome.exit_code == 1 and outcome.codes == ("RIG005",)
 
 
+def test_each_input_warnings_are_seen(sabotaged):
+    # Python prints a warning once per place and process: the worker forgets, so a second input is caught
+    for _ in range(2):
+        assert "stderr-warning:RuntimeWarning" in [f.cls for f in sabotaged.run(_input("SABOTAGE-WARN")).failures]
+
+
 def test_restart_counts_crashes(sabotaged):
     before = sabotaged.restarts
     sabotaged.run(_input("SABOTAGE-SEGV"))

@@ -50,6 +50,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 import zipfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -990,6 +991,9 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         codes: tuple[str, ...] = ()
         exit_code: int | None = None
         last_tb.clear()
+        # the "default" action prints a warning once per place and process: forget what was printed, so
+        # that each input's warnings are seen (the filters themselves stay what a user's run has)
+        warnings._filters_mutated()  # type: ignore[attr-defined]
         guard.writes = []
         guard.folder = folder
         t0 = time.perf_counter()
@@ -1447,6 +1451,91 @@ def _mutate_safely(src: Input, rng: random.Random, donors: list[bytes], stats: S
         return src.with_main(mutate_bytes(src.files[src.main], rng, donors))
 
 
+def _bfs_paths(doc: Any) -> list[tuple[Any, Any]]:
+    """(container, key) of every value of a JSON tree, shallowest first (big subtrees tried first)."""
+    from collections import deque
+
+    out: list[tuple[Any, Any]] = []
+    todo = deque([doc])
+    while todo and len(out) < 5000:
+        o = todo.popleft()
+        items = list(o.items()) if isinstance(o, dict) else list(enumerate(o)) if isinstance(o, list) else []
+        for k, v in reversed(items):  # from the end: list indices stay valid after a deletion
+            out.append((o, k))
+            if isinstance(v, dict | list):
+                todo.append(v)
+    return out
+
+
+def minimize(inp: Input, cls: str, worker: Worker, budget: int = 400) -> Input:
+    """A smaller input that still fails with ``cls``: JSON values deleted (glTF, a GLB's JSON chunk),
+    then lines (``.usda``), then byte ranges halved down to single bytes (every target). At most
+    ``budget`` executions."""
+    used = 0
+
+    def fails(c: Input) -> bool:
+        nonlocal used
+        used += 1
+        return any(f.cls == cls for f in worker.run(c).failures)
+
+    best = inp
+    data = best.files[best.main]
+    glb = split_glb(data) if inp.target == "glb" else None
+    if inp.target == "gltf" or glb is not None:
+        text = glb[0] if glb is not None else data
+
+        def pack(doc: Any) -> Input:
+            js = dump_json(doc).encode("utf-8", "surrogatepass")
+            return best.with_main(build_glb(js, glb[1]) if glb is not None else js)
+
+        try:
+            doc = json.loads(text)
+        except (ValueError, RecursionError):
+            doc = None
+        if glb is not None and glb[1] is not None and used < budget:
+            cand = best.with_main(build_glb(glb[0], None))
+            if fails(cand):
+                best, glb = cand, (glb[0], None)
+        progress = doc is not None
+        while progress and used < budget:
+            progress = False
+            for parent, key in _bfs_paths(doc):
+                if used >= budget:
+                    break
+                try:
+                    value = parent[key]
+                except (KeyError, IndexError):
+                    continue
+                del parent[key]
+                cand = pack(doc)
+                if fails(cand):
+                    best, progress = cand, True
+                elif isinstance(parent, list):
+                    parent.insert(key, value)
+                else:
+                    parent[key] = value
+    if inp.target == "usda" and used < budget:
+        lines = best.files[best.main].splitlines(keepends=True)
+        i = len(lines) - 1
+        while i >= 0 and used < budget:
+            cand = best.with_main(b"".join(lines[:i] + lines[i + 1 :]))
+            if fails(cand):
+                best, lines = cand, lines[:i] + lines[i + 1 :]
+            i -= 1
+    data = best.files[best.main]
+    chunk = max(1, len(data) // 2)
+    while chunk >= 1 and used < budget:
+        i = 0
+        while i < len(data) and used < budget:
+            cand = best.with_main(data[:i] + data[i + chunk :])
+            if fails(cand):
+                best, data = cand, data[:i] + data[i + chunk :]
+            else:
+                i += chunk
+        chunk //= 2
+    return best
+
+
 def replay(
     folders: Iterable[Path], timeout: float = DEFAULT_TIMEOUT, memory_mb: int = DEFAULT_MEMORY_MB
 ) -> dict[Path, Outcome]:
@@ -1482,8 +1571,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-feedback", action="store_true", help="mutate the seeds only (reproducible)")
     ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per input (default 10)")
     ap.add_argument("--memory-mb", type=int, default=DEFAULT_MEMORY_MB, help="address space above start-up")
+    ap.add_argument("--fixtures-only", action="store_true", help="seeds from fixtures/ only (inputs safe to commit)")
+    ap.add_argument("--minimize", action="store_true", help="shrink each class's smallest input at the end")
+    ap.add_argument("--minimize-execs", type=int, default=400, help="executions per shrink (default 400)")
     ap.add_argument("--replay", type=Path, nargs="*", help="run saved inputs (folders with fuzz.json) and exit")
+    ap.add_argument("--shrink", type=Path, nargs="+", help="shrink saved inputs in place (their class) and exit")
     args = ap.parse_args(argv)
+    if args.shrink:
+        with Worker(args.timeout, args.memory_mb) as w:
+            for d in args.shrink:
+                inp, meta = load_saved(d)
+                small = minimize(inp, meta["class"], w, args.minimize_execs)
+                failure = Failure(meta["class"], meta.get("message", ""), meta.get("traceback", ""))
+                save_input(small, d, failure, meta.get("seed"))
+                print(f"{d}: {inp.size} -> {small.size} bytes ({meta['class']})")
+        return 0
     if args.replay is not None:
         folders = [d for p in (args.replay or [SAVED]) for d in ([p] if (p / META).is_file() else saved_inputs(p))]
         bad = 0
@@ -1513,9 +1615,16 @@ def main(argv: list[str] | None = None) -> int:
             feedback=not args.no_feedback,
             timeout=args.timeout,
             memory_mb=args.memory_mb,
+            seeds=load_seeds(t, [FIXTURES]) if args.fixtures_only else None,
             progress=progress,
         )
         total.append(s)
+        if args.minimize and s.smallest:
+            with Worker(args.timeout, args.memory_mb) as w:
+                for cls, (inp, f) in sorted(s.smallest.items()):
+                    small = minimize(inp, cls, w, args.minimize_execs)
+                    s.smallest[cls] = (small, f)
+                    save_input(small, args.out / t / slug(cls), f, args.seed)
         print(s.line(), flush=True)
         for cls, (inp, f) in sorted(s.smallest.items()):
             print(f"  {cls}: {inp.size} bytes from {inp.origin}: {f.message[:200]}", flush=True)
