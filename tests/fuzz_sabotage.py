@@ -28,6 +28,9 @@ def load(path, *args, **kwargs):
     if b"SABOTAGE-WRITE" in data:
         with open(os.path.join(tempfile.gettempdir(), "stray.txt"), "w") as f:
             f.write("x")
+    if b"SABOTAGE-CRASHREPORT" in data:  # as USD's Arch writes one before it aborts
+        with open(f"/var/tmp/st_python.{os.getpid()}", "w") as f:
+            f.write("planted")
     if b"SABOTAGE-RAISE" in data:
         raise KeyError("planted")
     if b"SABOTAGE-ESCAPE" in data:

@@ -16,13 +16,26 @@ from rigcheck.testing import fuzz
 TESTS = Path(__file__).resolve().parent
 
 # The bounded run: executions per target (seed 0, no feedback: the inputs depend only on the seed files
-# and the seed). About 80 s on this project's machine; tests/test_fuzz.py's figures are in CONTRIBUTING.
-CI_EXECS = {"gltf": 400, "glb": 400, "usda": 250, "usdc": 250, "usdz": 250}
+# and the seed). About 2.5 minutes on this project's machine (figures in CONTRIBUTING.md, Fuzzing).
+CI_EXECS = {"gltf": 1200, "glb": 1200, "usda": 800, "usdc": 800, "usdz": 800}
 
 # Saved inputs (tests/fuzz_corpus/<target>/<name>) that still fail, until the fix named lands: each is
 # xfail(strict) in the replay (so the test says when its fix has landed: remove the entry then), and the
 # bounded run accepts the failure class recorded in its fuzz.json for that target, nothing else.
-KNOWN: dict[str, str] = {}
+_A7 = "; and every USD load writes its stderr capture in TMPDIR (issue 10 item 7, helper A)"
+KNOWN: dict[str, str] = {
+    "gltf/timeout-many-skins": "issue 10 item 5 (helper C): 2,000 skins on a chain, RIG010 weighted_anywhere: skins^2",
+    "usda/loader-error-UnicodeDecodeError": "issue 10 item 3 (helper B): a 0xff byte in a prim name" + _A7,
+    "usda/loader-error-TypeError": "issue 10 item 3 (helper B): float() of an UnregisteredValue (jointIndices)" + _A7,
+    "usda/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
+    "usdc/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)" + _A7,
+    "usdc/loader-error-ErrorException": "issue 10 item 3 (helper B): Tf.ErrorException from a corrupt value" + _A7,
+    "usdc/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
+    "usdz/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)" + _A7,
+    "usdz/loader-error-ErrorException": "issue 10 item 3 (helper B): Tf.ErrorException from a corrupt value" + _A7,
+    "usdz/loader-error-UnicodeDecodeError": "issue 10 item 3 (helper B): a 0xff byte in a crate's token" + _A7,
+    "usdz/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
+}
 
 
 def known_classes(target: str) -> set[str]:
@@ -55,6 +68,7 @@ def _input(marker: str) -> fuzz.Input:
         ("SABOTAGE-SEGV", "crash:SIGSEGV"),
         ("SABOTAGE-HANG", "timeout"),
         ("SABOTAGE-WRITE", "stray-write:TMPDIR"),
+        ("SABOTAGE-CRASHREPORT", "stray-write:crash-report"),
         ("SABOTAGE-RAISE", "loader-error:KeyError@fuzz_sabotage.py:load"),
         ("SABOTAGE-ESCAPE", "exception:Escape@api.py:load_asset"),
         ("SABOTAGE-WARN", "stderr-warning:RuntimeWarning"),
@@ -81,6 +95,11 @@ def test_each_input_warnings_are_seen(sabotaged):
     # Python prints a warning once per place and process: the worker forgets, so a second input is caught
     for _ in range(2):
         assert "stderr-warning:RuntimeWarning" in [f.cls for f in sabotaged.run(_input("SABOTAGE-WARN")).failures]
+
+
+def test_planted_crash_report_is_removed(sabotaged):
+    sabotaged.run(_input("SABOTAGE-CRASHREPORT"))
+    assert not Path(f"/var/tmp/st_python.{sabotaged.pid}").exists()
 
 
 def test_restart_counts_crashes(sabotaged):
@@ -138,7 +157,9 @@ def test_usdz_seed_is_stored_and_aligned():
 @pytest.mark.fuzz
 @pytest.mark.parametrize("target", fuzz.TARGETS)
 def test_bounded_fuzz_run(target, tmp_path):
-    stats = fuzz.fuzz(target, execs=CI_EXECS[target], seed=0, feedback=False, out=tmp_path)
+    # fixtures only: the same inputs in a fresh clone (no ../shared), and what it saves may be committed
+    seeds = fuzz.load_seeds(target, [fuzz.FIXTURES])
+    stats = fuzz.fuzz(target, execs=CI_EXECS[target], seed=0, feedback=False, out=tmp_path, seeds=seeds)
     assert stats.execs == CI_EXECS[target]
     assert stats.mutator_errors == 0
     allowed = known_classes(target)

@@ -1040,10 +1040,13 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         for place, ws in by_place.items():
             failures.append(Failure(f"stray-write:{place}", "; ".join(ws)[:2000]))
         shutil.rmtree(folder, ignore_errors=True)
-        if tmpdir and os.path.isdir(tmpdir):
-            for left in sorted(os.listdir(tmpdir)):
-                failures.append(Failure("stray-write:left-in-TMPDIR", f"{left} left in TMPDIR"))
-                p = os.path.join(tmpdir, left)
+        # what native code (or a child process) left: in TMPDIR, or in the working folder (the root)
+        for where, place, keep in ((tmpdir, "TMPDIR", ()), (root, "cwd", ("tmp", "stderr.log"))):
+            if not where or not os.path.isdir(where):
+                continue
+            for left in sorted(set(os.listdir(where)) - set(keep)):
+                failures.append(Failure(f"stray-write:left-in-{place}", f"{left} left in {place}"))
+                p = os.path.join(where, left)
                 shutil.rmtree(p, ignore_errors=True) if os.path.isdir(p) else os.unlink(p)
         try:
             sys.stderr.flush()
@@ -1171,8 +1174,10 @@ class Worker:
         self.log_pos += len(data)
         return data.decode("utf-8", "replace")
 
-    def _crash_reports(self) -> list[str]:
-        """USD's crash reports (``st_<prog>.<pid>``, ``/var/tmp``) and other files naming the worker's pid."""
+    def _crash_reports(self, since: float) -> list[str]:
+        """Crash reports in ``/var/tmp`` and ``/tmp``: files naming the worker's pid made since it started,
+        and USD's ``st_<program>.<pid>`` made since ``since`` (a process the worker started may have
+        crashed: its pid is not known)."""
         found = []
         for d in ("/var/tmp", "/tmp"):
             try:
@@ -1180,13 +1185,15 @@ class Worker:
             except OSError:
                 continue
             for name in names:
-                if re.search(rf"(?<!\d){self.pid}(?!\d)", name):
-                    p = os.path.join(d, name)
-                    try:
-                        if os.stat(p).st_mtime >= self.started - 1:
-                            found.append(p)
-                    except OSError:
-                        pass
+                ours = re.search(rf"(?<!\d){self.pid}(?!\d)", name)
+                if not ours and not name.startswith("st_"):
+                    continue
+                p = os.path.join(d, name)
+                try:
+                    if os.stat(p).st_mtime >= (self.started if ours else since) - 1:
+                        found.append(p)
+                except OSError:
+                    pass
         return found
 
     # -- one input -------------------------------------------------------------------------------
@@ -1197,6 +1204,7 @@ class Worker:
         blob = pickle.dumps({"files": inp.files, "main": inp.main})
         self.pending = inp
         self.sent_at = time.monotonic()
+        self.wall_sent_at = time.time()
         try:
             self.proc.stdin.write(struct.pack("<I", len(blob)) + blob)
             self.proc.stdin.flush()
@@ -1226,8 +1234,9 @@ class Worker:
                 self._terminate()  # what it started (a crash handler) too
                 name = signal.Signals(-rc).name if rc < 0 and -rc in signal.Signals._value2member_map_ else None
                 failures.append(Failure(f"crash:{name}" if name else f"crash:exit-{rc}", ""))
-            for p in self._crash_reports():
-                failures.append(Failure("stray-write:crash-report", f"{p} written by the worker"))
+        for p in self._crash_reports(self.wall_sent_at):
+            failures.append(Failure("stray-write:crash-report", f"{p} written while linting this input"))
+            if str(self.pid) in os.path.basename(p):  # the worker's own: removed (another's stays)
                 try:
                     os.unlink(p)
                 except OSError:
