@@ -9,7 +9,7 @@ import time
 import traceback
 import warnings
 
-from rigcheck import loaders
+from rigcheck import api, loaders
 
 _load = loaders.load
 
@@ -48,3 +48,5 @@ def load(path, *args, **kwargs):
 
 
 loaders.load = load
+if hasattr(api, "load"):  # should rigcheck.api import it at the top one day
+    api.load = load

@@ -21,7 +21,7 @@ CI_EXECS = {"gltf": 1200, "glb": 1200, "usda": 800, "usdc": 800, "usdz": 800}
 
 # Saved inputs (tests/fuzz_corpus/<target>/<name>) that still fail, until the fix named lands: each is
 # xfail(strict) in the replay (so the test says when its fix has landed: remove the entry then), and the
-# bounded run accepts the failure class recorded in its fuzz.json for that target, nothing else.
+# bounded run accepts the failure classes recorded in its fuzz.json ("classes") for that target, no other.
 _A7 = "; and every USD load writes its stderr capture in TMPDIR (issue 10 item 7, helper A)"
 KNOWN: dict[str, str] = {
     "gltf/timeout-many-skins": "issue 10 item 5 (helper C): 2,000 skins on a chain, RIG010 weighted_anywhere: skins^2",
@@ -43,7 +43,7 @@ def known_classes(target: str) -> set[str]:
     for name in KNOWN:
         meta = json.loads((fuzz.SAVED / name / fuzz.META).read_text())
         if meta["target"] == target:
-            out.add(meta["class"])
+            out.update(meta.get("classes", [meta["class"]]))
     return out
 
 
@@ -199,3 +199,27 @@ def test_saved_input_ends_in_a_diagnostic(worker, folder):
 def test_known_entries_are_saved_inputs():
     for name in KNOWN:
         assert (fuzz.SAVED / name / fuzz.META).is_file(), name
+
+
+def test_command_line_summary_and_resume(tmp_path):
+    """scripts/fuzz.py: per-target and summary lines; --corpus keeps inputs with new diagnostics and a
+    second run starts from them (the long run is resumable)."""
+    import re
+    import subprocess
+    import sys
+
+    argv = [sys.executable, str(TESTS.parent / "scripts" / "fuzz.py"), "--target", "glb", "--execs", "15"]
+    argv += ["--fixtures-only", "--seed", "3", "--corpus", str(tmp_path / "corpus"), "--out", str(tmp_path / "out")]
+    first = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert first.returncode in (0, 1), first.stderr
+    line = re.search(
+        r"^fuzz glb: 15 execs in [\d.]+ s \([\d.]+ exec/s\), (\d+) seeds, (\d+) new signatures", first.stdout, re.M
+    )
+    assert line, first.stdout
+    seeds, kept = int(line.group(1)), int(line.group(2))
+    assert kept >= 1 and len(list((tmp_path / "corpus" / "glb").iterdir())) == kept
+    assert re.search(
+        r"^fuzz summary: seed 3, 15 execs \(glb 15\) in \d+ s, \d+ failing inputs in \d+ classes", first.stdout, re.M
+    )
+    second = subprocess.run(argv, capture_output=True, text=True, timeout=300)
+    assert "fuzz glb: 15 execs" in second.stdout and f", {seeds + kept} seeds," in second.stdout, second.stdout

@@ -17,10 +17,10 @@ A **failure** (``FAILURE_KINDS``) is any of: an exception escaping ``lint_files`
 ``internal_errors``; an IO001 whose message says "internal loader error"; an IO005 "ran out of memory",
 or a ``MemoryError``; a crash or signal of the worker; the time limit; a Python traceback or warning the
 worker wrote on stderr (fd 2, so native writers are seen too); any file written outside the input's
-folder (Python's ``open``/``os``/``tempfile`` audit events, a file left in the worker's ``TMPDIR``, or a
-crash report with the worker's pid in ``/tmp`` or ``/var/tmp``). Each failure has a class
-(``exception:KeyError@gltf.py:_accessor``, ``crash:SIGSEGV``, ``timeout`` ...); the run keeps the smallest
-input of each class.
+folder (Python's ``open``/``os``/``tempfile`` audit events, a file left in the worker's ``TMPDIR`` or
+working folder, USD's crash report ``st_<program>.<pid>``, which goes to ``$TMPDIR`` or ``/var/tmp``).
+Each failure has a class (``exception:KeyError@gltf.py:_accessor``, ``crash:SIGSEGV``, ``timeout`` ...);
+the run keeps the smallest input of each class.
 
 Why no atheris or hypothesis: atheris' coverage guidance needs the target in its own process (libFuzzer
 stops at the first crash, or forks without our per-class accounting), and it cannot see the C++ code
@@ -943,6 +943,8 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             raise
 
     loaders.load = load
+    if hasattr(api, "load"):  # should rigcheck.api import it at the top one day
+        api.load = load
 
     def wrap(func: Callable[..., Any]) -> Callable[..., Any]:
         def run(*a: Any, **k: Any) -> Any:
@@ -960,7 +962,8 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
     with open("/proc/self/statm") as f:
         base = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
     limit = base + memory_mb * 2**20
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    # the soft limit only: a process the loader starts (a USD child) may set its own, up to the hard one
+    resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
     guard = _Guard()
     sys.addaudithook(guard)
@@ -1234,6 +1237,11 @@ class Worker:
                 self._terminate()  # what it started (a crash handler) too
                 name = signal.Signals(-rc).name if rc < 0 and -rc in signal.Signals._value2member_map_ else None
                 failures.append(Failure(f"crash:{name}" if name else f"crash:exit-{rc}", ""))
+        if dead and self.root:  # what the worker could not check itself: files left in its TMPDIR
+            tmp = os.path.join(self.root, "tmp")  # (USD's Arch writes its crash report in $TMPDIR)
+            for left in sorted(os.listdir(tmp)) if os.path.isdir(tmp) else []:
+                kind = "crash-report" if left.startswith("st_") else "left-in-TMPDIR"
+                failures.append(Failure(f"stray-write:{kind}", f"{left} left in TMPDIR by the worker that died"))
         for p in self._crash_reports(self.wall_sent_at):
             failures.append(Failure("stray-write:crash-report", f"{p} written while linting this input"))
             if str(self.pid) in os.path.basename(p):  # the worker's own: removed (another's stays)
@@ -1313,8 +1321,16 @@ class Stats:
         )
 
 
-def save_input(inp: Input, folder: Path, failure: Failure | None = None, seed: int | None = None) -> Path:
-    """Write an input (its files and ``fuzz.json``) into ``folder`` (created; emptied first)."""
+def save_input(
+    inp: Input,
+    folder: Path,
+    failure: Failure | None = None,
+    seed: int | None = None,
+    classes: Iterable[str] = (),
+) -> Path:
+    """Write an input (its files and ``fuzz.json``) into ``folder`` (created; emptied first). ``failure``
+    is the class it is kept for; ``classes`` every class it showed (a crash in USD also leaves a crash
+    report: two classes)."""
     if folder.exists():
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
@@ -1325,6 +1341,7 @@ def save_input(inp: Input, folder: Path, failure: Failure | None = None, seed: i
     meta: dict[str, Any] = {"target": inp.target, "main": inp.main, "origin": inp.origin, "digest": inp.digest()}
     if failure is not None:
         meta.update({"class": failure.cls, "message": failure.message[:2000], "traceback": failure.traceback})
+        meta["classes"] = sorted({failure.cls, *classes})
     if seed is not None:
         meta["seed"] = seed
     (folder / META).write_text(json.dumps(meta, indent=1, ensure_ascii=True) + "\n")
@@ -1404,7 +1421,7 @@ def fuzz(
                 if old is None or inp.size < old[0].size:
                     stats.smallest[f.cls] = (inp, f)
                     if out is not None:
-                        save_input(inp, out / target / slug(f.cls), f, seed)
+                        save_input(inp, out / target / slug(f.cls), f, seed, [g.cls for g in outcome.failures])
         if feedback and not any(f.kind in ("crash", "timeout") for f in outcome.failures):
             sig = (outcome.exit_code or 0,) + outcome.codes + tuple(sorted({f.cls for f in outcome.failures}))
             if sig not in signatures:
@@ -1591,8 +1608,11 @@ def main(argv: list[str] | None = None) -> int:
             for d in args.shrink:
                 inp, meta = load_saved(d)
                 small = minimize(inp, meta["class"], w, args.minimize_execs)
-                failure = Failure(meta["class"], meta.get("message", ""), meta.get("traceback", ""))
-                save_input(small, d, failure, meta.get("seed"))
+                seen = w.run(small).failures  # what the small one shows (its message, other classes)
+                failure = next((f for f in seen if f.cls == meta["class"]), None) or Failure(
+                    meta["class"], meta.get("message", ""), meta.get("traceback", "")
+                )
+                save_input(small, d, failure, meta.get("seed"), [f.cls for f in seen])
                 print(f"{d}: {inp.size} -> {small.size} bytes ({meta['class']})")
         return 0
     if args.replay is not None:
@@ -1632,8 +1652,9 @@ def main(argv: list[str] | None = None) -> int:
             with Worker(args.timeout, args.memory_mb) as w:
                 for cls, (inp, f) in sorted(s.smallest.items()):
                     small = minimize(inp, cls, w, args.minimize_execs)
+                    seen = w.run(small).failures
                     s.smallest[cls] = (small, f)
-                    save_input(small, args.out / t / slug(cls), f, args.seed)
+                    save_input(small, args.out / t / slug(cls), f, args.seed, [g.cls for g in seen])
         print(s.line(), flush=True)
         for cls, (inp, f) in sorted(s.smallest.items()):
             print(f"  {cls}: {inp.size} bytes from {inp.origin}: {f.message[:200]}", flush=True)
