@@ -23,17 +23,20 @@ CI_EXECS = {"gltf": 1200, "glb": 1200, "usda": 800, "usdc": 800, "usdz": 800}
 # xfail(strict) in the replay (so the test says when its fix has landed: remove the entry then), and the
 # bounded run accepts the failure classes recorded in its fuzz.json ("classes") for that target, no other.
 _A7 = "; and every USD load writes its stderr capture in TMPDIR (issue 10 item 7, helper A)"
+_B3 = "issue 10 item 3 (helper B): "
 KNOWN: dict[str, str] = {
     "gltf/timeout-many-skins": "issue 10 item 5 (helper C): 2,000 skins on a chain, RIG010 weighted_anywhere: skins^2",
-    "usda/loader-error-UnicodeDecodeError": "issue 10 item 3 (helper B): a 0xff byte in a prim name" + _A7,
-    "usda/loader-error-TypeError": "issue 10 item 3 (helper B): float() of an UnregisteredValue (jointIndices)" + _A7,
+    "usda/loader-error-TypeError-skinned": _B3 + "float() of an UnregisteredValue in _skinned's points" + _A7,
+    "usda/loader-error-UnicodeDecodeError-exception-text": _B3 + "a 0xfe byte in a Tf error's text" + _A7,
     "usda/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
-    "usdc/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)" + _A7,
-    "usdc/loader-error-ErrorException": "issue 10 item 3 (helper B): Tf.ErrorException from a corrupt value" + _A7,
+    "usdc/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)",
+    "usdc/loader-error-ErrorException-precheck-clips": _B3 + "Tf.ErrorException in _precheck_clips' Traverse" + _A7,
     "usdc/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
-    "usdz/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)" + _A7,
-    "usdz/loader-error-ErrorException": "issue 10 item 3 (helper B): Tf.ErrorException from a corrupt value" + _A7,
-    "usdz/loader-error-UnicodeDecodeError": "issue 10 item 3 (helper B): a 0xff byte in a crate's token" + _A7,
+    "usdz/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)",
+    "usdz/loader-error-ErrorException-precheck-clips": _B3 + "Tf.ErrorException in _precheck_clips' Traverse" + _A7,
+    "usdz/loader-error-UnicodeDecodeError-drain": "issue 10 item 3 (helper A, the drain): 0xff in a USD diagnostic"
+    + _A7,
+    "usdz/loader-error-UnicodeDecodeError-listcomp": _B3 + "a 0x80 byte in a joint token (usd.py str(t))" + _A7,
     "usdz/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
 }
 
@@ -213,13 +216,15 @@ def test_command_line_summary_and_resume(tmp_path):
     first = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert first.returncode in (0, 1), first.stderr
     line = re.search(
-        r"^fuzz glb: 15 execs in [\d.]+ s \([\d.]+ exec/s\), (\d+) seeds, (\d+) new signatures", first.stdout, re.M
+        r"^fuzz glb: 15 execs in [\d.]+ s \([\d.]+ exec/s\), (\d+) seeds?, (\d+) new signatures?", first.stdout, re.M
     )
     assert line, first.stdout
     seeds, kept = int(line.group(1)), int(line.group(2))
     assert kept >= 1 and len(list((tmp_path / "corpus" / "glb").iterdir())) == kept
     assert re.search(
-        r"^fuzz summary: seed 3, 15 execs \(glb 15\) in \d+ s, \d+ failing inputs in \d+ classes", first.stdout, re.M
+        r"^fuzz summary: seed 3, 15 execs \(glb 15\) in \d+ s, \d+ failing inputs? in \d+ class(es)?",
+        first.stdout,
+        re.M,
     )
     second = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert "fuzz glb: 15 execs" in second.stdout and f", {seeds + kept} seeds," in second.stdout, second.stdout

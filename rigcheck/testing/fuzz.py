@@ -943,6 +943,14 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             raise
 
     loaders.load = load
+    real_internal = getattr(loaders, "_internal", None)
+    if real_internal is not None:  # the dispatcher's "internal loader error": called in its except block
+
+        def internal(*a: Any, **k: Any) -> Any:
+            last_tb.append(traceback.format_exc())
+            return real_internal(*a, **k)
+
+        loaders._internal = internal
     if hasattr(api, "load"):  # should rigcheck.api import it at the top one day
         api.load = load
 
@@ -1020,7 +1028,7 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             tbs = list(last_tb)
             for err in result.internal_errors:
                 m = re.search(r"internal error in (\w+) \([^)]*\): (\w+)", err)
-                tb = next((t for t in tbs if m and m.group(2) in t.splitlines()[-1]), "")
+                tb = next((t for t in reversed(tbs) if m and m.group(2) in t), "")
                 cls = f"internal-error:{m.group(1)}:{m.group(2)}" if m else "internal-error"
                 if m and m.group(2) == "MemoryError":
                     cls = f"memory:{m.group(1)}"
@@ -1028,7 +1036,7 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             for d in result.diagnostics:
                 if d.code == "IO001" and "internal loader error" in d.message:
                     m = re.search(r"internal loader error:?\s*(\w+)", d.message)
-                    tb = next((t for t in tbs if m and m.group(1) in t.splitlines()[-1]), "")
+                    tb = next((t for t in reversed(tbs) if m and m.group(1) in t), "")
                     cls = f"loader-error:{m.group(1) if m else '?'}" + (f"@{_where(tb)}" if tb else "")
                     failures.append(Failure(cls, d.message, _tb_top(tb)))
                 elif d.code == "IO005" and "ran out of memory" in d.message:
@@ -1311,12 +1319,16 @@ class Stats:
         return sum(self.failures.values())
 
     def line(self) -> str:
+        """One line to quote: ``fuzz gltf: 1200 execs in 55.0 s (21.8 exec/s), 136 seeds, ...``."""
+        from rigcheck.words import plural
+
         classes = ", ".join(f"{c}={n}" for c, n in sorted(self.failures.items()))
         return (
-            f"fuzz {self.target}: {self.execs} execs in {self.seconds:.1f} s ({self.rate:.1f} exec/s), "
-            f"{self.seeds} seeds, {self.new_signatures} new signatures, {self.restarts} worker restarts, "
-            + (f"{self.mutator_errors} mutator errors, " if self.mutator_errors else "")
-            + f"{len(self.failures)} failure classes"
+            f"fuzz {self.target}: {plural(self.execs, 'exec')} in {self.seconds:.1f} s ({self.rate:.1f} exec/s), "
+            f"{plural(self.seeds, 'seed')}, {plural(self.new_signatures, 'new signature')}, "
+            f"{plural(self.restarts, 'worker restart')}, "
+            + (f"{plural(self.mutator_errors, 'mutator error')}, " if self.mutator_errors else "")
+            + plural(len(self.failures), "failure class", "failure classes")
             + (f": {classes}" if classes else "")
         )
 
@@ -1579,6 +1591,8 @@ def replay(
 
 
 def main(argv: list[str] | None = None) -> int:
+    from rigcheck.words import plural
+
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--worker"]:
         _worker_main(argv[1], int(argv[2]), int(argv[3]))
@@ -1613,7 +1627,7 @@ def main(argv: list[str] | None = None) -> int:
                     meta["class"], meta.get("message", ""), meta.get("traceback", "")
                 )
                 save_input(small, d, failure, meta.get("seed"), [f.cls for f in seen])
-                print(f"{d}: {inp.size} -> {small.size} bytes ({meta['class']})")
+                print(f"{d}: {inp.size} -> {plural(small.size, 'byte')} ({meta['class']})")
         return 0
     if args.replay is not None:
         folders = [d for p in (args.replay or [SAVED]) for d in ([p] if (p / META).is_file() else saved_inputs(p))]
@@ -1657,15 +1671,15 @@ def main(argv: list[str] | None = None) -> int:
                     save_input(small, args.out / t / slug(cls), f, args.seed, [g.cls for g in seen])
         print(s.line(), flush=True)
         for cls, (inp, f) in sorted(s.smallest.items()):
-            print(f"  {cls}: {inp.size} bytes from {inp.origin}: {f.message[:200]}", flush=True)
+            print(f"  {cls}: {plural(inp.size, 'byte')} from {inp.origin}: {f.message[:200]}", flush=True)
     execs = sum(s.execs for s in total)
     secs = sum(s.seconds for s in total)
     fails = sum(s.failed_inputs for s in total)
     classes = sum(len(s.failures) for s in total)
     per = ", ".join(f"{s.target} {s.execs}" for s in total)
     print(
-        f"fuzz summary: seed {args.seed}, {execs} execs ({per}) in {secs:.0f} s, "
-        f"{fails} failing inputs in {classes} classes; saved in {args.out}"
+        f"fuzz summary: seed {args.seed}, {plural(execs, 'exec')} ({per}) in {secs:.0f} s, "
+        f"{plural(fails, 'failing input')} in {plural(classes, 'class', 'classes')}; saved in {args.out}"
     )
     return 1 if fails else 0
 
