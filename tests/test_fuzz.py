@@ -34,6 +34,9 @@ KNOWN: dict[str, str] = {
     "usdc/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
     "usdz/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)",
     "usdz/loader-error-ErrorException-precheck-clips": _B3 + "Tf.ErrorException in _precheck_clips' Traverse" + _A7,
+    "usdz/loader-error-ErrorException-read-stage": _B3
+    + "Tf.ErrorException from GetStageUpAxis (upAxis a token[])"
+    + _A7,
     "usdz/loader-error-UnicodeDecodeError-drain": "issue 10 item 3 (helper A, the drain): 0xff in a USD diagnostic"
     + _A7,
     "usdz/loader-error-UnicodeDecodeError-listcomp": _B3 + "a 0x80 byte in a joint token (usd.py str(t))" + _A7,
