@@ -9,7 +9,7 @@ import time
 import traceback
 import warnings
 
-from rigcheck import api, loaders
+from rigcheck import api, engine, loaders
 
 _load = loaders.load
 
@@ -48,5 +48,16 @@ def load(path, *args, **kwargs):
 
 
 loaders.load = load
+engine.load_builtin_rules()
+_rig010 = engine.REGISTRY["RIG010"].func
+
+
+def _rig010_or_crash(obj, opts, report):
+    if getattr(obj, "name", "") == "SABOTAGE-RULE":
+        raise ZeroDivisionError("planted")
+    return _rig010(obj, opts, report)
+
+
+engine.REGISTRY["RIG010"].func = _rig010_or_crash
 if hasattr(api, "load"):  # should rigcheck.api import it at the top one day
     api.load = load

@@ -22,26 +22,7 @@ CI_EXECS = {"gltf": 1200, "glb": 1200, "usda": 800, "usdc": 800, "usdz": 800}
 # Saved inputs (tests/fuzz_corpus/<target>/<name>) that still fail, until the fix named lands: each is
 # xfail(strict) in the replay (so the test says when its fix has landed: remove the entry then), and the
 # bounded run accepts the failure classes recorded in its fuzz.json ("classes") for that target, no other.
-_A7 = "; and every USD load writes its stderr capture in TMPDIR (issue 10 item 7, helper A)"
-_B3 = "issue 10 item 3 (helper B): "
-KNOWN: dict[str, str] = {
-    "gltf/timeout-many-skins": "issue 10 item 5 (helper C): 2,000 skins on a chain, RIG010 weighted_anywhere: skins^2",
-    "usda/loader-error-TypeError-skinned": _B3 + "float() of an UnregisteredValue in _skinned's points" + _A7,
-    "usda/loader-error-UnicodeDecodeError-exception-text": _B3 + "a 0xfe byte in a Tf error's text" + _A7,
-    "usda/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
-    "usdc/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)",
-    "usdc/loader-error-ErrorException-precheck-clips": _B3 + "Tf.ErrorException in _precheck_clips' Traverse" + _A7,
-    "usdc/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
-    "usdz/crash-SIGSEGV": "issue 10 item 1 (helper A): USD's crate reader segfaults (no child process yet)",
-    "usdz/loader-error-ErrorException-precheck-clips": _B3 + "Tf.ErrorException in _precheck_clips' Traverse" + _A7,
-    "usdz/loader-error-ErrorException-read-stage": _B3
-    + "Tf.ErrorException from GetStageUpAxis (upAxis a token[])"
-    + _A7,
-    "usdz/loader-error-UnicodeDecodeError-drain": "issue 10 item 3 (helper A, the drain): 0xff in a USD diagnostic"
-    + _A7,
-    "usdz/loader-error-UnicodeDecodeError-listcomp": _B3 + "a 0x80 byte in a joint token (usd.py str(t))" + _A7,
-    "usdz/stray-write-TMPDIR": "issue 10 item 7 (helper A): the USD stderr capture is a temporary file",
-}
+KNOWN: dict[str, str] = {}  # none since issue 10's fixes landed (the replay of each is green)
 
 
 def known_classes(target: str) -> set[str]:
@@ -64,7 +45,9 @@ def sabotaged():
 
 
 def _input(marker: str) -> fuzz.Input:
-    doc = {"asset": {"version": "2.0"}, "extras": {"marker": marker}}
+    doc: dict = {"asset": {"version": "2.0"}, "extras": {"marker": marker}}
+    if marker == "SABOTAGE-RULE":  # a rig of that name, on which the planted RIG010 raises
+        doc.update(nodes=[{"name": "root"}], skins=[{"name": marker, "joints": [0]}])
     return fuzz.Input("gltf", "a.gltf", {"a.gltf": json.dumps(doc).encode()})
 
 
@@ -80,6 +63,7 @@ def _input(marker: str) -> fuzz.Input:
         ("SABOTAGE-WARN", "stderr-warning:RuntimeWarning"),
         ("SABOTAGE-TRACEBACK", "stderr-traceback"),
         ("SABOTAGE-OOM", "memory:load"),
+        ("SABOTAGE-RULE", "internal-error:RIG010:ZeroDivisionError"),
     ],
 )
 def test_harness_catches(sabotaged, marker, cls):

@@ -300,6 +300,19 @@ def _zygote(ctl_fd: int) -> None:
 
 
 # -- the parent side -----------------------------------------------------------------------
+def _temp_parent() -> str | None:
+    """Where the worker's private folder goes: the first usable of ``tempfile``'s own candidates, found
+    without ``tempfile.gettempdir``'s probe (which writes and removes a file there); None: its choice."""
+    for name in ("TMPDIR", "TEMP", "TMP"):
+        folder = os.environ.get(name)
+        if folder and os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+            return folder
+    for folder in ("/tmp", "/var/tmp", "/usr/tmp"):
+        if os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+            return folder
+    return None
+
+
 def _signal_name(sig: int) -> str:
     try:
         return signal.Signals(sig).name
@@ -405,7 +418,7 @@ class _Worker:
         mine, theirs = socket.socketpair()
         err_r, err_w = os.pipe()
         self.mark = b"\n\x00rigcheck-" + secrets.token_hex(16).encode() + b"\x00\n"
-        self.private = tempfile.mkdtemp(prefix="rigcheck-usd-")
+        self.private = tempfile.mkdtemp(prefix="rigcheck-usd-", dir=_temp_parent())
         try:
             self.board = _Board.create()
             fds = [theirs.fileno(), err_w] + ([self.board.fd] if self.board is not None else [])

@@ -868,6 +868,22 @@ _WRITE_EVENTS = {
 }
 
 
+USD_PRIVATE_PREFIX = "rigcheck-usd-"  # loaders._isolate's private TMPDIR for its USD worker
+
+
+def _usd_private() -> str | None:
+    """The live USD worker's private TMPDIR, if one runs in this process: allowed (issue 10 item 7: a private
+    temporary folder that is always removed), never a stray write while it lives."""
+    from ..loaders import _isolate
+
+    w = _isolate._worker
+    return w.private if w is not None and w.private else None
+
+
+def _holds_crash_report(folder: str) -> bool:
+    return any(name.startswith("st_") for name in os.listdir(folder)) if os.path.isdir(folder) else False
+
+
 class _Guard:
     """An audit hook that records every path the process writes outside ``folder`` while armed."""
 
@@ -1026,13 +1042,13 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             exit_code = result.exit_code()
             codes = tuple(sorted({d.code for d in result.diagnostics}))
             tbs = list(last_tb)
-            for err in result.internal_errors:
-                m = re.search(r"internal error in (\w+) \([^)]*\): (\w+)", err)
-                tb = next((t for t in reversed(tbs) if m and m.group(2) in t), "")
-                cls = f"internal-error:{m.group(1)}:{m.group(2)}" if m else "internal-error"
-                if m and m.group(2) == "MemoryError":
-                    cls = f"memory:{m.group(1)}"
-                failures.append(Failure(cls, err, _tb_top(tb)))
+            for d in result.diagnostics:  # IO010: a rule (or the cross-asset pass) raised
+                if d.code != "IO010":
+                    continue
+                rule, exc = d.data.get("rule", "XAS-pass"), d.data.get("exception", "?")
+                tb = next((t for t in reversed(tbs) if exc in t), "")
+                cls = f"memory:{rule}" if exc == "MemoryError" else f"internal-error:{rule}:{exc}"
+                failures.append(Failure(cls, d.message, _tb_top(tb)))
             for d in result.diagnostics:
                 if d.code == "IO001" and "internal loader error" in d.message:
                     m = re.search(r"internal loader error:?\s*(\w+)", d.message)
@@ -1044,15 +1060,19 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         seconds = time.perf_counter() - t0
         writes = list(dict.fromkeys(guard.writes))
         by_place: dict[str, list[str]] = {}
+        usd_private = _usd_private()  # the USD worker's own TMPDIR: private, removed when it stops
         for w in writes:
             path = w.split(" ", 1)[1]
+            if tmpdir and os.path.relpath(path, tmpdir).startswith(USD_PRIVATE_PREFIX):
+                continue  # a USD worker's private folder (made, used, removed; one left behind is caught below)
             place = "TMPDIR" if tmpdir and (path == tmpdir or path.startswith(tmpdir + os.sep)) else _dir_class(path)
             by_place.setdefault(place, []).append(w)
         for place, ws in by_place.items():
             failures.append(Failure(f"stray-write:{place}", "; ".join(ws)[:2000]))
         shutil.rmtree(folder, ignore_errors=True)
         # what native code (or a child process) left: in TMPDIR, or in the working folder (the root)
-        for where, place, keep in ((tmpdir, "TMPDIR", ()), (root, "cwd", ("tmp", "stderr.log"))):
+        live = (os.path.basename(usd_private),) if usd_private else ()
+        for where, place, keep in ((tmpdir, "TMPDIR", live), (root, "cwd", ("tmp", "stderr.log"))):
             if not where or not os.path.isdir(where):
                 continue
             for left in sorted(set(os.listdir(where)) - set(keep)):
@@ -1248,6 +1268,9 @@ class Worker:
         if dead and self.root:  # what the worker could not check itself: files left in its TMPDIR
             tmp = os.path.join(self.root, "tmp")  # (USD's Arch writes its crash report in $TMPDIR)
             for left in sorted(os.listdir(tmp)) if os.path.isdir(tmp) else []:
+                if left.startswith(USD_PRIVATE_PREFIX) and not _holds_crash_report(os.path.join(tmp, left)):
+                    shutil.rmtree(os.path.join(tmp, left), ignore_errors=True)  # a killed run cannot remove it
+                    continue
                 kind = "crash-report" if left.startswith("st_") else "left-in-TMPDIR"
                 failures.append(Failure(f"stray-write:{kind}", f"{left} left in TMPDIR by the worker that died"))
         for p in self._crash_reports(self.wall_sent_at):
