@@ -1041,6 +1041,7 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
             guard.folder = None
             exit_code = result.exit_code()
             codes = tuple(sorted({d.code for d in result.diagnostics}))
+            is_usd = os.path.splitext(req["main"])[1].lower() in (".usd", ".usda", ".usdc", ".usdz")
             tbs = list(last_tb)
             for d in result.diagnostics:  # IO010: a rule (or the cross-asset pass) raised
                 if d.code != "IO010":
@@ -1055,7 +1056,10 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
                     tb = next((t for t in reversed(tbs) if m and m.group(1) in t), "")
                     cls = f"loader-error:{m.group(1) if m else '?'}" + (f"@{_where(tb)}" if tb else "")
                     failures.append(Failure(cls, d.message, _tb_top(tb)))
-                elif d.code == "IO005" and "ran out of memory" in d.message:
+                elif d.code == "IO005" and "ran out of memory" in d.message and not is_usd:
+                    # (USD's crate reader allocates what a file declares: in the USD worker, under
+                    # usd-memory-bytes, running out is the designed IO005; rigcheck's own loaders check
+                    # every declared size first, so for them it is a failure)
                     failures.append(Failure("memory:load", d.message))
         seconds = time.perf_counter() - t0
         writes = list(dict.fromkeys(guard.writes))
