@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -37,59 +36,9 @@ pytest.importorskip("pxr")
 
 from rigcheck.loaders import _isolate, load, usd  # noqa: E402
 from rigcheck.testing.cases.usd import usd_chain  # noqa: E402
+from rigcheck.testing.hostile import fatal_crate, quats_usda, segfault_crate, segfault_usdz  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-RIGGED_SIMPLE = "usd/usd-wg-assets/test_assets/USDZ/RiggedSimple/RiggedSimple.usdz"
-
-
-def _chain_crate(folder: Path, name: str = "chain.usdc") -> Path:
-    from pxr import Sdf
-
-    text = folder / "chain-source.usda"
-    text.write_text(usd_chain())
-    out = folder / name
-    assert Sdf.Layer.FindOrOpen(str(text)).Export(str(out))
-    text.unlink()
-    return out
-
-
-def fatal_crate(folder: Path) -> Path:
-    """The chain's crate with its first value's count 1 -> 58 (USD's fatal error, SIGABRT)."""
-    path = _chain_crate(folder, "fatal.usdc")
-    data = bytearray(path.read_bytes())
-    assert data[:8] == b"PXR-USDC" and struct.unpack_from("<Q", data, 88)[0] == 1, "the crate writer changed"
-    data[88] = 0x3A
-    path.write_bytes(bytes(data))
-    return path
-
-
-def segfault_crate(folder: Path) -> Path:
-    """The chain's crate with one byte of the mesh's compressed integers changed (SIGSEGV)."""
-    path = _chain_crate(folder, "segfault.usdc")
-    data = bytearray(path.read_bytes())
-    assert data[2041] == 0xD0, "the crate writer changed"
-    data[2041] = 0xFF
-    path.write_bytes(bytes(data))
-    return path
-
-
-def segfault_usdz(corpus: Path, folder: Path) -> Path:
-    data = bytearray((corpus / RIGGED_SIMPLE).read_bytes())
-    assert data[5330] == 0, "the corpus file changed"
-    data[5330] = 0x3A
-    path = folder / "segfault.usdz"
-    path.write_bytes(bytes(data))
-    return path
-
-
-def quats_usda(folder: Path, n: int = 10_000) -> Path:
-    body = ", ".join(["(1, 0, 0)"] * n)
-    path = folder / "quats.usda"
-    path.write_text(
-        '#usda 1.0\ndef SkelAnimation "Anim"\n{\n    uniform token[] joints = ["a"]\n'
-        f"    quatf[] rotations = [{body}]\n}}\n"
-    )
-    return path
 
 
 def good_usda(folder: Path) -> Path:
@@ -204,8 +153,8 @@ def test_usd_memory_exhaustion_is_io005_naming_the_setting(tmp_path: Path) -> No
     assert files["quats.usda"] == [
         (
             "IO005",
-            "reading the file needs more memory than usd-memory-bytes (1500000000), out of memory while "
-            "opening the layer: not read",
+            "reading the file needs more memory than its budget (usd-memory-per-byte x the bytes of its layers, "
+            "at least 128 MiB, at most usd-memory-bytes 1500000000): out of memory while opening the layer: not read",
         )
     ]
     assert files["zz-good.usda"] == []

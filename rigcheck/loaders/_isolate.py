@@ -10,8 +10,10 @@ reports its stage ("opening the layer", "reading skinned mesh </Body>", ...); wh
 file gets one IO001 naming the signal and the last stage ("the USD library crashed (SIGSEGV) while
 reading skinned mesh </Body>: not read"), and the run goes on with the next file.
 
-Limits (IO005 options): the worker runs under ``usd-memory-bytes`` of address space
-(``RLIMIT_AS``, soft limit, set for every file); running out of it inside Python or inside USD is
+Limits (IO005 options): for each file the worker runs under a budget of address space (``RLIMIT_AS``,
+soft limit): what it uses before the file plus ``max(128 MiB, usd-memory-per-byte x the bytes of the
+file's layers)``, raised as the loader opens each sublayer, reference and payload, at most
+``usd-memory-bytes`` (``_budget``); running out of it inside Python or inside USD is
 an IO005 naming the setting. A file that takes more than ``usd-timeout-seconds`` gets the worker
 killed and an IO005 naming that setting.
 
@@ -61,7 +63,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from types import SimpleNamespace
@@ -205,6 +207,40 @@ class _Board:
         os.close(self.fd)
 
 
+MEMORY_FLOOR = 128 << 20  # what any USD file may allocate, however small its layers
+MEMORY_PER_BYTE = 64  # the default of usd-memory-per-byte
+
+
+def _address_space() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _budget(cap: int, per_byte: int, hard: int) -> Callable[[int], None]:
+    """The worker's memory budget for one file, as the loader learns the bytes of its layers (the root
+    first, then each sublayer, reference and payload before it is opened): the address space it has now
+    plus ``max(MEMORY_FLOOR, per_byte x those bytes)``, at most ``cap`` (``usd-memory-bytes``). So a 90 KB
+    layer that makes usd-core build a message of gigabytes stops at about 128 MiB, in a second, while a
+    file's real data always has room."""
+    import resource
+
+    try:
+        base = _address_space()
+    except (OSError, ValueError, IndexError):
+        base = 0
+
+    def spend(nbytes: int) -> None:
+        soft = min(cap, base + max(MEMORY_FLOOR, per_byte * max(nbytes, 0))) if base else cap
+        if hard != resource.RLIM_INFINITY:
+            soft = min(soft, hard)
+        try:
+            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+        except (ValueError, OSError):
+            pass
+
+    return spend
+
+
 def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int | None = None) -> None:
     """The worker's loop: (path, display, limits, head, memory) in, ("done", pickled Asset) out."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
@@ -227,8 +263,18 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int |
     hard = resource.getrlimit(resource.RLIMIT_AS)[1]
     try:  # usd-core's import (about 0.5 s) before the first file: not counted in its time limit
         from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel  # noqa: F401
+
+        # its thread pools, arenas and the text parser's reservations (~0.4 GiB of address space on the first
+        # .usda): part of the base the budget starts from, never counted against a file
+        warm = Sdf.Layer.CreateAnonymous(".usda")
+        warm.ImportFromString('#usda 1.0\ndef Xform "W" {\n    double3 xformOp:translate = (0, 0, 0)\n}\n')
+        warm_stage = Usd.Stage.Open(warm)
+        list(warm_stage.Traverse())
+        del warm_stage, warm
     except ImportError:
         pass  # the loader says so (IO002) for each file
+    except Exception:  # a warm-up that fails costs only the accuracy of the first file's budget
+        pass
     conn.send(("ready",))
     while True:
         try:
@@ -238,11 +284,11 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int |
         if request is None:
             return
         path, display, limits, head, memory = request
+        usd.budget = _budget(memory, int(getattr(limits, "usd_memory_per_byte", MEMORY_PER_BYTE)), hard)
         try:
-            soft = memory if hard == resource.RLIM_INFINITY else min(memory, hard)
-            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-        except (ValueError, OSError):
-            pass
+            usd.budget(os.stat(path).st_size)
+        except OSError:
+            usd.budget(0)
         usd.progress("starting")
         try:
             asset = usd.load_usd(Path(path), display, limits, head)
@@ -609,7 +655,8 @@ def _fatal_message(tail: str) -> str | None:
 def _memory_issue(memory: int, stage: str) -> LoadIssue:
     return LoadIssue(
         "IO005",
-        f"reading the file needs more memory than usd-memory-bytes ({memory}), out of memory while {stage}: not read",
+        f"reading the file needs more memory than its budget (usd-memory-per-byte x the bytes of its layers, at "
+        f"least 128 MiB, at most usd-memory-bytes {memory}): out of memory while {stage}: not read",
         Site(),
         {"limit": memory, "stage": stage},
     )

@@ -181,6 +181,16 @@ def _stage(text: str) -> None:
         progress(text)
 
 
+# Set in the USD worker process (``_isolate._budget``): called with the bytes of the layers read so far
+# before each one is opened, so that the memory the worker may use follows the file's real size.
+budget: Any = None
+
+
+def _spend(nbytes: int) -> None:
+    if budget is not None:
+        budget(nbytes)
+
+
 def _undecodable(exc: UnicodeDecodeError) -> str:
     """The text pxr could not give as ``str`` (its bytes are not UTF-8), the bad bytes as ``\\xff``.
 
@@ -467,6 +477,7 @@ class _UsdLoader:
         from .gltf import resolve_limits
 
         lim = resolve_limits(limits)
+        self.layer_bytes = 0
         self.max_file = lim.max_file_bytes
         self.max_elements = lim.max_accessor_elements
         self.max_nodes = lim.max_nodes
@@ -616,6 +627,7 @@ class _UsdLoader:
             self.asset.format = "usdc"
         elif head.startswith(USDA_MAGIC):
             self.asset.format = "usda"
+        self.layer_bytes = size  # the real bytes of the layers opened so far (the memory budget's measure)
         if size > self.max_file:
             self.issue(
                 "IO005",
@@ -804,6 +816,11 @@ class _UsdLoader:
                     self.issue("IO005", f"more than max-nodes ({self.max_nodes}) layers: {dep!r} not read", obj=obj)
                     target = None
                 if target is not None and target not in self.layers:
+                    try:  # a layer inside a usdz has no size of its own: the package's counts it
+                        self.layer_bytes += os.stat(target).st_size
+                    except (OSError, ValueError):
+                        pass
+                    _spend(self.layer_bytes)
                     try:
                         if Sdf.Layer.Find(target):
                             self.foreign.add(target)

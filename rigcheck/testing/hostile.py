@@ -6,6 +6,11 @@ on many channels, one skinned mesh on many nodes, a skin listing one joint many 
 string joins (a 10^6-node chain is written in well under a second). ``EXAMPLES`` maps each name to its
 writer; ``write_all(folder)`` writes them all. Used by ``tests/test_hostile_limits.py`` and
 ``benchmarks/bench_hostile.py``.
+
+The USD files that crashed the process (issue 10 item 1; ``tests/test_usd_isolation.py`` says how each
+was found) are made here too, from a crate rigcheck writes itself: ``fatal_crate`` (usd-core's fatal
+error, SIGABRT), ``segfault_crate`` (SIGSEGV in the crate reader), ``quats_usda`` (an error message that
+grows with the square of its tuples). ``lint_limited`` runs the CLI on a file under a memory limit.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from typing import Any
 import numpy as np
 
 ASSET = {"version": "2.0", "generator": "rigcheck hostile generator"}
+GIB = 1 << 30
 
 
 def _glb(doc: dict[str, Any], binary: bytes) -> bytes:
@@ -252,3 +258,89 @@ def write_all(folder: Path) -> dict[str, Path]:
     """Every example written into ``folder``: name -> path."""
     folder.mkdir(parents=True, exist_ok=True)
     return {name: fn(folder / fname) for name, (fname, fn) in EXAMPLES.items()}
+
+
+# -- USD files that took the process down (issue 10 item 1) ------------------------------------------
+
+
+def _chain_crate(folder: Path, name: str = "chain.usdc") -> Path:
+    from pxr import Sdf
+
+    from .cases.usd import usd_chain
+
+    text = folder / "chain-source.usda"
+    text.write_text(usd_chain())
+    out = folder / name
+    assert Sdf.Layer.FindOrOpen(str(text)).Export(str(out))
+    text.unlink()
+    return out
+
+
+def fatal_crate(folder: Path) -> Path:
+    """The chain's crate with its first value's count 1 -> 58 (USD's fatal error, SIGABRT)."""
+    path = _chain_crate(folder, "fatal.usdc")
+    data = bytearray(path.read_bytes())
+    assert data[:8] == b"PXR-USDC" and struct.unpack_from("<Q", data, 88)[0] == 1, "the crate writer changed"
+    data[88] = 0x3A
+    path.write_bytes(bytes(data))
+    return path
+
+
+def segfault_crate(folder: Path) -> Path:
+    """The chain's crate with one byte of the mesh's compressed integers changed (SIGSEGV)."""
+    path = _chain_crate(folder, "segfault.usdc")
+    data = bytearray(path.read_bytes())
+    assert data[2041] == 0xD0, "the crate writer changed"
+    data[2041] = 0xFF
+    path.write_bytes(bytes(data))
+    return path
+
+
+RIGGED_SIMPLE = "usd/usd-wg-assets/test_assets/USDZ/RiggedSimple/RiggedSimple.usdz"
+
+
+def segfault_usdz(corpus: Path, folder: Path) -> Path:
+    """``RiggedSimple.usdz`` of the corpus with one byte changed, in ``folder`` (SIGSEGV)."""
+    data = bytearray((corpus / RIGGED_SIMPLE).read_bytes())
+    assert data[5330] == 0, "the corpus file changed"
+    data[5330] = 0x3A
+    path = folder / "segfault.usdz"
+    path.write_bytes(bytes(data))
+    return path
+
+
+def quats_usda(folder: Path, n: int = 10_000) -> Path:
+    body = ", ".join(["(1, 0, 0)"] * n)
+    path = folder / "quats.usda"
+    path.write_text(
+        '#usda 1.0\ndef SkelAnimation "Anim"\n{\n    uniform token[] joints = ["a"]\n'
+        f"    quatf[] rotations = [{body}]\n}}\n"
+    )
+    return path
+
+
+def lint_limited(
+    path: Path, memory: int = GIB, resource_name: str = "RLIMIT_AS", timeout: float = 60
+) -> tuple[int, float, str, str]:
+    """``python -m rigcheck lint PATH --output-format json`` under ``setrlimit(resource_name, memory)``:
+    (exit code, wall seconds, stdout, stderr). ``RLIMIT_DATA`` for USD: usd-core maps about 1 GiB of
+    address space for its libraries alone, so an address-space limit of 1 GiB leaves it nothing."""
+    import resource
+    import subprocess
+    import sys
+    import time
+
+    which = getattr(resource, resource_name)
+
+    def limit() -> None:
+        resource.setrlimit(which, (memory, memory))
+
+    t0 = time.perf_counter()
+    run = subprocess.run(
+        [sys.executable, "-m", "rigcheck", "lint", str(path), "--output-format", "json"],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        preexec_fn=limit,
+    )
+    return run.returncode, time.perf_counter() - t0, run.stdout, run.stderr

@@ -21,6 +21,7 @@ OPTIONS = {
     "max-channels": 50_000,
     "max-animations": 1_000,
     "usd-memory-bytes": 4 * GIB,
+    "usd-memory-per-byte": 64,
     "usd-timeout-seconds": 300,
 }
 
@@ -70,6 +71,12 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
   that reads USD files. usd-core itself takes about 1.1 GiB of address space once a stage is
   open (its libraries and thread pools; far less is resident), so values below ~1.5 GiB leave
   little room to read with. Running out of it, in Python or inside USD, is an IO005 naming this setting.
+- ``usd-memory-per-byte`` (int, 64): what one USD file may make the child allocate, in proportion to
+  its real size: ``max(128 MiB, usd-memory-per-byte x the bytes of its layers)`` above what the child
+  uses before it (counting the root layer, then each sublayer, reference and payload before it is
+  opened), at most ``usd-memory-bytes``. A 90 KB ``.usda`` whose malformed values make usd-core build
+  an error message of gigabytes stops at that budget in about a second; raise it for layers that
+  decompress more than 64-fold.
 - ``usd-timeout-seconds`` (int, 300): how long the child may read one USD file; past it the
   child is killed and the file is an IO005 naming this setting (and what was being read).
 
