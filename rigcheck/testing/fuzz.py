@@ -741,9 +741,39 @@ def _mutate_tokens(tokens: list[str], rng: random.Random, donors: list[bytes]) -
     return tokens
 
 
+NOT_UTF8 = (b"\xff", b"\xfe\x80", b"\xc3", b"\xed\xa0\x80", b"\x80")
+
+
+def _mutate_crate_tokens(data: bytes, rng: random.Random) -> bytes | None:
+    """One token of the crate's token table (prim names, joint tokens, strings, type names, asset paths)
+    given bytes that are not UTF-8, or two tokens swapped; None when the table cannot be rewritten."""
+    from .usd_crate import with_tokens
+
+    def edit(tokens: list[bytes]) -> list[bytes]:
+        if not tokens:
+            return tokens
+        i = rng.randrange(len(tokens))
+        if rng.random() < 0.7 or len(tokens) < 2:
+            at = rng.randrange(len(tokens[i]) + 1)
+            tokens[i] = tokens[i][:at] + rng.choice(NOT_UTF8) + tokens[i][at:]
+        else:
+            j = rng.randrange(len(tokens))
+            tokens[i], tokens[j] = tokens[j], tokens[i]
+        return tokens
+
+    try:
+        return with_tokens(data, edit)
+    except (ValueError, IndexError, struct.error):
+        return None
+
+
 def mutate_usdc(data: bytes, rng: random.Random, donors: list[bytes]) -> bytes:
-    """Crate bytes: the table of contents (section offsets and sizes) set to interesting values, or any
-    byte mutation."""
+    """Crate bytes: a token of its token table made non-UTF-8 (or two swapped), the table of contents
+    (section offsets and sizes) set to interesting values, or any byte mutation."""
+    if len(data) >= 24 and data[:8] == b"PXR-USDC" and rng.random() < 0.15:
+        out = _mutate_crate_tokens(data, rng)
+        if out is not None:
+            return out
     if len(data) >= 24 and data[:8] == b"PXR-USDC" and rng.random() < 0.3:
         toc = struct.unpack_from("<Q", data, 16)[0]
         if 0 < toc <= len(data) - 8:
@@ -866,6 +896,8 @@ _WRITE_EVENTS = {
     "shutil.copyfile": 1,
     "shutil.rmtree": 0,
 }
+# where an event's dir_fd is (a relative path is relative to that folder: shutil.rmtree removes by name)
+_DIR_FD_ARG = {"os.mkdir": 2, "os.remove": 1, "os.rmdir": 1, "os.chmod": 2, "os.symlink": 2}
 
 
 USD_PRIVATE_PREFIX = "rigcheck-usd-"  # loaders._isolate's private TMPDIR for its USD worker
@@ -906,8 +938,11 @@ class _Guard:
             path = args[_WRITE_EVENTS[event]] if len(args) > _WRITE_EVENTS[event] else None
         if path is None or isinstance(path, int):
             return
+        at = _DIR_FD_ARG.get(event)
+        dir_fd = args[at] if at is not None and len(args) > at else None
         try:
-            full = os.path.abspath(os.fsdecode(path))
+            base = os.readlink(f"/proc/self/fd/{dir_fd}") if isinstance(dir_fd, int) and dir_fd >= 0 else None
+            full = os.path.abspath(os.path.join(base, os.fsdecode(path)) if base else os.fsdecode(path))
         except Exception:
             full = repr(path)
         if full in ("/dev/null", "/dev/tty") or full.startswith(self.folder + os.sep) or full == self.folder:

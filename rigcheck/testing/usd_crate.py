@@ -56,7 +56,11 @@ def _lz4_literals(data: bytes) -> bytes:
 
 def read_tokens(path: Path) -> list[bytes]:
     """The crate's tokens, in table order."""
-    data = Path(path).read_bytes()
+    return tokens_of(Path(path).read_bytes())
+
+
+def tokens_of(data: bytes) -> list[bytes]:
+    """The tokens of the crate ``data``, in table order."""
     at, start = _tokens_section(data)
     ntok, usize, csize = struct.unpack_from("<QQQ", data, start)
     if data[start + 24] != 0:
@@ -73,17 +77,23 @@ def _tokens_section(data: bytes) -> tuple[int, int]:
     raise ValueError("no TOKENS section")
 
 
-def rewrite_tokens(path: Path, edit: Callable[[list[bytes]], list[bytes]]) -> Path:
-    """Replace the crate's token table by ``edit(tokens)`` (as many tokens, any bytes but NUL)."""
-    tokens = edit(read_tokens(path))
-    data = bytearray(Path(path).read_bytes())
-    at, _ = _tokens_section(bytes(data))
+def with_tokens(data: bytes, edit: Callable[[list[bytes]], list[bytes]]) -> bytes:
+    """The crate ``data`` with its token table replaced by ``edit(tokens)`` (as many tokens, any bytes but
+    NUL), appended as a new section the table of contents points at."""
+    tokens = edit(tokens_of(data))
+    out = bytearray(data)
+    at, _ = _tokens_section(data)
     raw = b"\0".join(tokens) + b"\0"
     comp = b"\0" + _lz4_literals(raw)
     section = struct.pack("<QQQ", len(tokens), len(raw), len(comp)) + comp
-    struct.pack_into("<qq", data, at + 16, len(data), len(section))
-    data += section
-    Path(path).write_bytes(bytes(data))
+    struct.pack_into("<qq", out, at + 16, len(out), len(section))
+    out += section
+    return bytes(out)
+
+
+def rewrite_tokens(path: Path, edit: Callable[[list[bytes]], list[bytes]]) -> Path:
+    """Replace the crate's token table by ``edit(tokens)`` (as many tokens, any bytes but NUL)."""
+    Path(path).write_bytes(with_tokens(Path(path).read_bytes(), edit))
     return Path(path)
 
 
