@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import WARNING, Clip, SkinnedMesh
+from rigcheck.model import WARNING, Clip, SkinnedMesh, cached
 from rigcheck.xform import joint_depths
 
 _EPS_AREA = 1e-12  # relative to the squared mesh size: triangles below it (slivers) are not judged
@@ -108,9 +108,24 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
         return  # no joint to pose (a USD Skeleton without readable joints: IO001)
     if mesh.weights.ndim != 2 or mesh.weights.shape[1] < 2:
         return
-    poses = _poses(mesh, report.asset.clips if report.asset is not None else [], max(opts.poses, 1), opts.max_poses)
+    clips = report.asset.clips if report.asset is not None else []
+    # Instances of one primitive with one skin (a mesh on many nodes) share their cache and are judged once:
+    # skinning ignores the node, so the finding is the same; each instance reports it at its own site.
+    key = f"VIS001 {sorted(vars(opts).items())} {[id(c) for c in clips]}"
+    found = cached(mesh, key, lambda: _judge(mesh, opts, clips))
+    if found is not None:
+        joint, fields = found
+        report("collapse", site=replace(mesh.site, joint=joint or None), **fields)
+
+
+def _judge(mesh: SkinnedMesh, opts: SimpleNamespace, clips: list[Clip]) -> tuple[str, dict] | None:
+    """VIS001's judgement of one skinned mesh: (the worst joint's name, the report's fields), or None."""
+    rig = mesh.rig
+    tri = mesh.triangles
+    assert rig is not None and tri is not None
+    poses = _poses(mesh, clips, max(opts.poses, 1), opts.max_poses)
     if not poses:
-        return
+        return None
     from rigcheck.pose import final_pose
     from rigcheck.skinning import _FACTOR_EPS, dqs, lbs, normalize_weights
 
@@ -121,7 +136,7 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     tri = tri[blended[tri].any(axis=1)]
     tri = tri[_sample(len(tri), limit)]
     if not len(tri):
-        return
+        return None
     verts, local = np.unique(tri, return_inverse=True)
     local = local.reshape(-1, 3)
     pts = mesh.positions[verts].astype(np.float64)
@@ -195,13 +210,11 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
                 if prev is None or worst < prev[1]:
                     best[j] = (int(n_j[j]), worst, clip, t, mine)
     if not best:
-        return
+        return None
     j = min(best, key=lambda x: (best[x][1], x))
     n, worst, clip, t, mine = best[j]
     bad_verts = np.unique(np.concatenate([verts[local[best[x][4]]].ravel() for x in sorted(best)]))
-    report(
-        "collapse",
-        site=replace(mesh.site, joint=rig.joint_names[j] or None),
+    return rig.joint_names[j], dict(
         vertices=bad_verts,
         time=t,
         count=len(best),
