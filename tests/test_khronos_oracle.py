@@ -44,7 +44,8 @@ def validate(paths: list[Path]) -> dict[str, dict]:
     out = {}
     for line in run.stdout.splitlines():
         entry = json.loads(line)
-        out[Path(entry["file"]).relative_to(FIXTURES).as_posix()] = entry
+        file = Path(entry["file"])
+        out[file.relative_to(FIXTURES).as_posix() if file.is_relative_to(FIXTURES) else str(file)] = entry
     assert len(out) == len(paths)
     return out
 
@@ -86,4 +87,20 @@ def test_a_missing_buffer_in_use_is_an_error_to_both_at_the_same_uri():
     res = lint_files([bad], base=FIXTURES, isolated=True)
     assert [(d.code, d.site.pointer) for d in res.files[0].diagnostics if d.code.startswith("IO")] == [
         ("IO003", "/buffers/1/uri")
+    ]
+
+
+def test_a_byte_stride_out_of_range_is_an_error_to_both_at_the_same_pointer(tmp_path):
+    """Issue 10 item 5: byteStride 1 (overlapping elements: 16 MB once cost 1.1 GB) is outside the schema's 4..252
+    (multiple of 4): the validator's VALUE_NOT_IN_RANGE, rigcheck's IO001, at /bufferViews/0/byteStride."""
+    from rigcheck.testing.hostile import stride_one
+
+    path = stride_one(tmp_path / "stride1.glb", size=4096)
+    (khronos,) = validate([path]).values()
+    assert ("VALUE_NOT_IN_RANGE", "/bufferViews/0/byteStride") in [
+        (m["code"], m["pointer"]) for m in khronos["messages"]
+    ]
+    res = lint_files([path], base=tmp_path, isolated=True)
+    assert [(d.code, d.site.pointer) for d in res.files[0].diagnostics if d.code.startswith("IO")] == [
+        ("IO001", "/bufferViews/0/byteStride")
     ]
