@@ -341,7 +341,10 @@ def internal_error(
     """IO010: ``what`` (a rule, the cross-asset pass) stopped on this file with ``exc``. A diagnostic of
     the file, never exit 2: the other rules' findings stand and the run goes on."""
     debug_traceback(exc)
-    text = str(exc).strip().splitlines()
+    try:
+        text = str(exc).strip().splitlines()
+    except Exception:  # a message that cannot be built (pxr text that is not UTF-8)
+        text = ["(a message that cannot be decoded)"]
     detail = f"{type(exc).__name__}: {text[0][:200]}" if text else type(exc).__name__
     r = REGISTRY.get(INTERNAL_ERROR)
     return Diagnostic(
@@ -398,19 +401,23 @@ def run_rules(
         if r.func is None or r.target is None:
             continue
         rep = Reporter(r, severities.get(r.code, r.severity), asset, diags)
-        failed: list[tuple[Any, Exception]] = []
+        first: tuple[Any, Exception] | None = None  # (only the first exception is kept: each holds its frames)
+        failures = 0
         for obj in TARGETS[r.target](asset):
             try:
                 with quiet_numpy():
                     r.func(obj, options[r.code], rep)
             except Exception as exc:  # a rule bug must not hide the other findings, nor its other objects'
-                failed.append((obj, exc))
-        if failed:  # one IO010 per file and rule, at the first object it stopped on
-            obj, exc = failed[0]
+                failures += 1
+                if first is None:
+                    first = (obj, exc)
+        if first is not None:  # one IO010 per file and rule, at the first object it stopped on
+            obj, exc = first
             what = f"{r.code} ({r.name}) on {target_label(obj)}"
-            if len(failed) > 1:
-                what += f" and {plural(len(failed) - 1, 'other')}"
+            if failures > 1:
+                what += f" and {plural(failures - 1, 'other')}"
             diags.append(internal_error(what, exc, severities, target_site(obj), {"rule": r.code}))
+            del first, obj, exc
     return RunResult(diags)
 
 

@@ -377,3 +377,48 @@ def test_a_worker_that_prints_without_end_is_kept_bounded() -> None:
         os.close(r)
         os.close(wr)
         w.err = None
+
+
+def test_a_parent_killed_mid_file_leaves_no_worker_and_no_folder(tmp_path: Path) -> None:
+    """SIGKILL of rigcheck (no exit handler runs) while the worker reads a slow file: the fork server sees its
+    control socket close, kills the worker (which also has PR_SET_PDEATHSIG) and removes its private folder."""
+    import signal
+    import time
+
+    work, tmp = tmp_path / "work", tmp_path / "tmp"
+    work.mkdir()
+    tmp.mkdir()
+    quats_usda(work)
+    (work / "rigcheck.toml").write_text("[rules.IO005]\nusd-memory-per-byte = 100000\n")  # slow: no budget stop
+    env = dict(os.environ, TMPDIR=str(tmp))
+    cmd = [sys.executable, "-m", "rigcheck", "lint", "quats.usda"]
+    proc = subprocess.Popen(cmd, cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 30
+    while not list(tmp.glob("rigcheck-usd-*")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    (private,) = tmp.glob("rigcheck-usd-*")
+    time.sleep(1.0)  # the worker is reading the file now
+    assert len(_started_with(tmp)) >= 3  # rigcheck, the fork server and the worker (its fork)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while (private.exists() or _started_with(tmp)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not private.exists() and _started_with(tmp) == []
+
+
+def _started_with(tmp: Path) -> list[int]:
+    """The live processes whose environment at start had TMPDIR=tmp (what this test's rigcheck started)."""
+    want = f"TMPDIR={tmp}".encode()
+    out = []
+    for proc_dir in Path("/proc").iterdir():
+        if not proc_dir.name.isdigit():
+            continue
+        try:
+            env = (proc_dir / "environ").read_bytes().split(b"\0")
+            state = (proc_dir / "stat").read_text().split(") ", 1)[1][:1]
+        except OSError:
+            continue
+        if want in env and state != "Z":
+            out.append(int(proc_dir.name))
+    return out

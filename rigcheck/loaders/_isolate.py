@@ -10,11 +10,12 @@ reports its stage ("opening the layer", "reading skinned mesh </Body>", ...); wh
 file gets one IO001 naming the signal and the last stage ("the USD library crashed (SIGSEGV) while
 reading skinned mesh </Body>: not read"), and the run goes on with the next file.
 
-Limits (IO005 options): for each file the worker runs under a budget of address space (``RLIMIT_AS``,
-soft limit): what it uses before the file plus ``max(128 MiB, usd-memory-per-byte x the bytes of the
-file's layers)``, raised as the loader opens each sublayer, reference and payload, at most
-``usd-memory-bytes`` (``_budget``); running out of it inside Python or inside USD is
-an IO005 naming the setting. A file that takes more than ``usd-timeout-seconds`` gets the worker
+Limits (IO005 options): for each file the worker runs under a memory budget (``RLIMIT_DATA``, soft
+limit: heap and private mappings, not the ~1 GiB of address space usd-core's libraries, stacks and
+arenas reserve): its data segment before the file plus ``max(128 MiB, usd-memory-per-byte x the bytes
+of the file's layers)``, raised as the loader opens each sublayer, reference and payload, never more than
+``usd-memory-bytes`` above it (``_budget``); running out of it inside Python or inside USD is
+an IO005 naming the settings. A file that takes more than ``usd-timeout-seconds`` gets the worker
 killed and an IO005 naming that setting.
 
 Nothing is written but into a private folder that is always removed: the worker's stdout and
@@ -62,6 +63,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator
 from multiprocessing.connection import Connection, wait
@@ -74,7 +76,13 @@ from ..model import Asset, LoadIssue, Site
 IN_PROCESS_ENV = "RIGCHECK_USD_IN_PROCESS"
 _TAIL = 1 << 14  # the bytes of a crashed load's output kept to name the cause
 _MAX_CAPTURE = 1 << 16  # what one load's printed output may hand back to the loader (as _Capture)
-_MEMORY_WORDS = ("bad_alloc", "MemoryError", "Cannot allocate memory", "Resource temporarily unavailable")
+# What the C++ and Python runtimes print when an allocation fails (anchored: a USD message quoting the file's
+# own text is never taken for one)
+_MEMORY_RE = re.compile(
+    r"^terminate called after throwing an instance of 'std::bad_alloc'|^MemoryError\b"
+    r"|what\(\):\s+(?:std::bad_alloc|Resource temporarily unavailable|Cannot allocate memory)",
+    re.M,
+)
 _PID = struct.Struct("<q")
 _START_SECONDS = 120
 _MARK_LEN = len(b"\n\x00rigcheck-") + 32 + 2
@@ -211,30 +219,38 @@ MEMORY_FLOOR = 128 << 20  # what any USD file may allocate, however small its la
 MEMORY_PER_BYTE = 64  # the default of usd-memory-per-byte
 
 
-def _address_space() -> int:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+def _data_size() -> int:
+    """The process's data segment now (``VmData``: heap and private writable mappings), what RLIMIT_DATA
+    limits: the libraries and the address space glibc and TBB reserve but do not use are not in it."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmData:"):
+                return int(line.split()[1]) * 1024
+    raise ValueError("no VmData")
 
 
 def _budget(cap: int, per_byte: int, hard: int) -> Callable[[int], None]:
     """The worker's memory budget for one file, as the loader learns the bytes of its layers (the root
-    first, then each sublayer, reference and payload before it is opened): the address space it has now
-    plus ``max(MEMORY_FLOOR, per_byte x those bytes)``, at most ``cap`` (``usd-memory-bytes``). So a 90 KB
-    layer that makes usd-core build a message of gigabytes stops at about 128 MiB, in a second, while a
-    file's real data always has room."""
+    first, then each sublayer, reference and payload before it is opened): the data segment it has now
+    plus ``min(cap, max(MEMORY_FLOOR, per_byte x those bytes))`` (``cap`` is ``usd-memory-bytes``), as its
+    ``RLIMIT_DATA``. So a 90 KB layer that makes usd-core build a message of gigabytes stops at 128 MiB, in
+    a second or two, while a file's real data always has room; what usd-core itself maps (about 1 GiB of
+    libraries, thread stacks and arenas) is never a file's."""
     import resource
 
     try:
-        base = _address_space()
+        base = _data_size()
     except (OSError, ValueError, IndexError):
-        base = 0
+        base = None
 
     def spend(nbytes: int) -> None:
-        soft = min(cap, base + max(MEMORY_FLOOR, per_byte * max(nbytes, 0))) if base else cap
+        if base is None:
+            return
+        soft = base + min(cap, max(MEMORY_FLOOR, per_byte * max(nbytes, 0)))
         if hard != resource.RLIM_INFINITY:
             soft = min(soft, hard)
         try:
-            resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+            resource.setrlimit(resource.RLIMIT_DATA, (soft, hard))
         except (ValueError, OSError):
             pass
 
@@ -260,7 +276,7 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int |
     usd._Capture.stderr_hook = _ParentStderr(conn, mark)
     board = _Board(board_fd) if board_fd is not None else None
     usd.progress = board.write if board is not None else lambda stage: conn.send(("stage", stage))
-    hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+    hard = resource.getrlimit(resource.RLIMIT_DATA)[1]
     try:  # usd-core's import (about 0.5 s) before the first file: not counted in its time limit
         from pxr import Sdf, Tf, Usd, UsdGeom, UsdSkel  # noqa: F401
 
@@ -292,6 +308,9 @@ def _serve(sock_fd: int, err_fd: int, mark: bytes, private: str, board_fd: int |
         usd.progress("starting")
         try:
             asset = usd.load_usd(Path(path), display, limits, head)
+            for issue in asset.issues:  # the loader's own out-of-memory IO005: name the budget it ran out of
+                if issue.code == "IO005" and issue.message.startswith("ran out of memory"):
+                    issue.message += f" (its memory budget: {_budget_words(memory)})"
             data = dumps(asset)
             del asset
         except MemoryError:
@@ -314,6 +333,31 @@ def _zygote(ctl_fd: int) -> None:
     ctl = socket.socket(fileno=ctl_fd)
     from . import usd  # noqa: F401 - numpy and the loader, shared by every worker forked from here
 
+    workers: dict[int, str] = {}  # pid -> private folder, of the workers not yet reaped
+    try:
+        _fork_server_loop(ctl, workers)
+    finally:  # the parent is gone or done: no worker outlives it, no private folder stays
+        for pid, private in workers.items():
+            try:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+            except OSError:
+                pass
+            shutil.rmtree(private, ignore_errors=True)
+
+
+def _die_with_parent() -> None:
+    """The worker gets SIGKILL when the fork server ends (Linux ``PR_SET_PDEATHSIG``): a worker busy on a
+    hanging file never outlives a parent that was killed without running its exit handlers."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except Exception:  # not Linux: the fork server still kills its workers when it ends
+        pass
+
+
+def _fork_server_loop(ctl: socket.socket, workers: dict[int, str]) -> None:
     while True:
         try:
             msg, fds, _, _ = socket.recv_fds(ctl, 8192, 3)
@@ -322,16 +366,25 @@ def _zygote(ctl_fd: int) -> None:
         if not msg:
             return
         if msg[:1] == b"F" and len(fds) in (2, 3):
+            private = os.fsdecode(msg[1 + _MARK_LEN :])
             pid = os.fork()
             if pid == 0:
+                code = 0
                 try:
                     ctl.close()
+                    _die_with_parent()
                     board = fds[2] if len(fds) == 3 else None
-                    _serve(fds[0], fds[1], msg[1 : 1 + _MARK_LEN], os.fsdecode(msg[1 + _MARK_LEN :]), board)
+                    _serve(fds[0], fds[1], msg[1 : 1 + _MARK_LEN], private, board)
+                except BaseException:  # the worker's own failure: said on its output, not exit status 0
+                    import traceback
+
+                    traceback.print_exc()
+                    code = 70
                 finally:
-                    os._exit(0)
+                    os._exit(code)
             for fd in fds:
                 os.close(fd)
+            workers[pid] = private
             ctl.sendall(_PID.pack(pid))
         elif msg[:1] == b"W":
             for fd in fds:
@@ -342,6 +395,7 @@ def _zygote(ctl_fd: int) -> None:
                 code = os.waitstatus_to_exitcode(status)
             except ChildProcessError:
                 code = 0
+            workers.pop(pid, None)
             ctl.sendall(_PID.pack(code))
 
 
@@ -407,14 +461,29 @@ class _Zygote:
         return self.proc.poll() is None
 
     def _ask(self, msg: bytes, fds: list[int]) -> int:
-        socket.send_fds(self.ctl, [msg], fds)
-        data = b""
-        while len(data) < _PID.size:
-            chunk = self.ctl.recv(_PID.size - len(data))
-            if not chunk:
-                raise OSError("the USD fork server is gone")
-            data += chunk
+        """One request, one answer; any failure (a time-out, a lost server) ends this server, so that a
+        late answer is never read as the next request's."""
+        try:
+            socket.send_fds(self.ctl, [msg], fds)
+            data = b""
+            while len(data) < _PID.size:
+                chunk = self.ctl.recv(_PID.size - len(data))
+                if not chunk:
+                    raise OSError("the USD fork server is gone")
+                data += chunk
+        except BaseException:
+            self.kill()
+            raise
         return int(_PID.unpack(data)[0])
+
+    def kill(self) -> None:
+        try:
+            self.ctl.close()
+        except OSError:
+            pass
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(5)
 
     def fork(self, fds: list[int], mark: bytes, private: str) -> int:
         return self._ask(b"F" + mark + os.fsencode(private), fds)
@@ -463,17 +532,20 @@ class _Worker:
             self.zygote = _Zygote()
         mine, theirs = socket.socketpair()
         err_r, err_w = os.pipe()
+        self.err = err_r  # stop() closes it whatever happens below
         self.mark = b"\n\x00rigcheck-" + secrets.token_hex(16).encode() + b"\x00\n"
         self.private = tempfile.mkdtemp(prefix="rigcheck-usd-", dir=_temp_parent())
         try:
             self.board = _Board.create()
             fds = [theirs.fileno(), err_w] + ([self.board.fd] if self.board is not None else [])
             self.pid = self.zygote.fork(fds, self.mark, self.private)
+        except BaseException:
+            mine.close()
+            raise
         finally:
             theirs.close()
             os.close(err_w)
         self.conn = Connection(mine.detach())
-        self.err = err_r
         self.pending = bytearray()
         self.starts += 1
         deadline = time.monotonic() + _START_SECONDS
@@ -501,7 +573,7 @@ class _Worker:
         if self.err is not None:
             os.close(self.err)
             self.err = None
-        if pid is not None:
+        if pid is not None and pid > 0:  # (never 0 or negative: os.kill would signal a process group)
             try:
                 os.kill(pid, signal.SIGKILL)
             except OSError:
@@ -585,6 +657,8 @@ class _Worker:
         """The Asset, or raise ``_Died``/``_TimedOut``/``MemoryError`` (the worker is then gone)."""
         stage = "starting the USD worker"
         try:
+            if self.alive() and self.conn is not None and self.conn.poll(0):  # it died (or spoke) while idle:
+                self.stop()  # not this file's fault
             if not self.alive():
                 self.start()
             assert self.conn is not None and self.err is not None
@@ -626,6 +700,18 @@ class _Worker:
 
 
 _worker: _Worker | None = None
+_LOCK = threading.Lock()  # one file at a time on the one worker, whatever threads the caller runs
+
+
+def _forget_after_fork() -> None:
+    """In a process forked from one with a worker: that worker is the parent's; this one starts its own."""
+    global _worker, _LOCK
+    _worker = None
+    _LOCK = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_after_fork)
 
 
 def _shutdown(wait: bool = True) -> None:
@@ -652,11 +738,15 @@ def _fatal_message(tail: str) -> str | None:
     return " ".join(m.group(1).split())[:200] if m else None
 
 
+def _budget_words(memory: int) -> str:
+    return f"usd-memory-per-byte x the bytes of its layers, at least 128 MiB, at most usd-memory-bytes {memory}"
+
+
 def _memory_issue(memory: int, stage: str) -> LoadIssue:
     return LoadIssue(
         "IO005",
-        f"reading the file needs more memory than its budget (usd-memory-per-byte x the bytes of its layers, at "
-        f"least 128 MiB, at most usd-memory-bytes {memory}): out of memory while {stage}: not read",
+        f"reading the file needs more memory than its budget ({_budget_words(memory)}): out of memory while "
+        f"{stage}: not read",
         Site(),
         {"limit": memory, "stage": stage},
     )
@@ -664,7 +754,7 @@ def _memory_issue(memory: int, stage: str) -> LoadIssue:
 
 def _crash_issue(exitcode: int | None, stage: str, tail: bytes, memory: int) -> LoadIssue:
     text = tail.decode("utf-8", "replace")
-    if any(w in text for w in _MEMORY_WORDS):
+    if _MEMORY_RE.search(text):
         return _memory_issue(memory, stage)
     if exitcode is not None and exitcode < 0:
         what = _signal_name(-exitcode)
@@ -691,26 +781,29 @@ def load_isolated(path: Path, display: str, limits: SimpleNamespace | None, head
     lim = resolve_limits(limits)
     memory = int(lim.usd_memory_bytes)
     timeout = float(lim.usd_timeout_seconds)
-    w = worker()
-    try:
-        asset = w.load(path, display, lim, head, memory, timeout)
-    except _TimedOut as e:
-        issue = LoadIssue(
-            "IO005",
-            f"reading the file takes more than usd-timeout-seconds ({timeout:g}), killed while {e.stage}: not read",
-            Site(),
-            {"limit": timeout, "stage": e.stage},
-        )
-    except MemoryError as e:
-        issue = _memory_issue(memory, str(e))
-    except _Died as e:
-        issue = _crash_issue(w.last_exitcode, e.stage, e.tail, memory)
-    except OSError as e:  # the fork server cannot be started or answered
-        issue = LoadIssue("IO001", f"cannot start the USD worker process: {e}: not read", Site(), {"internal": True})
-    else:
-        if isinstance(asset, Asset):
-            return asset
-        issue = LoadIssue("IO001", "internal loader error: the USD worker sent no asset", Site(), {"internal": True})
+    with _LOCK:
+        w = worker()
+        try:
+            asset = w.load(path, display, lim, head, memory, timeout)
+        except _TimedOut as e:
+            issue = LoadIssue(
+                "IO005",
+                f"reading the file takes more than usd-timeout-seconds ({timeout:g}), killed while {e.stage}: not read",
+                Site(),
+                {"limit": timeout, "stage": e.stage},
+            )
+        except MemoryError as e:
+            issue = _memory_issue(memory, str(e))
+        except _Died as e:
+            issue = _crash_issue(w.last_exitcode, e.stage, e.tail, memory)
+        except OSError as e:  # the fork server cannot be started or answered
+            text = f"cannot start the USD worker process: {e}: not read"
+            issue = LoadIssue("IO001", text, Site(), {"internal": True})
+        else:
+            if isinstance(asset, Asset):
+                return asset
+            text = "internal loader error: the USD worker sent no asset"
+            issue = LoadIssue("IO001", text, Site(), {"internal": True})
     return Asset(path=display, format=_format(Path(path), head), issues=[issue])
 
 

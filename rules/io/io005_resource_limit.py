@@ -67,16 +67,15 @@ reported as exceeding ``max-accessor-elements`` and the primitive using it is sk
 - ``max-channels`` (int, 50000): most animation channels read, over all the animations of a file in
   order; the animation that passes the limit and the ones after it are not read.
 - ``max-animations`` (int, 1000): most animations read; the later ones are not.
-- ``usd-memory-bytes`` (int, 4 GiB): the address space (``RLIMIT_AS``) of the child process
-  that reads USD files. usd-core itself takes about 1.1 GiB of address space once a stage is
-  open (its libraries and thread pools; far less is resident), so values below ~1.5 GiB leave
-  little room to read with. Running out of it, in Python or inside USD, is an IO005 naming this setting.
-- ``usd-memory-per-byte`` (int, 64): what one USD file may make the child allocate, in proportion to
-  its real size: ``max(128 MiB, usd-memory-per-byte x the bytes of its layers)`` above what the child
-  uses before it (counting the root layer, then each sublayer, reference and payload before it is
-  opened), at most ``usd-memory-bytes``. A 90 KB ``.usda`` whose malformed values make usd-core build
-  an error message of gigabytes stops at that budget in about a second; raise it for layers that
-  decompress more than 64-fold.
+- ``usd-memory-per-byte`` (int, 64) and ``usd-memory-bytes`` (int, 4 GiB): the memory one USD file
+  may make the child process allocate (heap and private memory, ``RLIMIT_DATA``, above what the child
+  holds before the file; usd-core's own ~1 GiB of mapped libraries, stacks and arenas never counts):
+  ``max(128 MiB, usd-memory-per-byte x the bytes of its layers)``, counting the root layer, then each
+  sublayer, reference and payload before it is opened, and at most ``usd-memory-bytes``. A 90 KB
+  ``.usda`` whose malformed values make usd-core build an error message of gigabytes stops at its
+  budget in a second or two; raise ``usd-memory-per-byte`` for layers that decompress more than
+  64-fold. Running out of it, in Python or inside USD, is an IO005 naming these settings (or, when
+  usd-core crashes on the failed allocation instead, the IO001 of a crash).
 - ``usd-timeout-seconds`` (int, 300): how long the child may read one USD file; past it the
   child is killed and the file is an IO005 naming this setting (and what was being read).
 

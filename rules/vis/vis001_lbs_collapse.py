@@ -111,11 +111,22 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     clips = report.asset.clips if report.asset is not None else []
     # Instances of one primitive with one skin (a mesh on many nodes) share their cache and are judged once:
     # skinning ignores the node, so the finding is the same; each instance reports it at its own site.
-    key = f"VIS001 {sorted(vars(opts).items())} {[id(c) for c in clips]}"
-    found = cached(mesh, key, lambda: _judge(mesh, opts, clips))
+    arrays = [id(a) for a in (mesh.positions, mesh.joints, mesh.weights, mesh.triangles, mesh.bind_shape, rig)]
+    key = f"VIS001 {sorted(vars(opts).items())} {[id(c) for c in clips]} {arrays}"
+    found = cached(mesh, key, lambda: _judged(mesh, opts, clips))
+    if isinstance(found, Exception):  # judged once: every instance sharing the cache fails the same way
+        raise found
     if found is not None:
         joint, fields = found
         report("collapse", site=replace(mesh.site, joint=joint or None), **fields)
+
+
+def _judged(mesh: SkinnedMesh, opts: SimpleNamespace, clips: list[Clip]) -> tuple[str, dict] | Exception | None:
+    """``_judge``, or the exception it raised (cached like a result: instances are not judged again)."""
+    try:
+        return _judge(mesh, opts, clips)
+    except Exception as exc:
+        return exc
 
 
 def _judge(mesh: SkinnedMesh, opts: SimpleNamespace, clips: list[Clip]) -> tuple[str, dict] | None:
