@@ -111,8 +111,9 @@ def lbs_collapse(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter) -> 
     clips = report.asset.clips if report.asset is not None else []
     # Instances of one primitive with one skin (a mesh on many nodes) share their cache and are judged once:
     # skinning ignores the node, so the finding is the same; each instance reports it at its own site.
-    arrays = [id(a) for a in (mesh.positions, mesh.joints, mesh.weights, mesh.triangles, mesh.bind_shape, rig)]
-    key = f"VIS001 {sorted(vars(opts).items())} {[id(c) for c in clips]} {arrays}"
+    # (a loader shares ``cache`` only between meshes of one primitive's arrays and bind shape, on one rig:
+    # glTF's instances, keyed (mesh, primitive, rig); the rig is in the key all the same)
+    key = f"VIS001 {sorted(vars(opts).items())} {[id(c) for c in clips]} {id(rig)}"
     found = cached(mesh, key, lambda: _judged(mesh, opts, clips))
     if isinstance(found, Exception):  # judged once: every instance sharing the cache fails the same way
         raise found
