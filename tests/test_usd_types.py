@@ -493,7 +493,7 @@ def test_out_of_memory_under_a_memory_limit_is_io005(tmp_path: Path) -> None:
 
     def run(limit: str) -> subprocess.CompletedProcess[str]:  # the loader's own handling: in this process
         cmd = [sys.executable, "-c", _UNDER_LIMIT, str(path), limit]
-        env = dict(os.environ, RIGCHECK_USD_IN_PROCESS="1")
+        env = dict(os.environ, RIGCHECK_USD_IN_PROCESS="1", TMPDIR=str(tmp_path))  # a crash report stays there
         return subprocess.run(cmd, capture_output=True, text=True, timeout=30, env=env)
 
     base = int(run("probe").stdout)
