@@ -162,7 +162,8 @@ def test_usd_memory_exhaustion_is_io005_naming_the_setting(tmp_path: Path) -> No
 
 def test_usd_time_limit_kills_the_worker_and_is_io005(tmp_path: Path) -> None:
     bad, good = quats_usda(tmp_path), good_usda(tmp_path)
-    code, report, err = lint(tmp_path, bad, good, config="[rules.IO005]\nusd-timeout-seconds = 1\n")
+    config = "[rules.IO005]\nusd-timeout-seconds = 1\nusd-memory-per-byte = 100000\n"  # no memory budget stop first
+    code, report, err = lint(tmp_path, bad, good, config=config)
     files = by_file(report)
     assert code == 1 and err == ""
     assert files["quats.usda"] == [
