@@ -1,0 +1,53 @@
+"""Stable identities of diagnostics, shared by baselines, SARIF, GitLab Code Quality and ``rigcheck diff``.
+
+A diagnostic is identified across runs and versions by its **code**, its **file**, its **site** (the
+JSON pointer, SdfPath or line, the joint and the instance node; the human object name only when
+none of pointer, path and line is known) and **the rule's own key** (the message kind, ``data["kind"]``)
+— never by its message, whose counts change with the data, nor by its vertices or time.
+
+Several diagnostics of one file can share an identity (one rule reporting the same site twice); each
+then gets its occurrence number (0, 1, ...) in report order, so a fingerprint is unique within a run,
+and a baseline that holds an identity twice accepts it at most twice.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+VERSION = "rigcheck/v1"
+"""The name of the fingerprint scheme (SARIF ``partialFingerprints`` key); a change of what goes in bumps it."""
+
+_SITE_KEYS = ("pointer", "path", "line", "joint", "node")
+
+
+def identity(code: str, site: Mapping[str, Any], data: Mapping[str, Any] | None = None) -> tuple[Any, ...]:
+    """What identifies a diagnostic within its file: code, kind and site (not the message)."""
+    kind = (data or {}).get("kind")
+    located = any(site.get(k) is not None for k in ("pointer", "path", "line"))
+    obj = None if located else site.get("object")
+    return (code, kind, *(site.get(k) for k in _SITE_KEYS), obj)
+
+
+def digest(file: str, ident: tuple[Any, ...], occurrence: int = 0) -> str:
+    """A hex fingerprint (32 digits of SHA-256) of a file's diagnostic identity and its occurrence."""
+    text = json.dumps([VERSION, file, list(ident), occurrence], ensure_ascii=False, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8", "backslashreplace")).hexdigest()[:32]
+
+
+def fingerprints(file: str, diagnostics: Iterable[Mapping[str, Any]]) -> list[str]:
+    """One fingerprint per diagnostic (report dicts: ``code``, ``site``, ``data``), in order: the
+    identity within ``file`` and its occurrence number among the diagnostics with that identity."""
+    seen: dict[tuple[Any, ...], int] = {}
+    out: list[str] = []
+    for d in diagnostics:
+        ident = identity(d["code"], d.get("site") or {}, d.get("data") or {})
+        n = seen.get(ident, 0)
+        seen[ident] = n + 1
+        out.append(digest(file, ident, n))
+    return out
+
+
+__all__ = ["VERSION", "digest", "fingerprints", "identity"]
