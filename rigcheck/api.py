@@ -28,11 +28,12 @@ from .config import (
     relative_to_root,
 )
 from .engine import INTERNAL_ERROR, Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
+from .executor import Executor, SerialExecutor
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
 from .words import plural
-from .xas import CrossAssetPass
+from .xas import CrossAssetPass, FileSummary, summarize_file
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
 SUPPORTED_EXTENSIONS = (".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz", ".fbx", ".bvh", ".smd")
@@ -423,6 +424,83 @@ def load_asset(path: Path, display: str, compiled: Compiled) -> Asset:
     return Asset(path=display, format="unknown", issues=[issue])
 
 
+@dataclass
+class WorkerSpec:
+    """What a ``FileWorker`` needs to lint files on its own (picklable: it is sent to worker processes
+    and cluster workers, which build their own ``ConfigResolver`` from it)."""
+
+    overrides: Overrides | None = None
+    isolated: bool = False
+    report_dir: Path | None = None
+    count: int = 0  # files in the run (thumbnail prefixes are numbered to its width)
+
+    def make_worker(self) -> FileWorker:
+        return FileWorker(self)
+
+
+@dataclass
+class FileJob:
+    """One file of a run: its index in the run's order, its path and its name in reports."""
+
+    index: int
+    path: Path
+    display: str
+
+
+@dataclass
+class FileOutcome:
+    """What linting one file gives back (picklable): its result (diagnostics not yet joined with the
+    cross-asset ones, nor sorted), its cross-asset summary (without its ``compiled``) and the pass's
+    IO010 if summarizing failed, and the run warnings it raised (thumbnails)."""
+
+    index: int
+    entry: FileResult
+    summary: FileSummary
+    pass_errors: list[Diagnostic] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+class FileWorker:
+    """Lints one file at a time, as a worker of any executor (this process, a worker process, a Dask
+    worker): load (or IO004 for a link out of the repository), IO008 from git, the file's rules, its
+    thumbnails while the Asset is alive, and the small cross-asset summary; the Asset goes after."""
+
+    def __init__(self, spec: WorkerSpec) -> None:
+        self.spec = spec
+        self.resolver = ConfigResolver(spec.overrides, isolated=spec.isolated)
+        self.git = GitIndex()  # IO008: which referenced files git tracks, asked once per work tree
+        self.thumbs: Thumbnailer | None = None
+        self.thumb_warnings: list[str] = []
+        if spec.report_dir is not None:
+            self.thumbs = Thumbnailer(Path(spec.report_dir), spec.count, self.thumb_warnings)
+        self.pending = list(self.thumb_warnings)  # the renderer's own warning goes out with the first file
+
+    def __call__(self, job: FileJob) -> FileOutcome:
+        load_builtin_rules()
+        path, display = job.path, job.display
+        compiled = self.resolver.compiled_for(path)
+        outside = link_outside(path, self.resolver)
+        if outside is not None:  # a link out of the repository (a PR can add one): never read
+            asset = Asset(path=display, format="unknown", issues=[outside])
+        else:
+            with quiet_numpy():
+                asset = load_asset(path, display, compiled)
+        if "IO008" in compiled.codes:
+            asset.issues.extend(self.git.issues(asset, path))
+        run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
+        entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
+        warnings: list[str] = []
+        if self.thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
+            self.thumb_warnings.clear()
+            with quiet_numpy():
+                entry.thumbnails, entry.thumbnail_titles = self.thumbs.render(asset, job.index, path, display)
+            warnings = self.pending + self.thumb_warnings
+            self.pending = []
+        with quiet_numpy():  # the summary measures bones too (a 1e308 scale overflows their lengths)
+            summary, errors = summarize_file(asset, path, compiled)  # the Asset (and its memory maps) goes now
+        return FileOutcome(job.index, entry, summary, errors, warnings)
+
+
 def lint_files(
     paths: Iterable[str | Path],
     base: str | Path | None = None,
@@ -431,6 +509,7 @@ def lint_files(
     report_dir: Path | None = None,
     errors_only: bool = False,
     allow_empty: bool = False,
+    executor: Executor | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -443,6 +522,10 @@ def lint_files(
     is loaded and listed in ``FileResult.thumbnails`` (``thumbs/...png``, relative to ``report_dir``);
     ``rigcheck.reports.html.write`` then writes the page beside them. A thumbnail that fails is a
     warning (``LintResult.warnings``), never a failure of the lint.
+
+    ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
+    it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
+    report are made here from them, so every executor gives the same report.
     """
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
@@ -452,30 +535,16 @@ def lint_files(
     result.warnings.extend(found.unreadable)
     check_found(found, allow_empty)
     files = found.files
-    git = GitIndex()  # IO008: which referenced files git tracks, asked once per work tree
+    spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
+    jobs = [FileJob(i, p, display_path(p, base_p)) for i, p in enumerate(files)]
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
-    thumbs = Thumbnailer(Path(report_dir), len(files), result.warnings) if report_dir is not None else None
-    for index, path in enumerate(files):
-        compiled = resolver.compiled_for(path)
-        display = display_path(path, base_p)
-        outside = link_outside(path, resolver)
-        if outside is not None:  # a link out of the repository (a PR can add one): never read
-            asset = Asset(path=display, format="unknown", issues=[outside])
-        else:
-            with quiet_numpy():
-                asset = load_asset(path, display, compiled)
-        if "IO008" in compiled.codes:
-            asset.issues.extend(git.issues(asset, path))
-        run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
-        entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
-        if thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
-            with quiet_numpy():
-                entry.thumbnails, entry.thumbnail_titles = thumbs.render(asset, index, path, display)
-        with quiet_numpy():  # the summary measures bones too (a 1e308 scale overflows their lengths)
-            xas.add(asset, path, compiled)  # a small summary: the Asset (and its memory maps) goes now
-        entries.append((entry, compiled))
-        del asset, run
+    for outcome in (executor or SerialExecutor()).map(spec, jobs):
+        compiled = resolver.compiled_for(files[outcome.index])
+        xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
+        # each worker process says once that thumbnails are not available: the run says it once
+        result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
+        entries.append((outcome.entry, compiled))
         interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and

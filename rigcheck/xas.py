@@ -513,6 +513,28 @@ def run_pairs(files: list[FileSummary], matches: list[Match]) -> dict[int, list[
     return out
 
 
+def summarize_file(asset: Asset, path: Path, compiled: Compiled) -> tuple[FileSummary, list[Diagnostic]]:
+    """The cross-asset summary of one linted file, with ``compiled`` left out (``CrossAssetPass.add_summary``
+    attaches it), and the IO010 of the pass when summarizing failed (the file then takes no part)."""
+    from .config import real_path, relative_to_root, rig_groups
+
+    try:
+        s = compiled.settings
+        rules = xas_rules(compiled)
+        groups: frozenset[tuple[str, str]] = frozenset()
+        if s.rigs:
+            groups = frozenset((str(s.source), g) for g in rig_groups(s, relative_to_root(path, s.root)))
+        try:
+            folder = real_path(Path(path)).parent.parts
+        except OSError:
+            folder = Path(path).parent.parts
+        summary = summarize(asset, folder, groups, compiled if rules else None, with_clips=bool(rules))
+    except Exception as exc:  # a bug here must not stop the run: the file takes no part in the pass
+        return FileSummary(path=asset.path, format=asset.format), [internal_error(PASS, exc, compiled.severities)]
+    summary.compiled = None
+    return summary, []
+
+
 class CrossAssetPass:
     """Collects file summaries during a lint run; ``run()`` at the end gives the XAS diagnostics
     per file (the index of ``add`` calls); an exception of the pass is an IO010 of the file concerned."""
@@ -523,22 +545,16 @@ class CrossAssetPass:
 
     def add(self, asset: Asset, path: Path, compiled: Compiled) -> int:
         """Summarize one linted file (call after its rules ran; keep no reference to ``asset``)."""
-        from .config import real_path, relative_to_root, rig_groups
+        summary, errors = summarize_file(asset, path, compiled)
+        return self.add_summary(summary, errors, compiled)
 
-        try:
-            s = compiled.settings
-            rules = xas_rules(compiled)
-            groups: frozenset[tuple[str, str]] = frozenset()
-            if s.rigs:
-                groups = frozenset((str(s.source), g) for g in rig_groups(s, relative_to_root(path, s.root)))
-            try:
-                folder = real_path(Path(path)).parent.parts
-            except OSError:
-                folder = Path(path).parent.parts
-            summary = summarize(asset, folder, groups, compiled if rules else None, with_clips=bool(rules))
-        except Exception as exc:  # a bug here must not stop the run: the file takes no part in the pass
-            self.errors[len(self.files)] = [internal_error(PASS, exc, compiled.severities)]
-            summary = FileSummary(path=asset.path, format=asset.format)
+    def add_summary(self, summary: FileSummary, errors: list[Diagnostic], compiled: Compiled) -> int:
+        """Add a file's summary made by ``summarize_file`` (perhaps in another process, which sends it
+        without its ``compiled``: it is attached again here when the file selects XAS rules)."""
+        if not errors and xas_rules(compiled):
+            summary.compiled = compiled
+        if errors:
+            self.errors[len(self.files)] = list(errors)
         self.files.append(summary)
         return len(self.files) - 1
 
