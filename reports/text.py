@@ -62,6 +62,18 @@ def hidden_line(s: dict[str, Any]) -> str | None:
     return f"{plural(hidden, 'diagnostic')} not shown ({', '.join(why)})."
 
 
+def baseline_lines(b: dict[str, Any]) -> list[str]:
+    """``--baseline``'s footer: how many diagnostics it knew (not listed), and its fixed entries."""
+    name = printable(b["file"])
+    lines = [f"{plural(b['known'], 'known diagnostic')} in the baseline {name} (not listed)."]
+    if b["fixed"]:
+        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, removed from the baseline:")
+        for e in b["fixed"]:
+            where = f"{e['file']}:{e['site']}" if e["site"] else e["file"]
+            lines.append(printable(f"  {where}: {e['code']}"))
+    return lines
+
+
 def render(report: dict[str, Any], statistics: bool = False, color: bool = False) -> str:
     """Render the JSON report ``report`` (``LintResult.to_json()``) as text."""
     lines: list[str] = []
@@ -91,4 +103,6 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
         hidden = hidden_line(s)
         if hidden:
             lines.append(hidden)
+        if "baseline" in report:
+            lines += baseline_lines(report["baseline"])
     return "\n".join(lines) + ("\n" if lines else "")

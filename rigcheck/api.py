@@ -14,7 +14,7 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import __version__, interrupt
 from .config import (
@@ -33,6 +33,10 @@ from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
 from .words import plural
 from .xas import CrossAssetPass
+
+if TYPE_CHECKING:
+    from .baseline import Baseline
+    from .baseline import Outcome as BaselineOutcome
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
 SUPPORTED_EXTENSIONS = (".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz", ".fbx", ".bvh", ".smd")
@@ -61,9 +65,16 @@ PLURALS = {ERROR: "errors", WARNING: "warnings", INFO: "infos"}
 
 @dataclass
 class FileResult:
-    """One file's outcome. ``diagnostics`` holds every finding (they are what ``counts``, ``fails`` and
-    the exit code are made of); ``shown`` the ones the report prints (``max-issues``, ``--quiet``),
-    ``None`` for all of them."""
+    """One file's outcome.
+
+    ``path`` names the file as reports do (relative to the run's base, ``/``-separated); ``format`` is
+    the loader's (``gltf``, ``usd``, ``fbx``, ``bvh``, ``smd``; ``unknown`` when none could read it).
+    ``diagnostics`` holds every finding (they are what ``counts``, ``fails`` and the exit code are made
+    of; with a baseline, the new ones only); ``known`` those the baseline holds (with ``--baseline``:
+    counted in ``LintResult.baseline``, never listed or failing); ``shown`` the ones the report prints
+    (``max-issues``, ``--quiet``), ``None`` for all of them. ``info`` counts joints, skins, clips,
+    vertices and the most influences per vertex; ``fails`` is whether a diagnostic is at or above the
+    file's fail level; ``thumbnails`` (with ``report_dir``) are paths relative to that folder."""
 
     path: str
     format: str
@@ -73,6 +84,7 @@ class FileResult:
     thumbnails: list[str] = field(default_factory=list)
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
     shown: list[Diagnostic] | None = None
+    known: list[Diagnostic] = field(default_factory=list)  # in the baseline (--baseline): not new
 
     @property
     def visible(self) -> list[Diagnostic]:
@@ -85,9 +97,11 @@ class FileResult:
         return len(self.diagnostics) - len(self.visible)
 
     def counts(self) -> dict[str, int]:
+        """``{"errors": n, "warnings": n, "infos": n}`` of every diagnostic, listed or not."""
         return severity_counts(self.diagnostics)
 
     def to_json(self) -> dict[str, Any]:
+        """This file's part of the JSON report (``reports/report.schema.json``, ``$defs/file``)."""
         return {
             "path": self.path,
             "format": self.format,
@@ -104,6 +118,14 @@ class FileResult:
 
 @dataclass
 class LintResult:
+    """What ``lint`` / ``lint_files`` return: one ``FileResult`` per linted file, in the order found.
+
+    ``diagnostics`` is every diagnostic of the run; ``failed`` whether any file fails; ``exit_code()``
+    the CLI's (0 or 1); ``to_json()`` the JSON report every writer renders. ``notes`` and ``warnings``
+    are what the CLI prints on stderr (never failing the run); ``baseline`` the outcome of a baseline
+    (``baseline=``: new, known and fixed), ``baseline_written`` how many diagnostics ``write_baseline=``
+    recorded (``None`` when not asked)."""
+
     files: list[FileResult]
     truncated: bool = False  # max-issues left diagnostics out of the report
     # What the run says about its inputs (a named resource that no asset references): the CLI prints
@@ -114,6 +136,8 @@ class LintResult:
     warnings: list[str] = field(default_factory=list)
     max_issues: int | None = None  # the limit that cut the report (the smallest, if files differ)
     errors_only: bool = False  # --quiet: only errors are shown
+    baseline: BaselineOutcome | None = None  # --baseline: new, known, fixed (None: no baseline)
+    baseline_written: int | None = None  # --write-baseline: how many diagnostics it recorded
 
     @property
     def diagnostics(self) -> list[Diagnostic]:
@@ -121,6 +145,7 @@ class LintResult:
         return [d for f in self.files for d in f.diagnostics]
 
     def summary(self) -> dict[str, Any]:
+        """The report's ``summary``: files, exact counts per severity, what was not listed, per rule."""
         return {
             "files": len(self.files),
             **severity_counts(self.diagnostics),
@@ -170,15 +195,19 @@ class LintResult:
             f.shown = None if len(keep) == len(f.diagnostics) else [d for j, d in enumerate(f.diagnostics) if j in keep]
 
     def to_json(self) -> dict[str, Any]:
+        """The JSON report (the contract: ``reports/report.schema.json``); ``rigcheck.reports.*`` render it."""
         out: dict[str, Any] = {
             "tool": {"name": "rigcheck", "version": __version__, "schema": SCHEMA_ID},
             "summary": self.summary(),
             "files": [f.to_json() for f in self.files],
         }
+        if self.baseline is not None:  # only then, so that every other report keeps its shape
+            out["baseline"] = self.baseline.to_json()
         return out
 
     @property
     def failed(self) -> bool:
+        """Whether a diagnostic (a new one, with a baseline) is at or above its file's fail level."""
         return any(f.fails for f in self.files)
 
     @property
@@ -187,7 +216,9 @@ class LintResult:
         return [f"{f.path}: {d.message}" for f in self.files for d in f.diagnostics if d.code == INTERNAL_ERROR]
 
     def exit_code(self, exit_zero: bool = False) -> int:
-        if exit_zero:
+        """The CLI's exit code: 1 when the run ``failed``, else 0; always 0 with ``exit_zero``
+        (``--exit-zero``) or after writing a baseline (every diagnostic is then recorded as known)."""
+        if exit_zero or self.baseline_written is not None:
             return 0
         return 1 if self.failed else 0
 
@@ -431,6 +462,8 @@ def lint_files(
     report_dir: Path | None = None,
     errors_only: bool = False,
     allow_empty: bool = False,
+    baseline: str | Path | None = None,
+    write_baseline: str | Path | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -443,10 +476,17 @@ def lint_files(
     is loaded and listed in ``FileResult.thumbnails`` (``thumbs/...png``, relative to ``report_dir``);
     ``rigcheck.reports.html.write`` then writes the page beside them. A thumbnail that fails is a
     warning (``LintResult.warnings``), never a failure of the lint.
+
+    ``baseline`` (``--baseline``, ``rigcheck.baseline``): diagnostics the baseline file holds are known
+    (``FileResult.known``: neither listed nor failing), the others new; its fixed entries are listed in
+    ``LintResult.baseline`` and removed from the file. ``write_baseline`` (``--write-baseline``) records
+    every diagnostic of the run in that file (``exit_code()`` is then 0). A missing or malformed baseline
+    is a UsageError, raised before anything is linted; both at once too.
     """
     load_builtin_rules()
-    resolver = ConfigResolver(overrides, isolated=isolated)
     base_p = Path(base) if base is not None else Path.cwd()
+    known = baseline_read(baseline, write_baseline, base_p)
+    resolver = ConfigResolver(overrides, isolated=isolated)
     result = LintResult(files=[])
     found = collect(paths, resolver, result.notes)
     result.warnings.extend(found.unreadable)
@@ -485,11 +525,36 @@ def lint_files(
     limits: list[int | None] = []
     for i, (entry, compiled) in enumerate(entries):
         entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
+        if write_baseline is None and known is not None:  # known ones neither fail nor are listed
+            known.split(entry, files[i], compiled.codes)
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
     result.select_shown(limits, errors_only=errors_only)
+    baseline_finish(result, known, write_baseline, files)
     return result
+
+
+def baseline_read(baseline: str | Path | None, write: str | Path | None, base: Path) -> Baseline | None:
+    """``--baseline`` read before the run (a missing or malformed file: UsageError); not with ``write``."""
+    if baseline is None:
+        return None
+    if write is not None:
+        raise UsageError("--baseline and --write-baseline: give one (--write-baseline records a new baseline)")
+    from .baseline import Baseline
+
+    return Baseline.read(Path(baseline), display_path(Path(baseline), base))
+
+
+def baseline_finish(result: LintResult, known: Baseline | None, write: str | Path | None, files: list[Path]) -> None:
+    """After the run: write the baseline (``write``: every diagnostic), or list and remove the fixed
+    entries of ``known``."""
+    if write is not None:
+        from .baseline import write as write_baseline
+
+        result.baseline_written = write_baseline(Path(write), zip(result.files, files, strict=True))
+    elif known is not None:
+        result.baseline = known.finish(result.warnings)
 
 
 def thumb_prefix(index: int, count: int, path: Path) -> str:
@@ -543,40 +608,46 @@ class Thumbnailer:
         return kept, titles
 
 
-def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
-    """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``.
+# ``rigcheck.lint``'s keyword settings, one line each (the README's "Python API" table lists the same).
+# Configuration settings override the configuration files, as the command line's options do:
+CONFIG_SETTINGS = {
+    "select": "codes, prefixes or rule names to check (replaces the configuration's select)",
+    "extend_select": "codes, prefixes or rule names to add",
+    "ignore": "codes, prefixes or rule names to leave out",
+    "profile": "target profile (rigid, mobile, default, desktop, unity, unreal, godot, three)",
+    "max_issues": "list at most this many diagnostics, errors first (counts stay exact)",
+    "fail_on": "lowest failing severity: error, warning, info or never",
+    "config": "this rigcheck.toml / pyproject.toml instead of searching",
+    "respect_gitignore": "skip what .gitignore ignores in folder walks",
+    "force_exclude": "apply exclude to named paths too",
+}
+# Run settings go to ``lint_files`` as they are (a new one: a keyword of lint_files and a line here):
+RUN_SETTINGS = {
+    "base": "the folder report paths are relative to (default: the cwd)",
+    "isolated": "ignore every configuration file",
+    "report_dir": "render each file's thumbnails into DIR/thumbs (for reports.html.write)",
+    "errors_only": "list errors only (--quiet)",
+    "allow_empty": "accept paths that hold no asset",
+    "baseline": "a baseline file: its diagnostics are known, the others new; fixed entries are removed",
+    "write_baseline": "record every diagnostic of the run in this baseline file",
+}
 
-    Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
-    ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
-    prefixes or rule names. An unknown option is a UsageError."""
-    base = options.pop("base", None)
-    isolated = options.pop("isolated", False)
-    report_dir = options.pop("report_dir", None)
-    errors_only = options.pop("errors_only", False)
-    allow_empty = options.pop("allow_empty", False)
-    ov = Overrides(
-        select=options.pop("select", None),
-        extend_select=options.pop("extend_select", []),
-        ignore=options.pop("ignore", []),
-        profile=options.pop("profile", None),
-        max_issues=options.pop("max_issues", None),
-        fail_on=options.pop("fail_on", None),
-        config=Path(options["config"]) if options.get("config") else None,
-        respect_gitignore=options.pop("respect_gitignore", None),
-        force_exclude=options.pop("force_exclude", None),
-    )
-    options.pop("config", None)
-    if options:
-        raise UsageError(f"unknown option(s): {', '.join(sorted(options))}")
-    return lint_files(
-        paths,
-        base=base,
-        overrides=ov,
-        isolated=isolated,
-        report_dir=Path(report_dir) if report_dir else None,
-        errors_only=errors_only,
-        allow_empty=allow_empty,
-    )
+
+def lint(paths: Iterable[str | Path], **settings: Any) -> LintResult:
+    """``rigcheck.lint(paths, **settings)``: lint files, folders or globs; returns the ``LintResult``.
+
+    ``settings`` are the keywords of ``CONFIG_SETTINGS`` (overriding the configuration files, as the
+    command line does; codes, prefixes or rule names) and ``RUN_SETTINGS`` (``lint_files``'s own), e.g.
+    ``rigcheck.lint(["assets/"], select=["SKN"], profile="mobile", baseline="rigcheck-baseline.json")``.
+    An unknown setting is a UsageError, as a bad path or a malformed baseline is."""
+    unknown = set(settings) - set(CONFIG_SETTINGS) - set(RUN_SETTINGS)
+    if unknown:
+        raise UsageError(f"unknown option(s): {', '.join(sorted(unknown))}")
+    over = {k: v for k, v in settings.items() if k in CONFIG_SETTINGS and v is not None}
+    over["config"] = Path(over["config"]) if over.get("config") else None
+    run = {k: v for k, v in settings.items() if k in RUN_SETTINGS}
+    run["report_dir"] = Path(run["report_dir"]) if run.get("report_dir") else None
+    return lint_files(paths, overrides=Overrides(**over), **run)
 
 
 __all__ = ["FileResult", "LintResult", "UsageError", "issue_diagnostic", "lint", "lint_files"]

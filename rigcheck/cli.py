@@ -63,6 +63,21 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="apply exclude to paths named on the command line too (config force-exclude)",
     )
+    # Baselines (rigcheck.baseline): old debt recorded by fingerprint, only new diagnostics fail.
+    lint.add_argument(
+        "--baseline",
+        type=Path,
+        metavar="FILE",
+        help="diagnostics FILE records are known (counted, not listed, never failing); fixed entries are listed "
+        "and removed from FILE; a missing or malformed FILE is an error (exit 2)",
+    )
+    lint.add_argument(
+        "--write-baseline",
+        type=Path,
+        metavar="FILE",
+        help="record every diagnostic of the run in FILE (whatever --max-issues/--quiet list) and exit 0: "
+        "they are now the accepted debt, and a run with --baseline FILE passes",
+    )
     lint.add_argument(
         "--color",
         choices=["auto", "always", "never"],
@@ -189,8 +204,11 @@ def cmd_lint(args: argparse.Namespace) -> int:
         report_dir=args.report_dir,
         errors_only=args.quiet,
         allow_empty=args.allow_empty,
+        baseline=args.baseline,
+        write_baseline=args.write_baseline,
     )
     interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
+    baseline_notes(result, args.write_baseline)
     report = result.to_json()
     if args.report_dir is not None:
         from .reports import html
@@ -219,6 +237,16 @@ def cmd_lint(args: argparse.Namespace) -> int:
             color = True
         _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
     return result.exit_code(args.exit_zero)
+
+
+def baseline_notes(result: Any, written: Path | None) -> None:
+    """``--write-baseline``: say on stderr what was recorded (the report itself is as without it)."""
+    from .words import plural
+
+    if written is not None and result.baseline_written is not None:
+        files = len({f.path for f in result.files if f.diagnostics})
+        what = f"{plural(result.baseline_written, 'diagnostic')} of {plural(files, 'file')}"
+        result.notes.append(f"wrote {what} to the baseline {written.as_posix()}")
 
 
 def rules_table() -> list[dict[str, Any]]:
