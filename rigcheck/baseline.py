@@ -28,10 +28,11 @@ holding it twice accepts it at most twice, a third is new.
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
@@ -102,10 +103,17 @@ def site_label(site: Mapping[str, Any]) -> str:
 
 
 def baseline_name(source: Path, folder: Path) -> str:
-    """How a baseline names a linted file: relative to the baseline's folder, ``/``-separated, as text."""
-    from .api import display_path
+    """How a baseline names a linted file: relative to the baseline's folder (``../assets/hero.glb`` when
+    the baseline lives beside the assets' folder), symbolic links resolved as reports resolve them,
+    ``/``-separated, as text (``printable_path``); absolute only on another drive."""
+    from .api import printable_path
+    from .config import real_path
 
-    return display_path(source, folder)
+    try:
+        rel = os.path.relpath(real_path(source), real_path(folder))
+    except ValueError:  # another drive on Windows
+        return printable_path(PurePosixPath(real_path(source)).as_posix())
+    return printable_path(PurePosixPath(Path(rel)).as_posix())
 
 
 def file_entries(name: str, diagnostics: Iterable[Any]) -> list[Entry]:
