@@ -1,7 +1,8 @@
 """Text report: ruff-like ``path:site: CODE [E] message`` lines and a summary.
 
 ``render(report)`` prints the diagnostics the report lists (errors first in each file), then the
-exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``).
+exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``);
+with ``--baseline`` (a ``baseline`` object in the report) how many it knew and its fixed entries.
 ``statistics=True`` prints only the per-rule table (ruff's ``--statistics``). ``color=True`` marks
 severities and codes with ANSI colours (the CLI decides: a terminal, ``--color``, ``NO_COLOR``).
 Every string from the report (path, site, message) goes through ``words.printable``
