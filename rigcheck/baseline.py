@@ -18,8 +18,10 @@ entries a run judges); the match is by ``fingerprint`` alone, never by the messa
 entries: entries of files linted in this run, of codes the file's configuration selects, that did not
 occur. ``Baseline.prune`` removes those from the file (a ratchet: a fixed entry that comes back is new;
 only ever removes, never adds). Entries of files this run did not lint (pre-commit passes only the
-changed files), of codes not selected, and of cross-asset codes (``XAS``: they depend on which other
-files the run lints) are neither fixed nor removed.
+changed files), of codes not selected, of cross-asset codes (``XAS``: they depend on which other
+files the run lints), and of a file the run could not read or judge completely (``INCOMPLETE``: an IO
+error such as an LFS pointer in its place, IO006, IO010; then only its IO entries) are neither fixed nor
+removed.
 
 An identity that occurs twice in a file has two fingerprints (its occurrence number): a baseline
 holding it twice accepts it at most twice, a third is new.
@@ -42,6 +44,9 @@ if TYPE_CHECKING:
     from .api import FileResult
 
 CROSS_ASSET_PREFIX = "XAS"  # judged against other files of the run: never "fixed" by a run's absence
+# A file with one of these was not read (or judged) completely: its rules' silence proves nothing, so
+# only its IO entries can be fixed (an LFS pointer in place of a baselined file must not prune its debt).
+INCOMPLETE = frozenset({"IO001", "IO002", "IO003", "IO004", "IO005", "IO006", "IO007", "IO010"})
 _HEX = re.compile(r"^[0-9a-f]{32}$")
 
 
@@ -222,6 +227,8 @@ class Baseline:
         self.new += len(kept)
         self.known += len(known)
         codes = set(selected)
+        if any(d.code in INCOMPLETE for d in kept + known):
+            codes = {c for c in codes if c.startswith("IO")}
         for fp, e in self.entries.items():
             if e.file == name and e.code in codes and not e.code.startswith(CROSS_ASSET_PREFIX):
                 self.judged.add(fp)

@@ -310,3 +310,16 @@ def test_python_api_writes_and_reads_a_baseline(tmp_path):
     assert (res.baseline.new, res.baseline.known, res.baseline.fixed) == (0, 1, [])
     with pytest.raises(UsageError, match="no such file"):
         rigcheck.lint([bad], isolated=True, baseline=tmp_path / "missing.json")
+
+
+def test_a_file_that_cannot_be_read_fixes_nothing_but_its_io_entries(tmp_path, capsys, monkeypatch):
+    assets = copy_fixtures(tmp_path, "clp001")
+    monkeypatch.chdir(assets)
+    assert main(["lint", ".", "--write-baseline", "bl.json"]) == 0
+    capsys.readouterr()
+    written = Path("bl.json").read_bytes()
+    Path("clp001/bad.glb").write_bytes(b"version https://git-lfs.github.com/spec/v1\noid sha256:" + b"0" * 64 + b"\n")
+    code, report = lint_json(capsys, ".", "--baseline", "bl.json")
+    assert code == 1 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 1
+    assert [d["code"] for f in report["files"] if f["path"] == "clp001/bad.glb" for d in f["diagnostics"]] == ["IO001"]
+    assert Path("bl.json").read_bytes() == written  # its CLP001 stays recorded
