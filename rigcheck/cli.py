@@ -75,8 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--write-baseline",
         type=Path,
         metavar="FILE",
-        help="record every diagnostic of the run in FILE (whatever --max-issues/--quiet list) and exit 0: "
-        "they are now the accepted debt, and a run with --baseline FILE passes",
+        help="record every diagnostic of the run in FILE, replacing it (whatever --max-issues/--quiet list), and "
+        "exit 0: they are now the accepted debt, and a run with --baseline FILE passes",
     )
     lint.add_argument(
         "--color",
