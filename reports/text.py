@@ -1,7 +1,8 @@
 """Text report: ruff-like ``path:site: CODE [E] message`` lines and a summary.
 
 ``render(report)`` prints the diagnostics the report lists (errors first in each file), then the
-exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``).
+exact totals, and how many diagnostics were counted but not listed (``max-issues``, ``--quiet``);
+with ``--baseline`` (a ``baseline`` object in the report) how many it knew and its fixed entries.
 ``statistics=True`` prints only the per-rule table (ruff's ``--statistics``). ``color=True`` marks
 severities and codes with ANSI colours (the CLI decides: a terminal, ``--color``, ``NO_COLOR``).
 Every string from the report (path, site, message) goes through ``words.printable``
@@ -62,6 +63,18 @@ def hidden_line(s: dict[str, Any]) -> str | None:
     return f"{plural(hidden, 'diagnostic')} not shown ({', '.join(why)})."
 
 
+def baseline_lines(b: dict[str, Any]) -> list[str]:
+    """``--baseline``'s footer: how many diagnostics it knew (not listed), and its fixed entries."""
+    name = printable(b["file"])
+    lines = [f"{plural(b['known'], 'known diagnostic')} in the baseline {name} (not listed)."]
+    if b["fixed"]:
+        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, removed from the baseline:")
+        for e in b["fixed"]:
+            where = f"{e['file']}:{e['site']}" if e["site"] else e["file"]
+            lines.append(printable(f"  {where}: {e['code']}"))
+    return lines
+
+
 def render(report: dict[str, Any], statistics: bool = False, color: bool = False) -> str:
     """Render the JSON report ``report`` (``LintResult.to_json()``) as text."""
     lines: list[str] = []
@@ -91,4 +104,6 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
         hidden = hidden_line(s)
         if hidden:
             lines.append(hidden)
+        if "baseline" in report:
+            lines += baseline_lines(report["baseline"])
     return "\n".join(lines) + ("\n" if lines else "")
