@@ -23,6 +23,9 @@ files the run lints), and of a file the run could not read or judge completely (
 error such as an LFS pointer in its place, IO006, IO010; then only its IO entries) are neither fixed nor
 removed.
 
+IO010 (a rule that crashed on a file) is never recorded and never known: a baseline must not hide a
+bug of rigcheck's.
+
 An identity that occurs twice in a file has two fingerprints (its occurrence number): a baseline
 holding it twice accepts it at most twice, a third is new.
 """
@@ -43,6 +46,7 @@ from .fingerprint import VERSION, fingerprints
 if TYPE_CHECKING:
     from .api import FileResult
 
+INTERNAL_ERROR = "IO010"  # a rule that crashed: never recorded, never known
 CROSS_ASSET_PREFIX = "XAS"  # judged against other files of the run: never "fixed" by a run's absence
 # A file with one of these was not read (or judged) completely: its rules' silence proves nothing, so
 # only its IO entries can be fixed (an LFS pointer in place of a baselined file must not prune its debt).
@@ -122,10 +126,15 @@ def baseline_name(source: Path, folder: Path) -> str:
 
 
 def file_entries(name: str, diagnostics: Iterable[Any]) -> list[Entry]:
-    """The entries of one file's diagnostics (every one, in report order: occurrence numbers follow it)."""
+    """The entries of one file's diagnostics (every one, in report order: occurrence numbers follow it),
+    but for IO010: a rule that crashed is a bug of rigcheck's, never accepted debt."""
     dicts = [d.to_dict() for d in diagnostics]
     fps = fingerprints(name, dicts)
-    return [Entry(fp, name, d["code"], site_label(d["site"])) for fp, d in zip(fps, dicts, strict=True)]
+    return [
+        Entry(fp, name, d["code"], site_label(d["site"]))
+        for fp, d in zip(fps, dicts, strict=True)
+        if d["code"] != INTERNAL_ERROR
+    ]
 
 
 def render(entries: Iterable[Entry]) -> str:
@@ -220,8 +229,9 @@ class Baseline:
         fps = fingerprints(name, [d.to_dict() for d in result.diagnostics])
         kept, known = [], []
         for fp, d in zip(fps, result.diagnostics, strict=True):
-            (known if fp in self.entries else kept).append(d)
-            if fp in self.entries:
+            accepted = fp in self.entries and d.code != INTERNAL_ERROR  # IO010 is always new
+            (known if accepted else kept).append(d)
+            if accepted:
                 self.seen.add(fp)
         result.diagnostics, result.known = kept, known
         self.new += len(kept)

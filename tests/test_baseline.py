@@ -323,3 +323,23 @@ def test_a_file_that_cannot_be_read_fixes_nothing_but_its_io_entries(tmp_path, c
     assert code == 1 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 1
     assert [d["code"] for f in report["files"] if f["path"] == "clp001/bad.glb" for d in f["diagnostics"]] == ["IO001"]
     assert Path("bl.json").read_bytes() == written  # its CLP001 stays recorded
+
+
+def test_an_internal_error_is_never_recorded_nor_known(tmp_path):
+    """IO010 (a rule that crashed) is a bug of rigcheck's: a baseline neither records nor accepts it."""
+    src = tmp_path / "a.glb"
+    src.write_bytes(b"")
+    crash, other = diag("IO010", "/skins/0"), diag("SKN001", "/meshes/0")
+    assert [e.code for e in file_entries("a.glb", [crash, other])] == ["SKN001"]
+    # a baseline written by hand (or by an older rigcheck) that holds the IO010 still does not accept it
+    bl = tmp_path / "bl.json"
+    from rigcheck.fingerprint import fingerprints
+
+    fp = fingerprints("a.glb", [crash.to_dict()])[0]
+    entries = json.loads(render(file_entries("a.glb", [other])))
+    entries["diagnostics"].append({"fingerprint": fp, "file": "a.glb", "code": "IO010", "site": "/skins/0"})
+    bl.write_text(json.dumps(entries), encoding="utf-8")
+    base = Baseline.read(bl)
+    result = FileResult("a.glb", "gltf", [crash, other], {})
+    base.split(result, src, {"IO010", "SKN001"})
+    assert [d.code for d in result.diagnostics] == ["IO010"] and [d.code for d in result.known] == ["SKN001"]
