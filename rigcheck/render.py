@@ -840,15 +840,70 @@ def _safe_name(text: str) -> str:
     return s[:80]
 
 
+@dataclass
+class Framing:
+    """What each camera of ``thumbnails`` is fitted to, so that two renders can share their cameras.
+
+    ``points`` maps a camera group — ``rest``, ``clip`` (the sampled clip poses, one camera for all),
+    ``lbs-dqs`` and ``weights``; ``rest-lbs``/``rest-dqs`` and ``clip-lbs``/``clip-dqs`` under
+    ``method="both"`` — to the few points that decide its fit: the finite points with the smallest and
+    largest coordinate along each world axis and each axis of ``view``. A camera framed on them is the
+    camera framed on all the points, to the bit (``frame`` uses only those extremes). ``union`` joins two
+    framings group by group: ``rigcheck diff`` frames the old and the new version of an asset once, on
+    both, and renders each with that framing, so that a moved camera is never a changed picture.
+    """
+
+    view: str | tuple[float, float] = "three-quarter"
+    points: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def add(self, group: str, points: np.ndarray) -> None:
+        """Keep the extremes of ``points (N,3)`` (non-finite rows dropped) in ``group``."""
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        ok = finite_rows(p)
+        p = p if ok.all() else p[ok]
+        if not len(p):
+            return
+        rot = view_rotation(self.view)
+        axes = [p[:, 0], p[:, 1], p[:, 2]]
+        axes += [rot[i, 0] * p[:, 0] + rot[i, 1] * p[:, 1] + rot[i, 2] * p[:, 2] for i in range(3)]
+        pick = np.unique(np.array([f(a) for a in axes for f in (np.argmin, np.argmax)]))
+        have = self.points.get(group)
+        self.points[group] = p[pick] if have is None else np.concatenate([have, p[pick]])
+
+    def union(self, other: Framing) -> Framing:
+        """A framing that fits both (group by group); the views must agree."""
+        if self.view != other.view:
+            raise ValueError(f"framings of different views: {self.view!r} and {other.view!r}")
+        out = Framing(self.view, dict(self.points))
+        for group, pts in other.points.items():
+            out.add(group, pts)
+        return out
+
+
 class _Renderer:
-    def __init__(self, size: int, view: str | tuple[float, float], supersample: int, labels: bool) -> None:
+    def __init__(
+        self,
+        size: int,
+        view: str | tuple[float, float],
+        supersample: int,
+        labels: bool,
+        framing: Framing | None = None,
+        measure: Framing | None = None,
+    ) -> None:
         self.size = int(size)
         self.view = view
         self.ss = max(1, int(supersample))
         self.labels = labels
+        self.framing = framing  # cameras fitted to these points (per group) instead of the asset's own
+        self.measure = measure  # only record the points each camera would be fitted to: no camera, no image
 
-    def camera(self, *point_sets: np.ndarray) -> Camera | None:
+    def camera(self, *point_sets: np.ndarray, group: str = "") -> Camera | None:
         allp = np.concatenate(point_sets) if len(point_sets) > 1 else point_sets[0]
+        if self.measure is not None:
+            self.measure.add(group, allp)
+            return None
+        if self.framing is not None and group in self.framing.points:
+            allp = self.framing.points[group]
         ok = finite_rows(allp)
         allp = allp if ok.all() else allp[ok]
         if not len(allp):
@@ -934,6 +989,7 @@ def thumbnails(
     supersample: int = SUPERSAMPLE,
     labels: bool = True,
     errors: list[str] | None = None,
+    framing: Framing | None = None,
 ) -> list[Thumbnail]:
     """Render an asset's views into ``out_dir`` and return what was written (in this order):
 
@@ -960,8 +1016,50 @@ def thumbnails(
     on a bad asset: no mesh with triangles and no bone gives ``[]``, triangles with a
     non-finite vertex are dropped, and a view that fails is left out (its reason appended to ``errors``).
     An unknown ``clip`` or ``joint`` name is a ``ValueError``.
+
+    ``framing`` (a ``Framing``, e.g. ``measure_framing`` of two versions joined by ``Framing.union``)
+    fits each camera to its group's points there instead of to this asset's own poses (a group it lacks
+    keeps the asset's own fit); its ``view`` must be ``view``. Without it each camera is fitted to the
+    asset alone, as always.
     """
+    return _thumbnails(asset, out_dir, prefix, size, clip, times, method, joint, view, supersample, labels,
+                       errors, framing, None)  # fmt: skip
+
+
+def measure_framing(
+    asset: Asset,
+    clip: str | None = None,
+    times: Sequence[float | str] | None = None,
+    method: str = "lbs",
+    view: str | tuple[float, float] = "three-quarter",
+    errors: list[str] | None = None,
+) -> Framing:
+    """The ``Framing`` the cameras of ``thumbnails(asset, ...)`` with these arguments are fitted to, found
+    by posing the same views without drawing any (nothing is written)."""
+    measured = Framing(view)
+    _thumbnails(asset, ".", "", 64, clip, times, method, None, view, 1, False, errors, None, measured)
+    return measured
+
+
+def _thumbnails(
+    asset: Asset,
+    out_dir: Path | str,
+    prefix: str,
+    size: int,
+    clip: str | None,
+    times: Sequence[float | str] | None,
+    method: str,
+    joint: str | None,
+    view: str | tuple[float, float],
+    supersample: int,
+    labels: bool,
+    errors: list[str] | None,
+    framing: Framing | None,
+    measure: Framing | None,
+) -> list[Thumbnail]:
     out = Path(out_dir)
+    if framing is not None and framing.view != view:
+        raise ValueError(f"the framing was measured for view {framing.view!r}, not {view!r}")
     errs = errors if errors is not None else []
     if method not in ("lbs", "dqs", "both"):
         raise ValueError(f"method must be lbs, dqs or both, got {method!r}")
@@ -983,7 +1081,7 @@ def thumbnails(
     if scene is None:
         return []
     stem = _safe_name(prefix)
-    r = _Renderer(size, view, supersample, labels)
+    r = _Renderer(size, view, supersample, labels, framing, measure)
     methods = ["lbs", "dqs"] if method == "both" else [method]
     written: list[Thumbnail] = []
 
@@ -1015,7 +1113,7 @@ def thumbnails(
 
     def do_rest(m: str) -> None:
         pts = rest_pose(m)
-        cam = r.camera(pts)
+        cam = r.camera(pts, group="rest" + suffix(m))
         if cam is None:
             return
         img = r.render(pts, scene.triangles, cam)
@@ -1032,7 +1130,7 @@ def thumbnails(
 
     def do_frames(m: str) -> None:
         sampled = [pose(the_clip, t, m) for _, t, _ in frames]
-        cam = r.camera(*sampled)
+        cam = r.camera(*sampled, group="clip" + suffix(m))
         if cam is None:
             return
         for (name, t, which), pts in zip(frames, sampled, strict=True):
@@ -1060,7 +1158,7 @@ def thumbnails(
         dqs = pose(pose_clip, t, "dqs")
         rb = _bounds(rest_pose("dqs" if method == "dqs" else "lbs"))
         model = float(np.linalg.norm(rb[1] - rb[0])) if rb is not None else 0.0
-        cam = r.camera(lbs, dqs)
+        cam = r.camera(lbs, dqs, group="lbs-dqs")
         if cam is None:
             return
         with np.errstate(all="ignore"):
@@ -1090,7 +1188,7 @@ def thumbnails(
     def do_weights() -> None:
         m0 = "lbs" if method != "dqs" else "dqs"
         pts = rest_pose(m0)
-        cam = r.camera(pts)
+        cam = r.camera(pts, group="weights")
         if cam is None:
             return
         counts = np.concatenate([_influence_counts(m) for m in scene.meshes]).astype(np.float64)
@@ -1247,6 +1345,7 @@ __all__ = [
     "BACKGROUND",
     "Camera",
     "Fragments",
+    "Framing",
     "Thumbnail",
     "VIEWS",
     "colormap",
@@ -1254,6 +1353,7 @@ __all__ = [
     "draw_text",
     "fragments",
     "frame",
+    "measure_framing",
     "rasterize",
     "read_png",
     "render_view",
