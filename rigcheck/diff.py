@@ -28,6 +28,7 @@ from typing import Any
 
 from .config import Overrides
 from .engine import INTERNAL_ERROR, Diagnostic
+from .fingerprint import identity
 from .reports.text import site_label
 from .words import printable
 
@@ -38,9 +39,9 @@ DEFAULT_MAX_CHANGED = 0.01
 
 
 def diagnostic_key(d: Diagnostic) -> tuple[Any, ...]:
-    """What identifies a diagnostic across versions: code, kind and site, not the message."""
-    s = d.site
-    return (d.code, d.data.get("kind"), s.pointer, s.path, s.line, s.joint, s.node)
+    """What identifies a diagnostic across versions: ``rigcheck.fingerprint.identity`` (code, kind and
+    site, not the message), the identity baselines and SARIF use, so that diff and baselines agree."""
+    return identity(d.code, d.site.to_dict(), d.data)
 
 
 @dataclass
@@ -101,13 +102,26 @@ class DiffResult:
         }
 
 
+def _numbered(diags: list[Diagnostic]) -> list[tuple[Any, ...]]:
+    """Each diagnostic's ``diagnostic_key`` and its occurrence among those with that key (as
+    ``fingerprint.fingerprints`` numbers them): a site reported twice is two diagnostics."""
+    seen: dict[tuple[Any, ...], int] = {}
+    out = []
+    for d in diags:
+        k = diagnostic_key(d)
+        seen[k] = seen.get(k, 0) + 1
+        out.append((k, seen[k] - 1))
+    return out
+
+
 def compare_diagnostics(old: list[Diagnostic], new: list[Diagnostic]) -> tuple[list, list, list]:
-    """``(new, fixed, unchanged pairs)`` by ``diagnostic_key``, each in its report's order."""
-    old_by = {diagnostic_key(d): d for d in old}
-    new_keys = {diagnostic_key(d) for d in new}
-    added = [d for d in new if diagnostic_key(d) not in old_by]
-    fixed = [d for d in old if diagnostic_key(d) not in new_keys]
-    same = [(old_by[diagnostic_key(d)], d) for d in new if diagnostic_key(d) in old_by]
+    """``(new, fixed, unchanged pairs)`` by ``diagnostic_key`` and occurrence, each in its report's order."""
+    old_by = dict(zip(_numbered(old), old, strict=True))
+    new_keys = _numbered(new)
+    new_set = set(new_keys)
+    added = [d for k, d in zip(new_keys, new, strict=True) if k not in old_by]
+    fixed = [d for k, d in old_by.items() if k not in new_set]
+    same = [(old_by[k], d) for k, d in zip(new_keys, new, strict=True) if k in old_by]
     return added, fixed, same
 
 
