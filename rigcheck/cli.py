@@ -100,14 +100,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     dif = sub.add_parser(
         "diff",
-        help="compare two versions of an asset",
-        description="Diagnostics new, fixed and unchanged, and the thumbnails of both versions compared. "
-        "Exit 1 when a new diagnostic fails or a view differs beyond the thresholds (a CI gate); 2 when a rule "
-        "crashed on either version.",
+        help="compare two versions of an asset, two folders, or the working tree with a git ref",
+        description="Diagnostics new, fixed and unchanged, and the thumbnails of both versions (drawn with the same "
+        "cameras) compared. `rigcheck diff OLD NEW` takes two files or two folders (assets paired by their path "
+        "in each folder; added, removed, renamed, changed); `rigcheck diff --base REF [PATHS]` compares the "
+        "working tree with a git ref (e.g. --base origin/main assets/ in a pull request). "
+        "Exit 1 when a new diagnostic fails, a view differs beyond the thresholds or a rule crashed (a CI "
+        "gate); 2 for a usage error (a missing file, a ref that does not exist, not in a git work tree).",
     )
-    dif.add_argument("old", type=Path)
-    dif.add_argument("new", type=Path)
-    dif.add_argument("--out", type=Path, metavar="DIR", help="keep both versions' thumbnails and the differences here")
+    dif.add_argument(
+        "paths", nargs="*", type=Path, metavar="PATH", help="OLD NEW (files or folders); with --base: PATHS"
+    )
+    dif.add_argument("--base", metavar="REF", help="compare the working tree's PATHS (default .) with this git ref")
+    dif.add_argument(
+        "--out", type=Path, metavar="DIR", help="keep both versions' thumbnails, the differences and index.html here"
+    )
+    dif.add_argument("--html", type=Path, metavar="FILE", help="write the comparison as one self-contained HTML page")
     dif.add_argument("--no-pictures", action="store_true", help="compare diagnostics only")
     dif.add_argument("--size", type=int, default=256, help="thumbnail size in pixels (default 256)")
     dif.add_argument(
@@ -118,7 +126,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     dif.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
     dif.add_argument("--isolated", action="store_true", help="ignore all configuration files")
-    dif.add_argument("--output-format", choices=["text", "json"], default="text")
+    dif.add_argument(
+        "--output-format",
+        choices=["text", "json", "markdown"],
+        default="text",
+        help="markdown: a summary for a pull-request comment",
+    )
     return p
 
 
@@ -333,35 +346,72 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_diff(args: argparse.Namespace) -> int:
+    import tempfile
+
     from .api import UsageError
     from .config import Overrides
-    from .diff import diff_files, render_text
+    from .diff import diff_files, diff_folders, render_text, render_tree_text
 
-    for p in (args.old, args.new):
-        if not p.is_file():
-            raise UsageError(f"{p}: no such file")
     if args.size < 16 or args.size > 4096:
         raise UsageError("--size must be between 16 and 4096")
     if not (0 <= args.pixel_threshold <= 1 and 0 <= args.max_changed <= 1):
         raise UsageError("--pixel-threshold and --max-changed are shares between 0 and 1")
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise UsageError(f"{args.out}: exists and is not a folder")
-    ov = Overrides(config=args.config)
-    result = diff_files(
-        args.old,
-        args.new,
-        overrides=ov,
-        isolated=args.isolated,
-        out_dir=args.out,
-        pictures=not args.no_pictures,
-        size=args.size,
-        pixel_threshold=args.pixel_threshold,
-        max_changed=args.max_changed,
-    )
+    if args.html is not None and args.html.is_dir():
+        raise UsageError(f"--html {args.html}: is a folder (name the page, e.g. diff.html)")
+    if args.base is None:
+        if len(args.paths) != 2:
+            raise UsageError("diff takes OLD and NEW (two files or two folders), or --base REF [PATHS]")
+        for p in args.paths:
+            if not p.exists():
+                raise UsageError(f"{p}: no such file or folder")
+        if args.paths[0].is_dir() != args.paths[1].is_dir():
+            raise UsageError("OLD and NEW must both be files or both be folders")
+    with tempfile.TemporaryDirectory(prefix="rigcheck-diff-page-") as tmp:
+        # an HTML page without --out: its pictures live here until the page (which embeds them) is written
+        out = args.out if args.out is not None or args.html is None else Path(tmp)
+        common = dict(
+            overrides=Overrides(config=args.config),
+            isolated=args.isolated,
+            out_dir=out,
+            pictures=not args.no_pictures,
+            size=args.size,
+            pixel_threshold=args.pixel_threshold,
+            max_changed=args.max_changed,
+        )
+        if args.base is not None:
+            from .diff_git import diff_ref
+
+            result: Any = diff_ref(args.base, [str(p) for p in args.paths], **common)
+        elif args.paths[0].is_dir():
+            result = diff_folders(args.paths[0], args.paths[1], **common)
+        else:
+            result = diff_files(args.paths[0], args.paths[1], **common)
+        data = result.to_json()
+        if args.out is not None or args.html is not None:
+            from .reports import diff_html
+
+            if args.out is not None:
+                diff_html.write(data, args.out / "index.html")
+            if args.html is not None:
+                try:
+                    diff_html.write(data, args.html)
+                except OSError as exc:
+                    raise UsageError(f"--html {args.html}: {exc.strerror or exc}") from None
+        if out is not None and args.out is None:  # the pictures go with the temporary folder
+            for r in getattr(result, "assets", [result]):
+                for i in r.images:
+                    i.old = i.new = i.difference = None
+            data = result.to_json()
     if args.output_format == "json":
-        sys.stdout.write(json.dumps(result.to_json(), indent=2) + "\n")
+        sys.stdout.write(json.dumps(data, indent=2) + "\n")
+    elif args.output_format == "markdown":
+        from .reports import diff_markdown
+
+        sys.stdout.write(diff_markdown.render(data))
     else:
-        sys.stdout.write(render_text(result))
+        sys.stdout.write(render_text(result) if hasattr(result, "images") else render_tree_text(result))
     return 1 if result.failed else 0
 
 

@@ -1,0 +1,277 @@
+"""``rigcheck diff --base REF [PATHS]``: the working tree against a git ref, for a pull request.
+
+What changed comes from git: ``git diff --name-status -z -M REF -- PATHS`` (modified, added, deleted,
+type-changed, copied, and renamed files with git's similarity score: git pairs renames by similarity,
+not only identical bytes) plus the untracked files git does not ignore (``git ls-files --others
+--exclude-standard``). Only assets among them are compared; a changed resource (``.bin``, an image)
+makes the assets of the working tree that reference it (``api.resource_referrers``) changed too. Assets
+that the configuration's ``exclude`` leaves out are left out, as ``rigcheck lint PATHS`` would.
+
+The old versions are materialized with ``git archive REF -- <the folders the old assets live in>`` and
+the configuration files (``rigcheck.toml``, ``pyproject.toml``) above them, so that the old version is
+linted with its own configuration and its resources (a loader reads only inside an asset's folder).
+The archive is extracted into a temporary folder, member by member and safely: only regular files
+and folders (a symbolic link is skipped and noted, never created or followed), no path that is
+absolute or leaves the folder, at most ``MAX_MEMBERS`` members and ``MAX_BYTES`` bytes in all. Nothing
+is ever written into the user's tree (pictures go to ``--out`` only). A ref that is not a commit, or a
+current folder that is not in a git work tree, is a ``UsageError`` (exit 2).
+
+Only the changed assets are linted and rendered, on each side, together (the cross-asset pass sees
+the changed assets of its side, not the rest of the tree). Paths are relative to the work tree's top.
+"""
+
+from __future__ import annotations
+
+import os
+import posixpath
+import shutil
+import subprocess
+import tarfile
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+from .config import Overrides
+from .diff import DEFAULT_MAX_CHANGED, DEFAULT_PIXEL_THRESHOLD, Pair, TreeDiff, compare_tree
+
+MAX_BYTES = 4 << 30
+"""The most the old versions' folders may hold in all (bytes) before the diff stops (exit 2)."""
+MAX_MEMBERS = 200_000
+"""The most files and folders they may hold."""
+CONFIG_NAMES = ("rigcheck.toml", "pyproject.toml")
+
+
+def _usage(message: str) -> Exception:
+    from .api import UsageError
+
+    return UsageError(message)
+
+
+def git(args: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess[bytes]:
+    """Run ``git`` (no pager, no prompt, no external diff) and return its bytes; failures as UsageError."""
+    env = dict(os.environ, GIT_TERMINAL_PROMPT="0", GIT_PAGER="cat", LC_ALL="C")
+    try:
+        proc = subprocess.run(
+            ["git", "-c", "core.quotepath=off", "--no-pager", *args], cwd=cwd, capture_output=True, env=env
+        )
+    except FileNotFoundError:
+        raise _usage("--base needs git, which is not on PATH") from None
+    if check and proc.returncode != 0:
+        err = proc.stderr.decode("utf-8", "backslashreplace").strip().splitlines()
+        raise _usage(f"git {args[0]} failed: {err[-1] if err else f'exit {proc.returncode}'}")
+    return proc
+
+
+def work_tree(cwd: Path) -> Path:
+    """The top of the git work tree ``cwd`` is in; UsageError when there is none."""
+    proc = git(["rev-parse", "--show-toplevel"], cwd, check=False)
+    if proc.returncode != 0:
+        raise _usage(f"--base: {cwd} is not inside a git work tree (run it in the repository)")
+    return Path(os.fsdecode(proc.stdout.rstrip(b"\n")))
+
+
+def resolve_ref(ref: str, top: Path) -> str:
+    """The commit ``ref`` names (full hash); UsageError for a ref that does not exist."""
+    if not ref or ref.startswith("-"):
+        raise _usage(f"--base {ref!r}: not a git ref")
+    proc = git(["rev-parse", "--verify", "--quiet", "--end-of-options", f"{ref}^{{commit}}"], top, check=False)
+    if proc.returncode != 0:
+        raise _usage(f"--base {ref}: no such commit in {top} (fetch it first, e.g. git fetch origin main)")
+    return proc.stdout.decode("ascii").strip()
+
+
+def changes(commit: str, top: Path, paths: list[str], cwd: Path) -> list[Pair]:
+    """Every changed file under ``paths`` (relative to ``cwd``) as ``Pair`` of top-relative paths."""
+    specs = paths or ["."]
+    out = git(["diff", "--name-status", "-z", "-M90%", "--no-ext-diff", commit, "--", *specs], cwd).stdout
+    fields = [os.fsdecode(f) for f in out.split(b"\0")]
+    pairs: list[Pair] = []
+    i = 0
+    while i < len(fields) and fields[i]:
+        code = fields[i]
+        kind = code[0]
+        if kind in "RC":
+            a, b = fields[i + 1], fields[i + 2]
+            i += 3
+            score = int(code[1:]) if code[1:].isdigit() else None
+            pairs.append(Pair("renamed", a, b, score) if kind == "R" else Pair("added", None, b))
+            continue
+        p = fields[i + 1]
+        i += 2
+        if kind == "A":
+            pairs.append(Pair("added", None, p))
+        elif kind == "D":
+            pairs.append(Pair("removed", p, None))
+        elif kind in "MT":
+            pairs.append(Pair("changed", p, p))
+    extra = git(["ls-files", "-z", "--others", "--exclude-standard", "--full-name", "--", *specs], cwd).stdout
+    pairs += [Pair("added", None, os.fsdecode(f)) for f in extra.split(b"\0") if f]
+    return pairs
+
+
+def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
+    """Extract a streamed archive into ``dest``: regular files and folders only, each inside ``dest``,
+    bounded in count and bytes (``MAX_MEMBERS``, ``MAX_BYTES``)."""
+    total = count = 0
+    links = 0
+    for m in tar:
+        count += 1
+        if count > MAX_MEMBERS:
+            raise _usage(f"--base: the old versions' folders hold more than {MAX_MEMBERS} files; narrow PATHS")
+        name = posixpath.normpath(m.name)
+        if name.startswith(("/", "../")) or name == ".." or "\\" in m.name or ":" in name.split("/")[0]:
+            notes.append(f"git archive member {m.name!r} skipped: outside the folder")
+            continue
+        if name == ".":
+            continue
+        target = dest / name
+        if m.isdir():
+            target.mkdir(parents=True, exist_ok=True)
+            continue
+        if not m.isreg():  # symbolic links (and anything else) are never created, so never followed
+            links += 1
+            continue
+        total += m.size
+        if total > MAX_BYTES:
+            raise _usage(f"--base: the old versions' folders hold more than {MAX_BYTES} bytes; narrow PATHS")
+        parent = target.parent
+        parent.mkdir(parents=True, exist_ok=True)
+        if Path(os.path.realpath(parent)) != Path(os.path.realpath(dest)) / Path(name).parent:
+            notes.append(f"git archive member {m.name!r} skipped: its folder is not where it should be")
+            continue
+        src = tar.extractfile(m)
+        if src is None:
+            continue
+        with src, open(target, "xb") as fh:
+            shutil.copyfileobj(src, fh, length=1 << 20)
+    if links:
+        notes.append(f"{links} symbolic link(s) of the old version not materialized (links are never followed)")
+
+
+def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: list[str]) -> None:
+    """The folders ``files`` (top-relative) live in at ``commit``, and the configuration files above
+    them, extracted safely into ``dest``."""
+    folders = sorted({posixpath.dirname(f) for f in files})
+    kept: list[str] = []
+    for f in folders:  # a folder inside another one that is archived anyway is not named twice
+        if not any(k == "" or f == k or f.startswith(k + "/") for k in kept):
+            kept.append(f)
+    configs: set[str] = set()
+    for f in folders:
+        parts = f.split("/") if f else []
+        for k in range(len(parts) + 1):
+            configs.update(posixpath.join(*parts[:k], n) if k else n for n in CONFIG_NAMES)
+    listed = git(["ls-tree", "-z", "--name-only", "--full-name", commit, "--", *sorted(configs)], top).stdout
+    specs = [f":(literal){k}" if k else "." for k in kept]
+    specs += [f":(literal){os.fsdecode(c)}" for c in listed.split(b"\0") if c]
+    dest.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, GIT_TERMINAL_PROMPT="0", LC_ALL="C")
+    with tempfile.TemporaryFile() as err:
+        proc = subprocess.Popen(
+            ["git", "archive", "--format=tar", commit, "--", *specs],
+            cwd=top,
+            stdout=subprocess.PIPE,
+            stderr=err,
+            env=env,
+        )
+        assert proc.stdout is not None
+        try:
+            with tarfile.open(fileobj=proc.stdout, mode="r|") as tar:
+                _members_safe(tar, dest, notes)
+        except tarfile.TarError as exc:
+            proc.kill()
+            raise _usage(f"--base: git archive gave an unreadable archive ({exc})") from None
+        except BaseException:
+            proc.kill()
+            raise
+        finally:
+            proc.stdout.close()
+            rc = proc.wait()
+        if rc != 0 and rc != -9:
+            err.seek(0)
+            lines = err.read().decode("utf-8", "backslashreplace").strip().splitlines()
+            raise _usage(f"git archive failed: {lines[-1] if lines else f'exit {rc}'}")
+
+
+def diff_ref(
+    ref: str,
+    paths: list[str] | None = None,
+    overrides: Overrides | None = None,
+    isolated: bool = False,
+    out_dir: Path | None = None,
+    pictures: bool = True,
+    size: int = 256,
+    pixel_threshold: float = DEFAULT_PIXEL_THRESHOLD,
+    max_changed: float = DEFAULT_MAX_CHANGED,
+    cwd: Path | None = None,
+) -> TreeDiff:
+    """Compare the working tree's assets under ``paths`` (default ``.``) with their versions at ``ref``."""
+    from .api import is_asset_name, resource_referrers
+    from .config import ConfigResolver, is_excluded, relative_to_root
+    from .diff import _lint_side
+    from .resources import is_resource
+
+    here = Path(cwd) if cwd is not None else Path.cwd()
+    top = work_tree(here)
+    commit = resolve_ref(ref, top)
+    for p in paths or []:
+        if not (here / p).exists() and not git(["ls-tree", commit, "--", p], here).stdout:
+            raise _usage(f"{p}: no such file or folder in the working tree nor at {ref}")
+    ov = overrides or Overrides()
+    resolver = ConfigResolver(ov, isolated=isolated)
+    notes: list[str] = []
+    pairs: list[Pair] = []
+    named: set[str] = set()
+    for pair in changes(commit, top, list(paths or []), here):
+        names = [n for n in (pair.old, pair.new) if n is not None]
+        if any(is_asset_name(n) for n in names):
+            if pair.status == "renamed" and not all(is_asset_name(n) for n in names):
+                pairs += [Pair("removed", pair.old, None)] if is_asset_name(pair.old or "") else []
+                pairs += [Pair("added", None, pair.new)] if is_asset_name(pair.new or "") else []
+            else:
+                pairs.append(pair)
+            named.update(names)
+        elif any(is_resource(Path(n)) for n in names):  # a .bin or an image: its referrers changed
+            for n in names:
+                if (top / n).is_file():
+                    for fp in resource_referrers(top / n, resolver):
+                        rel = Path(os.path.relpath(fp, top)).as_posix()
+                        if rel not in named:
+                            named.add(rel)
+                            pairs.append(Pair("changed", rel, rel))
+
+    def kept(rel: str) -> bool:
+        s = resolver.settings_for(top / rel)
+        return not is_excluded(relative_to_root(top / rel, s.root), s.exclude)
+
+    pairs = [p for p in pairs if all(kept(n) for n in (p.old, p.new) if n is not None)]
+    pairs.sort(key=lambda p: (p.new or p.old or "", p.old or ""))
+    with tempfile.TemporaryDirectory(prefix="rigcheck-base-") as tmp:
+        old_root = Path(tmp) / "old"
+        olds = sorted({p.old for p in pairs if p.old is not None})
+        if olds:
+            materialize(commit, top, olds, old_root, notes)
+        old_files = {}
+        for p in list(pairs):
+            if p.old is not None and not (old_root / p.old).is_file():
+                if p.new is None:  # not materialized (a link, or skipped): nothing to compare
+                    notes.append(f"{p.old}: its version at {ref} could not be read")
+                    pairs.remove(p)
+                    continue
+                p.status, p.old = "added", None  # a resource's referrer that did not exist at REF
+            if p.old is not None:
+                old_files[p.old] = old_root / p.old
+        new_files = {p.new: top / p.new for p in pairs if p.new is not None}
+        lint_ov = replace(ov, force_exclude=False)
+        ro, rso = _lint_side(list(old_files.values()), old_root, lint_ov, isolated)
+        rn, rsn = _lint_side(list(new_files.values()), top, lint_ov, isolated)
+        label = " ".join(paths) if paths else "."
+        tree = compare_tree(
+            "git", ref, label, pairs, old_files, new_files, ro, rn, rso, rsn, out_dir, pictures, size,
+            pixel_threshold, max_changed,
+        )  # fmt: skip
+    tree.notes[:0] = notes
+    return tree
+
+
+__all__ = ["MAX_BYTES", "MAX_MEMBERS", "changes", "diff_ref", "materialize", "resolve_ref", "work_tree"]
