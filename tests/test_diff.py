@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -168,3 +169,280 @@ def test_both_files_are_compared_under_force_exclude_and_a_resource_is_refused(t
     assert bins, "the external buffer"
     assert main(["diff", str(chain), str(bins[0]), "--no-pictures"]) == 2
     assert "a resource file, not an asset" in capsys.readouterr().err
+
+
+# -- the same camera for both versions ---------------------------------------------------------------
+
+
+def _bend(b, parts, extra=()):
+    from rigcheck.testing.cases import vis
+
+    q = vis._quats((0.0, 0.0, 1.0), np.radians(34.0) * np.sin(np.pi * vis.TIMES))
+    b.add_animation("bend", [(parts["joint_nodes"][1], "rotation", vis.TIMES, q, "LINEAR"), *extra])
+    return b
+
+
+def _far_vertex() -> object:
+    """vis.good() plus one vertex far to the side that no triangle uses (a loose vertex an exporter left,
+    weighted to the root): nothing drawn changes, but every view of it is framed wider today."""
+    b, parts = skinned_chain()
+    _bend(b, parts)
+    prim = b.doc["meshes"][parts["mesh"]]["primitives"][0]
+    pos = np.concatenate([parts["positions"], np.array([[4.0, 1.5, 0.0]], np.float32)])
+    ji = np.concatenate([parts["joints"], np.zeros((1, 4), parts["joints"].dtype)])
+    jw = np.concatenate([parts["weights"], np.array([[1, 0, 0, 0]], np.float32)])
+    prim["attributes"] = {
+        "POSITION": b.add_accessor(pos, minmax=True),
+        "JOINTS_0": b.add_accessor(ji),
+        "WEIGHTS_0": b.add_accessor(jw),
+    }
+    return b
+
+
+def _moving_clip() -> object:
+    """vis.good()'s bend plus the root moving 3 units along +X over the clip: the same pose at t = 0."""
+    from rigcheck.testing.cases import vis
+
+    b, parts = skinned_chain()
+    tr = np.stack([3.0 * vis.TIMES, np.zeros(5), np.zeros(5)], axis=1)
+    return _bend(b, parts, [(parts["joint_nodes"][0], "translation", vis.TIMES, tr, "LINEAR")])
+
+
+def _today(old: Path, new: Path, folder: Path, size: int = 64) -> dict[str, float]:
+    """The changed share per view as ``rigcheck diff`` measured it before the shared camera: each version
+    framed on itself (``thumbnails`` without ``framing``)."""
+    from rigcheck.api import load_asset
+    from rigcheck.config import ConfigResolver, Overrides
+    from rigcheck.render import thumbnails
+
+    resolver = ConfigResolver(Overrides(), isolated=True)
+    made = []
+    for side, p in (("old", old), ("new", new)):
+        asset = load_asset(p, p.name, resolver.compiled_for(p))
+        made.append({t.name: folder / side / t.path for t in thumbnails(asset, folder / side, side, size=size)})
+    return {c.view: c.changed_share for c in compare_pictures(made[0], made[1], None)}
+
+
+def test_an_unchanged_rest_pose_framed_wider_is_not_a_changed_picture(tmp_path):
+    """Issue 12 item 5: each version framed on itself counted a reframed, unchanged pose as ~17% changed
+    pixels (64 px; 17.3% at 256 px); framed once on both, the rest view and every clip view are unchanged."""
+    from rigcheck.testing.cases import vis
+
+    old = vis.good().write(tmp_path / "old.glb")
+    new = _far_vertex().write(tmp_path / "new.glb")
+    today = _today(old, new, tmp_path / "today")
+    assert today["rest"] > 0.15 and today["clip-first"] > 0.1  # measured: 0.1667 and 0.1431
+    res = diff_files(old, new, isolated=True, out_dir=tmp_path / "out", size=64)
+    views = {i.view: i for i in res.images}
+    for v in ("rest", "clip-first", "clip-middle", "clip-last", "weights"):
+        assert (views[v].changed_share, views[v].max_error, views[v].differs) == (0.0, 0.0, False), v
+    assert not res.failed  # lbs-dqs: its heat scale is relative to the (larger) model size, below max-changed
+    assert views["lbs-dqs"].changed_share < 0.01
+
+
+def test_a_clip_that_moves_further_leaves_its_first_frame_and_rest_unchanged(tmp_path):
+    from rigcheck.testing.cases import vis
+
+    old = vis.good().write(tmp_path / "old.glb")
+    new = _moving_clip().write(tmp_path / "new.glb")
+    today = _today(old, new, tmp_path / "today")
+    assert today["clip-first"] > 0.1 and today["rest"] == 0.0  # measured: 0.1785 (the clip camera moved)
+    res = diff_files(old, new, isolated=True, out_dir=tmp_path / "out", size=64)
+    views = {i.view: i for i in res.images}
+    assert (views["clip-first"].changed_share, views["clip-first"].max_error) == (0.0, 0.0)
+    assert (views["rest"].changed_share, views["weights"].changed_share) == (0.0, 0.0)
+    assert views["clip-last"].differs and views["clip-middle"].differs  # the model really is elsewhere
+    assert res.failed
+
+
+def test_a_framing_measured_on_the_asset_itself_changes_no_picture(tmp_path):
+    """``thumbnails`` without ``framing`` (render, the lint report) is unchanged: framing on the asset's own
+    measured points gives the same bytes; a framing of another view is refused."""
+    from rigcheck.api import load_asset
+    from rigcheck.config import ConfigResolver, Overrides
+    from rigcheck.render import Framing, measure_framing, thumbnails
+    from rigcheck.testing.cases import vis
+
+    p = vis.good().write(tmp_path / "a.glb")
+    asset = load_asset(p, "a.glb", ConfigResolver(Overrides(), isolated=True).compiled_for(p))
+    plain = thumbnails(asset, tmp_path / "plain", size=64)
+    framing = measure_framing(asset)
+    assert sorted(framing.points) == ["clip", "lbs-dqs", "rest", "weights"]
+    assert all(len(v) <= 12 for v in framing.points.values())  # the extremes only
+    framed = thumbnails(asset, tmp_path / "framed", size=64, framing=framing)
+    assert [t.name for t in plain] == [t.name for t in framed]
+    for t in plain:
+        assert (tmp_path / "plain" / t.path).read_bytes() == (tmp_path / "framed" / t.path).read_bytes(), t.name
+    both = framing.union(measure_framing(asset))
+    assert all(len(both.points[k]) == 2 * len(framing.points[k]) for k in framing.points)
+    with pytest.raises(ValueError, match="framing"):
+        thumbnails(asset, tmp_path / "x", size=64, framing=Framing("front"))
+    assert not (tmp_path / "x").exists()
+
+
+# -- folders -----------------------------------------------------------------------------------------
+
+
+def _two_folders(tmp_path: Path) -> tuple[Path, Path]:
+    from rigcheck.testing.cases import vis
+
+    old, new = tmp_path / "old", tmp_path / "new"
+    for d in (old, new, old / "sub", new / "sub"):
+        d.mkdir()
+    vis.good().write(old / "keep.glb")
+    vis.good().write(new / "keep.glb")
+    vis.good().write(old / "sub" / "edit.glb")
+    vis.bad().write(new / "sub" / "edit.glb")  # the candy-wrapper twist: VIS001 and differing clip views
+    skinned_chain()[0].write(old / "gone.glb")
+    _bad_weights(new / "added.glb")  # SKN001, an error: fails
+    vis.bad().write(old / "before.glb")
+    vis.bad().write(new / "sub" / "after.glb")  # the same bytes elsewhere: renamed
+    skinned_chain()[0].write(old / "ext.gltf", external_bin=True)
+    skinned_chain()[0].write(new / "ext.gltf", external_bin=True)
+    data = bytearray((new / "ext.bin").read_bytes())
+    data[:12] = np.array([0.5, 0.0, 0.0], np.float32).tobytes()  # one vertex moved: only the .bin changed
+    (new / "ext.bin").write_bytes(bytes(data))
+    return old, new
+
+
+def test_folders_pair_assets_added_removed_renamed_changed_and_unchanged(tmp_path, monkeypatch, capsys):
+    from rigcheck.cli import main
+
+    old, new = _two_folders(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["diff", "old", "new", "--isolated", "--size", "64", "--output-format", "json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["mode"] == "folders" and (report["old"], report["new"]) == ("old", "new")
+    got = [(a["status"], a["old"], a["new"]) for a in report["assets"]]
+    assert got == [
+        ("added", None, "added.glb"),
+        ("changed", "ext.gltf", "ext.gltf"),  # by content: the asset's bytes and the files it references
+        ("removed", "gone.glb", None),
+        ("unchanged", "keep.glb", "keep.glb"),
+        ("renamed", "before.glb", "sub/after.glb"),
+        ("changed", "sub/edit.glb", "sub/edit.glb"),
+    ]
+    by = {a["new"] or a["old"]: a for a in report["assets"]}
+    assert [d["code"] for d in by["added.glb"]["added"]] == ["SKN001"] and by["added.glb"]["summary"]["failed"]
+    assert {i["only"] for i in by["added.glb"]["images"]} == {"new"}  # shown, not compared
+    assert not any(i["differs"] for i in by["added.glb"]["images"] + by["gone.glb"]["images"])
+    assert by["gone.glb"]["summary"]["failed"] is False and by["gone.glb"]["images"]
+    assert by["keep.glb"]["images"] == [] and by["sub/after.glb"]["images"] == []  # same bytes: not rendered
+    assert by["sub/after.glb"]["similarity"] is None and by["sub/after.glb"]["summary"]["unchanged"] == 1
+    assert [d["code"] for d in by["sub/edit.glb"]["added"]] == ["VIS001"]
+    edit_views = {i["view"]: i for i in by["sub/edit.glb"]["images"]}
+    assert edit_views["clip-middle"]["differs"] and not edit_views["rest"]["differs"]
+    assert {k: report["summary"][k] for k in report["summary"] if k.startswith("assets")} == {
+        "assets": 6,
+        "assets_added": 1,
+        "assets_removed": 1,
+        "assets_renamed": 1,
+        "assets_changed": 2,
+        "assets_unchanged": 1,
+        "assets_failed": 3,  # added.glb's SKN001 error; ext.gltf's and sub/edit.glb's differing views
+    }
+    assert by["ext.gltf"]["added"] == [] and any(i["differs"] for i in by["ext.gltf"]["images"])
+    assert report["summary"]["failed"] is True
+    # the folders against themselves: nothing changed, exit 0, nothing rendered
+    assert main(["diff", "new", "new", "--isolated", "--size", "64"]) == 0
+    out = capsys.readouterr().out
+    assert "0 added, 0 removed, 0 renamed, 0 changed, 5 unchanged" in out and "verdict: pass" in out
+
+
+def test_folder_diff_text_and_usage_errors(tmp_path, monkeypatch, capsys):
+    from rigcheck.cli import main
+
+    old, new = _two_folders(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["diff", "old", "new", "--isolated", "--no-pictures"]) == 1
+    out = capsys.readouterr().out
+    assert "assets: 1 added, 1 removed, 1 renamed, 2 changed, 1 unchanged" in out
+    assert "RENAMED before.glb -> sub/after.glb\n" in out and "ADDED added.glb  FAIL\n" in out
+    assert "  + SKN001 [E]" in out and "keep.glb" not in out
+    assert main(["diff", "old", "new/keep.glb"]) == 2
+    assert "both be files or both be folders" in capsys.readouterr().err
+    assert main(["diff", "old"]) == 2
+    assert "OLD and NEW" in capsys.readouterr().err
+    assert main(["diff", "old", "nowhere"]) == 2
+    assert "nowhere: no such file or folder" in capsys.readouterr().err
+
+
+def test_diagnostic_key_is_the_fingerprint_identity():
+    from rigcheck.fingerprint import identity
+
+    d = diag("RIG004", "/skins/0", kind="unused")
+    assert diagnostic_key(d) == identity("RIG004", {"pointer": "/skins/0"}, {"kind": "unused"})
+    # one site reported twice is two diagnostics: one of them going away is a fix
+    added, fixed, same = compare_diagnostics([d, diag("RIG004", "/skins/0", kind="unused")], [d])
+    assert (len(added), len(fixed), len(same)) == (0, 1, 1)
+
+
+# -- HTML and Markdown: asset strings escaped ---------------------------------------------------------
+
+INJECT = "<img src=x onerror=alert(1)>[pr](javascript:alert(1))`|*b*_www.evil.example"
+
+
+def _hostile_folders(tmp_path: Path) -> tuple[Path, Path]:
+    """OLD and NEW each hold a glTF with hostile joint/clip names (tests/test_output_escaping.hostile) under a
+    file name that carries HTML, a Markdown link, a backtick and a table pipe; NEW moves one vertex of it
+    (a changed asset with pictures on both sides) and adds a second one (every diagnostic new)."""
+    from tests.test_output_escaping import hostile
+
+    old, new = tmp_path / "old", tmp_path / "new"
+    old.mkdir()
+    new.mkdir()
+    hostile(old, INJECT + ".gltf")
+    a = hostile(new, INJECT + ".gltf")
+    bin_path = new / (INJECT + ".bin")
+    data = bytearray(bin_path.read_bytes())
+    data[:12] = np.array([1.5, 0.0, 0.0], np.float32).tobytes()  # the first vertex, pulled out sideways
+    bin_path.write_bytes(bytes(data))
+    hostile(new, "added " + INJECT + ".gltf")
+    assert a.is_file()
+    return old, new
+
+
+def test_html_page_is_self_contained_and_escapes_every_asset_string(tmp_path, monkeypatch, capsys):
+    from rigcheck.cli import main
+    from rigcheck.reports.diff_html import CSP
+
+    _hostile_folders(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["diff", "old", "new", "--isolated", "--size", "64", "--html", "page.html"]) == 1
+    capsys.readouterr()
+    page = (tmp_path / "page.html").read_text(encoding="utf-8")
+    assert "<img src=x" not in page and "&lt;img src=x onerror=alert(1)&gt;[pr](javascript:alert(1))`|" in page
+    assert "<script" not in page.lower() and f'content="{CSP}"'.replace("'", "&#x27;") in page
+    assert "default-src 'none'; img-src data:;" in CSP and "script-src" not in CSP
+    srcs = __import__("re").findall(r'<img src="([^"]*)"', page)
+    # the changed asset: old | new | difference for its 6 views; the added one: its 6 views, new only
+    assert len(srcs) == 3 * 6 + 6 and all(s.startswith("data:image/png;base64,") for s in srcs)
+    assert all(h.startswith("#") for h in __import__("re").findall(r'href="([^"]*)"', page))
+    assert page.count('<section class="asset"') == 2 and 'data-status="added"' in page
+    assert "New diagnostics (" in page and "RIG008" in page
+    assert not list(tmp_path.glob("rigcheck-diff-*"))  # no --out: the pictures went with a temporary folder
+
+
+def test_markdown_summary_cannot_be_injected(tmp_path, monkeypatch, capsys):
+    import re
+
+    from rigcheck.cli import main
+    from tests.test_output_escaping import RAW
+
+    _hostile_folders(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["diff", "old", "new", "--isolated", "--size", "64", "--output-format", "markdown"]) == 1
+    md = capsys.readouterr().out
+    assert md.startswith("## rigcheck diff: ❌ FAIL\n") and not RAW.search(md)
+    spans = re.compile(r"(`+) (.*?) \1|(`+)([^` ].*?[^` ]|[^` ])\3")
+    outside = spans.sub("", md)
+    for bad in ("<img", "](", "[pr", "javascript", "www.evil", "*b*"):
+        assert bad not in outside, bad
+    assert "<details><summary>Notes</summary>" not in md or "</details>" in md
+    rows = [line for line in md.splitlines() if line.startswith("| ") and "Status" not in line]
+    assert len(rows) == 2
+    for row in rows:  # 6 cells: the pipe inside the name is escaped
+        assert len(re.findall(r"(?<!\\)\|", row)) == 7, row
+    assert "``" in md  # the backtick in the name: a longer fence
+    new_lines = [line for line in md.splitlines() if line.startswith("- ") and "RIG008" in line]
+    assert new_lines and all("`added <img src=x" in line or "``added <img src=x" in line for line in new_lines)
