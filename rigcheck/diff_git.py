@@ -145,7 +145,7 @@ def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
         with src, open(target, "xb") as fh:
             shutil.copyfileobj(src, fh, length=1 << 20)
     if links:
-        notes.append(f"{links} symbolic link(s) of the old version not materialized (links are never followed)")
+        notes.append(f"{links} link(s) (symbolic or hard) of the old version not materialized: never followed")
 
 
 def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: list[str]) -> None:
