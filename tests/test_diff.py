@@ -313,6 +313,11 @@ def test_folders_pair_assets_added_removed_renamed_changed_and_unchanged(tmp_pat
     assert main(["diff", "old", "new", "--isolated", "--size", "64", "--output-format", "json"]) == 1
     report = json.loads(capsys.readouterr().out)
     assert report["mode"] == "folders" and (report["old"], report["new"]) == ("old", "new")
+    assert sorted(report) == ["assets", "mode", "new", "notes", "old", "summary"]
+    two_file_keys = ["added", "changed", "fixed", "images", "internal_errors", "new", "notes", "old", "summary"]
+    assert all(sorted(a) == sorted([*two_file_keys, "status", "similarity"]) for a in report["assets"])
+    image_keys = ["changed_share", "difference", "differs", "max_error", "mean_error", "new", "old", "only", "view"]
+    assert all(sorted(i) == image_keys for a in report["assets"] for i in a["images"])
     got = [(a["status"], a["old"], a["new"]) for a in report["assets"]]
     assert got == [
         ("added", None, "added.glb"),
@@ -446,3 +451,21 @@ def test_markdown_summary_cannot_be_injected(tmp_path, monkeypatch, capsys):
     assert "``" in md  # the backtick in the name: a longer fence
     new_lines = [line for line in md.splitlines() if line.startswith("- ") and "RIG008" in line]
     assert new_lines and all("`added <img src=x" in line or "``added <img src=x" in line for line in new_lines)
+
+
+def test_two_files_as_markdown_and_html(tmp_path, monkeypatch, capsys):
+    from rigcheck.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    skinned_chain()[0].write(tmp_path / "good.glb")
+    _bad_weights(tmp_path / "bad.glb")
+    assert main(["diff", "good.glb", "bad.glb", "--isolated", "--no-pictures", "--output-format", "markdown"]) == 1
+    md = capsys.readouterr().out
+    assert "| changed | `bad.glb` | 1 | 0 | 0 of 0 | FAIL |" in md
+    assert "- `bad.glb` `SKN001` error at `/meshes/0/primitives/0`: `" in md
+    assert main(["diff", "good.glb", "bad.glb", "--isolated", "--size", "64", "--html", "p.html"]) == 1
+    page = (tmp_path / "p.html").read_text(encoding="utf-8")
+    assert page.count('<section class="asset"') == 1 and "New diagnostics (1)" in page
+    assert 'view rest: <span class="same">same</span>' in page
+    assert main(["diff", "good.glb", "bad.glb", "--html", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
