@@ -96,9 +96,9 @@ def asset_section(i: int, a: dict[str, Any]) -> str:
         f'<header><span class="status {e(status)}">{e(status)}</span><h2>{e(name)}</h2>'
         + (f'<span class="muted">{e(sim)}% similar</span>' if sim is not None else "")
         + f'<span class="verdict {"fail" if failed else "pass"}">{"FAIL" if failed else "pass"}</span></header>',
-        f'<p class="muted">{e(s.get("added", 0))} new, {e(s.get("fixed", 0))} fixed, '
-        f"{e(s.get('unchanged', 0))} unchanged diagnostics; {e(s.get('views_differ', 0))} of "
-        f"{e(s.get('views', 0))} views differ</p>",
+        f'<p class="muted">diagnostics: {e(s.get("added", 0))} new, {e(s.get("fixed", 0))} fixed, '
+        f"{e(s.get('unchanged', 0))} unchanged; views: {e(s.get('views_differ', 0))} of "
+        f"{e(s.get('views', 0))} differ</p>",
     ]
     out.append(_diag_table("New diagnostics", "new", a.get("added") or []))
     out.append(_diag_table("Fixed diagnostics", "fixed", a.get("fixed") or []))

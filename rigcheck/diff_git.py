@@ -33,6 +33,7 @@ from pathlib import Path
 
 from .config import Overrides
 from .diff import DEFAULT_MAX_CHANGED, DEFAULT_PIXEL_THRESHOLD, Pair, TreeDiff, compare_tree
+from .words import plural
 
 MAX_BYTES = 4 << 30
 """The most the old versions' folders may hold in all (bytes) before the diff stops (exit 2)."""
@@ -117,7 +118,9 @@ def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
     for m in tar:
         count += 1
         if count > MAX_MEMBERS:
-            raise _usage(f"--base: the old versions' folders hold more than {MAX_MEMBERS} files; narrow PATHS")
+            raise _usage(
+                f"--base: the old versions' folders hold more than {plural(MAX_MEMBERS, 'file')}; narrow PATHS"
+            )
         name = posixpath.normpath(m.name)
         if name.startswith(("/", "../")) or name == ".." or "\\" in m.name or ":" in name.split("/")[0]:
             notes.append(f"git archive member {m.name!r} skipped: outside the folder")
@@ -133,7 +136,7 @@ def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
             continue
         total += m.size
         if total > MAX_BYTES:
-            raise _usage(f"--base: the old versions' folders hold more than {MAX_BYTES} bytes; narrow PATHS")
+            raise _usage(f"--base: the old versions' folders hold more than {plural(MAX_BYTES, 'byte')}; narrow PATHS")
         parent = target.parent
         parent.mkdir(parents=True, exist_ok=True)
         if Path(os.path.realpath(parent)) != Path(os.path.realpath(dest)) / Path(name).parent:
@@ -145,7 +148,7 @@ def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
         with src, open(target, "xb") as fh:
             shutil.copyfileobj(src, fh, length=1 << 20)
     if links:
-        notes.append(f"{links} link(s) (symbolic or hard) of the old version not materialized: never followed")
+        notes.append(f"{plural(links, 'link')} (symbolic or hard) of the old version not materialized: never followed")
 
 
 def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: list[str]) -> None:

@@ -189,7 +189,7 @@ def test_archive_extraction_stays_inside_and_is_bounded(tmp_path, monkeypatch):
     made = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
     assert made == ["dest", "dest/ok", "dest/ok/a.gltf", "dest/ok/link", "dest/ok/link/through.txt"]
     assert not any(p.is_symlink() for p in dest.rglob("*"))
-    assert sum("outside the folder" in n for n in notes) == 3 and "2 link(s) (symbolic or hard)" in notes[-1]
+    assert sum("outside the folder" in n for n in notes) == 3 and "2 links (symbolic or hard)" in notes[-1]
     monkeypatch.setattr(diff_git, "MAX_BYTES", 10)
     with pytest.raises(UsageError, match="more than 10 bytes"):
         diff_git._members_safe(_tar([(member("big.bin"), b"x" * 11)]), tmp_path / "d2", [])
