@@ -252,6 +252,9 @@ def diff_ref(
     with tempfile.TemporaryDirectory(prefix="rigcheck-base-") as tmp:
         old_root = Path(tmp) / "old"
         olds = sorted({p.old for p in pairs if p.old is not None})
+        if olds:  # only those that exist at REF (a resource's new referrer does not): git archive needs them
+            listed = git(["ls-tree", "-z", "--name-only", "--full-name", commit, "--", *olds], top).stdout
+            olds = sorted({os.fsdecode(f) for f in listed.split(b"\0") if f} & set(olds))
         if olds:
             materialize(commit, top, olds, old_root, notes)
         old_files = {}
