@@ -4,8 +4,9 @@ What changed comes from git: ``git diff --name-status -z -M REF -- PATHS`` (modi
 type-changed, copied, and renamed files with git's similarity score: git pairs renames by similarity,
 not only identical bytes) plus the untracked files git does not ignore (``git ls-files --others
 --exclude-standard``). Only assets among them are compared; a changed resource (``.bin``, an image)
-makes the assets of the working tree that reference it (``api.resource_referrers``) changed too. Assets
-that the configuration's ``exclude`` leaves out are left out, as ``rigcheck lint PATHS`` would.
+makes the assets of the working tree that reference it (``api.resource_referrers``; not those git
+ignores) changed too. Assets that the configuration's ``exclude`` leaves out are left out, as
+``rigcheck lint PATHS`` would.
 
 The old versions are materialized with ``git archive REF -- <the folders the old assets live in>`` and
 the configuration files (``rigcheck.toml``, ``pyproject.toml``) above them, so that the old version is
@@ -225,7 +226,9 @@ def diff_ref(
     notes: list[str] = []
     pairs: list[Pair] = []
     named: set[str] = set()
+    listed_new: set[str] = set()  # what git itself lists as changed (never ignored)
     for pair in changes(commit, top, list(paths or []), here):
+        listed_new.update(n for n in (pair.new,) if n is not None)
         names = [n for n in (pair.old, pair.new) if n is not None]
         if any(is_asset_name(n) for n in names):
             if pair.status == "renamed" and not all(is_asset_name(n) for n in names):
@@ -242,6 +245,15 @@ def diff_ref(
                         if rel not in named:
                             named.add(rel)
                             pairs.append(Pair("changed", rel, rel))
+
+    extra = [p.new for p in pairs if p.new is not None and p.new not in listed_new]
+    if extra:  # a resource's referrers that git ignores are left out, as a walk of the tree leaves them
+        proc = subprocess.run(
+            ["git", "check-ignore", "-z", "--stdin"], cwd=top, input=b"\0".join(os.fsencode(x) for x in extra),
+            capture_output=True,
+        )  # fmt: skip
+        ignored = {os.fsdecode(f) for f in proc.stdout.split(b"\0") if f}
+        pairs = [p for p in pairs if p.new not in ignored]
 
     def kept(rel: str) -> bool:
         s = resolver.settings_for(top / rel)

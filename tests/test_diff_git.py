@@ -63,6 +63,8 @@ def repo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     _bad_weights(a / "added.glb")  # SKN001
     vis.bad().write(r / "other" / "outside.glb")  # not under assets/
     (r / "rigcheck.toml").write_text("")  # now VIS001 is reported
+    shutil.copy(a / "chars" / "ext.gltf", a / "chars" / "ignored.gltf")  # refers to ext.bin too, but git ignores it
+    (r / ".gitignore").write_text("ignored.gltf\n")
     git(r, "add", "-A")
     git(r, "commit", "-q", "-m", "two")
     vis.good_bend90().write(a / "untracked.glb")
@@ -106,6 +108,7 @@ def test_base_ref_compares_only_what_changed(repo, capsys):
     assert {i["only"] for i in by["assets/gone.glb"]["images"]} == {"old"}
     assert report["summary"]["assets"] == 6 and report["summary"]["failed"] is True
     assert "assets/keep.glb" not in by and "other/outside.glb" not in by  # unchanged / not under PATHS
+    assert "assets/chars/ignored.gltf" not in by  # a referrer of the changed .bin that git ignores
 
 
 def test_base_head_text_markdown_and_a_clean_tree(repo, capsys):
