@@ -228,7 +228,8 @@ def render_pair(
         ts = thumbnails(a, folder / side, side, size=size, framing=framing, errors=errs)
         made.append({t.name: folder / side / t.path for t in ts})
     if notes is not None:
-        notes.extend(printable(f"{new_display if new is not None else old_display}: {e}") for e in errs)
+        name = new_display if new is not None else old_display
+        notes.extend(printable(f"{name}: {e}") for e in dict.fromkeys(errs))  # measured, then drawn: once
     if old is not None and new is not None:
         return compare_pictures(made[0], made[1], folder, pixel_threshold, max_changed)
     only = made[0] if old is not None else made[1]
