@@ -70,6 +70,7 @@ class FileResult:
     diagnostics: list[Diagnostic]
     info: dict[str, int]
     fails: bool = False
+    fail_on: str = "error"  # the file's lowest failing severity (its fail-on): JUnit and Markdown mark failures by it
     thumbnails: list[str] = field(default_factory=list)
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
     shown: list[Diagnostic] | None = None
@@ -185,6 +186,10 @@ class LintResult:
     def internal_errors(self) -> list[str]:
         """``path: message`` of every IO010 (a rule that stopped on a file): empty in a healthy run."""
         return [f"{f.path}: {d.message}" for f in self.files for d in f.diagnostics if d.code == INTERNAL_ERROR]
+
+    def fail_levels(self) -> dict[str, str]:
+        """Each file's fail-on by report path (the writers that mark failing diagnostics take it)."""
+        return {f.path: f.fail_on for f in self.files}
 
     def exit_code(self, exit_zero: bool = False) -> int:
         if exit_zero:
@@ -486,6 +491,7 @@ def lint_files(
     for i, (entry, compiled) in enumerate(entries):
         entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
+        entry.fail_on = compiled.settings.fail_on
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
     result.select_shown(limits, errors_only=errors_only)

@@ -259,10 +259,7 @@ def cmd_rule(args: argparse.Namespace) -> int:
     r = resolve(args.code)
     if r is None:
         raise UsageError(f"unknown rule {args.code!r} (see `rigcheck rules`)")
-    head = f"# {r.name} ({r.code})\n\nFamily: {r.family} · default severity: {r.severity}"
-    head += f" · runs on: {r.target.__name__ if r.target else 'the loader'}\n\n{r.summary}.\n"
-    opts = "".join(f"- {k} = {json.dumps(v)}\n" for k, v in r.options.items())
-    sys.stdout.write(head + "\n" + r.doc.strip() + "\n" + (f"\nDefaults:\n{opts}" if opts else ""))
+    sys.stdout.write(r.help_text())
     return 0
 
 

@@ -16,6 +16,7 @@ runs them at the end of a lint run on the pairs it builds.
 from __future__ import annotations
 
 import inspect
+import json
 import re
 import string
 import textwrap
@@ -108,6 +109,15 @@ class Rule:
     @property
     def family(self) -> str:
         return re.match(r"[A-Z]+", self.code).group(0)  # type: ignore[union-attr]
+
+    def help_text(self) -> str:
+        """The rule's documentation as ``rigcheck rule CODE`` prints it (Markdown): title, family, default
+        severity, target, summary, the docstring and the option defaults. SARIF's rule help and
+        ``docs/rules/CODE.md`` are this text."""
+        head = f"# {self.name} ({self.code})\n\nFamily: {self.family} · default severity: {self.severity}"
+        head += f" · runs on: {self.target.__name__ if self.target else 'the loader'}\n\n{self.summary}.\n"
+        opts = "".join(f"- {k} = {json.dumps(v)}\n" for k, v in self.options.items())
+        return head + "\n" + self.doc.strip() + "\n" + (f"\nDefaults:\n{opts}" if opts else "")
 
     def sections(self) -> dict[str, str]:
         """The docstring's ``## Section`` blocks by title."""

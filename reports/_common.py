@@ -1,0 +1,65 @@
+"""What the CI report writers (SARIF, JUnit, GitHub, GitLab, Markdown) share: the rule catalogue, each rule's
+documentation URL, the rule families, each file's fingerprints and the escapes that are not a format's own."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from typing import Any
+
+from rigcheck.api import SCHEMA_ID
+from rigcheck.engine import Rule, load_builtin_rules
+from rigcheck.fingerprint import fingerprints
+
+# The project's URL as the report schema's $id names it: https://github.com/rigcheck/rigcheck
+PROJECT_URL = SCHEMA_ID.split("/schema/", 1)[0]
+# Families in the order of the catalogue (DESIGN §4): loader, rig, skin, clip, cross-asset, pictures.
+FAMILIES = ("IO", "RIG", "SKN", "CLP", "XAS", "VIS")
+SEVERITY_ORDER = {"error": 0, "warning": 1, "info": 2}
+
+
+def rules() -> list[Rule]:
+    """Every registered rule, by code."""
+    return [r for _, r in sorted(load_builtin_rules().items())]
+
+
+def rule_doc_url(code: str) -> str:
+    """Where ``docs/rules/CODE.md`` (``scripts/update_rule_docs.py``: ``rigcheck rule CODE``'s text) is published."""
+    return f"{PROJECT_URL}/blob/main/docs/rules/{code}.md"
+
+
+def family(code: str) -> str:
+    m = re.match(r"[A-Z]+", code)
+    return m.group(0) if m else code
+
+
+def families() -> list[str]:
+    """The families of the catalogue, in catalogue order (a family a plugin adds comes last)."""
+    have = {r.family for r in rules()}
+    return [f for f in FAMILIES if f in have] + sorted(have - set(FAMILIES))
+
+
+def file_fingerprints(f: dict[str, Any]) -> list[str]:
+    """``rigcheck.fingerprint`` of each diagnostic the report lists for file ``f``, in order."""
+    return fingerprints(f["path"], f["diagnostics"])
+
+
+def run_success(report: dict[str, Any]) -> bool:
+    """False when a rule stopped on some file (IO010 internal-error): that file's findings are incomplete."""
+    return not any(r["code"] == "IO010" for r in report["summary"].get("rules", []))
+
+
+FailOn = str | Mapping[str, str]
+
+
+def fail_level(fail_on: FailOn, path: str) -> str:
+    """The lowest failing severity of the file ``path``: ``fail_on`` itself, or its entry for the path
+    (``LintResult.fail_levels()``: each file's own fail-on), ``error`` when it has none."""
+    if isinstance(fail_on, str):
+        return fail_on
+    return fail_on.get(path, "error")
+
+
+def fails(severity: str, level: str) -> bool:
+    """Whether a diagnostic of ``severity`` fails under fail-on ``level`` (error, warning, info, never)."""
+    return level != "never" and SEVERITY_ORDER[severity] <= SEVERITY_ORDER[level]
