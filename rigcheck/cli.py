@@ -11,10 +11,13 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
 from . import __version__
+
+REPORT_FORMATS = ["text", "json", "html", "sarif", "junit", "github", "gitlab", "markdown"]
 
 
 def _codes(value: str) -> list[str]:
@@ -38,9 +41,19 @@ def build_parser() -> argparse.ArgumentParser:
     lint.add_argument("--profile", help="target profile: rigid, mobile, default, desktop, unity, unreal, godot, three")
     lint.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
     lint.add_argument("--isolated", action="store_true", help="ignore all configuration files")
-    lint.add_argument("--output-format", choices=["text", "json", "html"], default="text")
+    # Report formats (reports/): the terminal's (or -o's) and any number of files (--output FORMAT:FILE).
+    lint.add_argument("--output-format", choices=REPORT_FORMATS, default="text")
     lint.add_argument("--output-file", "-o", type=Path, help="write the report to this file instead of stdout")
-    lint.add_argument("--report-dir", type=Path, help="also write an HTML report with thumbnails: DIR/index.html")
+    lint.add_argument(
+        "--output",
+        action="append",
+        default=[],
+        metavar="FORMAT:FILE",
+        help=f"also write a report in FORMAT ({', '.join(REPORT_FORMATS)}) to FILE; repeatable",
+    )
+    lint.add_argument(
+        "--report-dir", type=Path, help="also write an HTML report with thumbnails and the JSON report: DIR/index.html"
+    )
     lint.add_argument(
         "--max-issues", type=int, help="list at most this many diagnostics, errors first (counts stay exact)"
     )
@@ -177,6 +190,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
     )
     if args.config is not None and not args.config.is_file():
         raise UsageError(f"--config {args.config}: no such file")
+    outputs = parse_outputs(args.output, args.output_file, args.report_dir)
     if args.report_dir is not None:
         try:
             args.report_dir.mkdir(parents=True, exist_ok=True)
@@ -193,32 +207,123 @@ def cmd_lint(args: argparse.Namespace) -> int:
     interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
     if args.report_dir is not None:
-        from .reports import html
+        from .reports import html, write_atomic
+        from .reports import json as json_report
 
         html.write(report, args.report_dir, notes=result.warnings)
+        try:
+            write_atomic(args.report_dir / "report.json", json_report.render(report))
+        except OSError as exc:
+            raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
     for note in result.notes:
         _stderr(f"rigcheck: note: {note}")
     for warning in result.warnings:
         _stderr(f"rigcheck: warning: {warning}")
-    if args.output_format == "json":
+    write_outputs(outputs, report, result, args)
+    color = args.output_file is None and use_color(args.color, sys.stdout)
+    if args.output_file is not None and args.color == "always":
+        color = True
+    _emit(render_report(args.output_format, report, result, args, args.output_file, color), args.output_file)
+    return result.exit_code(args.exit_zero)
+
+
+def parse_outputs(specs: list[str], output_file: Path | None, report_dir: Path | None) -> list[tuple[str, Path]]:
+    """``--output FORMAT:FILE`` values as (format, path), checked before anything is linted: a format
+    rigcheck does not write, a missing file name, a file named twice (with ``-o`` or the report folder's
+    ``index.html`` / ``report.json``), a folder, or a place that cannot be written is a usage error (exit 2)."""
+    from .api import UsageError
+
+    out: list[tuple[str, Path]] = []
+    taken: dict[Path, str] = {}
+
+    def claim(path: Path, what: str) -> None:
+        key = Path(os.path.abspath(path))
+        if key in taken:
+            raise UsageError(f"{what}: {path} is also written by {taken[key]}")
+        taken[key] = what
+
+    if output_file is not None:
+        claim(output_file, "--output-file")
+    if report_dir is not None:
+        claim(report_dir / "index.html", "--report-dir")
+        claim(report_dir / "report.json", "--report-dir")
+    for spec in specs:
+        fmt, sep, name = spec.partition(":")
+        if not sep or not name:
+            raise UsageError(f"--output {spec!r}: give FORMAT:FILE, e.g. sarif:rigcheck.sarif")
+        if fmt not in REPORT_FORMATS:
+            raise UsageError(f"--output {spec!r}: unknown format {fmt!r} (one of {', '.join(REPORT_FORMATS)})")
+        path = Path(name)
+        claim(path, f"--output {spec}")
+        if path.is_dir():
+            raise UsageError(f"--output {spec}: {path} is a folder")
+        parent = Path(os.path.abspath(path)).parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir():
+            raise UsageError(f"--output {spec}: {parent} is not a folder")
+        try:  # a file can be made there (permissions, a read-only mount): probe, as root passes os.access
+            fd, probe = tempfile.mkstemp(prefix=".rigcheck-probe.", dir=parent)
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            raise UsageError(f"--output {spec}: cannot write in {parent}: {exc.strerror or exc}") from exc
+        out.append((fmt, path))
+    return out
+
+
+def write_outputs(outputs: list[tuple[str, Path]], report: dict[str, Any], result: Any, args: Any) -> None:
+    """Write each ``--output`` report (atomically: a temporary file, then ``os.replace``)."""
+    from .api import UsageError
+    from .reports import write_atomic
+
+    for fmt, path in outputs:
+        text = render_report(fmt, report, result, args, path, color=args.color == "always" and fmt == "text")
+        try:
+            write_atomic(path, text, errors="backslashreplace" if fmt == "html" else "strict")
+        except OSError as exc:
+            raise UsageError(f"--output {fmt}:{path}: {exc.strerror or exc}") from exc
+
+
+def render_report(
+    fmt: str, report: dict[str, Any], result: Any, args: Any, dest: Path | None, color: bool = False
+) -> str:
+    """The report in ``fmt`` (``REPORT_FORMATS``), rendered from the JSON report by its writer in ``reports/``;
+    ``dest`` is where it goes (None: stdout): an HTML page shows thumbnails only in the report folder."""
+    if fmt == "json":
         from .reports import json as json_report
 
-        _emit(json_report.render(report), args.output_file)
-    elif args.output_format == "html":
+        return json_report.render(report)
+    if fmt == "html":
         from .reports import html
 
         # Thumbnails only when the page lands in the report folder, where thumbs/ is.
-        beside = args.report_dir is not None and args.output_file is not None
-        beside = beside and args.output_file.resolve().parent == args.report_dir.resolve()
-        _emit(html.render(report, thumbnails=beside, notes=result.warnings), args.output_file)
-    else:
-        from .reports import text
+        beside = args.report_dir is not None and dest is not None
+        beside = beside and dest.resolve().parent == args.report_dir.resolve()
+        return html.render(report, thumbnails=beside, notes=result.warnings)
+    if fmt == "sarif":
+        from .reports import sarif
 
-        color = args.output_file is None and use_color(args.color, sys.stdout)
-        if args.output_file is not None and args.color == "always":
-            color = True
-        _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
-    return result.exit_code(args.exit_zero)
+        return sarif.render(report, warnings=result.warnings, notes=result.notes)
+    if fmt == "junit":
+        from .reports import junit
+
+        return junit.render(report, result.fail_levels())
+    if fmt == "github":
+        from .reports import github
+
+        return github.render(report)
+    if fmt == "gitlab":
+        from .reports import gitlab
+
+        return gitlab.render(report)
+    if fmt == "markdown":
+        from .reports import markdown
+
+        return markdown.render(report, result.fail_levels())
+    from .reports import text
+
+    return text.render(report, statistics=args.statistics, color=color)
 
 
 def rules_table() -> list[dict[str, Any]]:

@@ -420,8 +420,9 @@ def test_output_file_and_report_dir_are_written_atomically(bad_weights_file, tmp
     monkeypatch.setattr(reports, "write_atomic", lambda path, text, **k: (calls.append(path), real(path, text, **k)))
     args = ["lint", "--isolated", "--output-format", "json", "-o", str(out), "--report-dir", str(rep)]
     assert main([*args, str(bad_weights_file)]) == 1
-    assert calls == [rep / "index.html", out]
+    assert calls == [rep / "index.html", rep / "report.json", out]  # report.json: issue 12, beside the page
     assert json.loads(out.read_text())["summary"]["errors"] == 1
+    assert (rep / "report.json").read_text() == out.read_text()
     assert (rep / "index.html").read_text().startswith("<!DOCTYPE html>")
 
 
