@@ -42,9 +42,14 @@ LEVELS = {"error": "error", "warning": "warning", "info": "note"}
 SRCROOT = "%SRCROOT%"
 
 
+def plain(s: str) -> str:
+    """SARIF plain text: ``\\``, ``[`` and ``]`` backslash-escaped, so no text is read as an embedded link."""
+    return re.sub(r"([\\\[\]])", r"\\\1", s)
+
+
 def text(s: str) -> str:
-    """SARIF plain-text message: controls escaped, then ``\\``, ``[`` and ``]`` backslash-escaped (no embedded link)."""
-    return re.sub(r"([\\\[\]])", r"\\\1", printable(s))
+    """A message from the report (asset names in it) as SARIF plain text: one line, controls escaped first."""
+    return plain(printable(s))
 
 
 def artifact_location(path: str) -> dict[str, Any]:
@@ -61,9 +66,9 @@ def descriptor(r: Rule) -> dict[str, Any]:
     return {
         "id": r.code,
         "name": r.name,
-        "shortDescription": {"text": text(r.summary)},
-        "fullDescription": {"text": text(what)},
-        "help": {"text": text(help_text), "markdown": help_text},
+        "shortDescription": {"text": plain(r.summary)},
+        "fullDescription": {"text": plain(what)},
+        "help": {"text": plain(help_text), "markdown": help_text},
         "helpUri": rule_doc_url(r.code),
         "defaultConfiguration": {"level": LEVELS[r.severity]},
         "properties": {"tags": [r.family]},
