@@ -28,7 +28,9 @@ def code_span(s: str, table: bool = False) -> str:
         t = t.replace("|", "\\|")
     runs = [len(m) for m in re.findall(r"`+", t)]
     fence = "`" * (max(runs, default=0) + 1)
-    if t.startswith(("`", " ")) or t.endswith(("`", " ")) or not t:
+    if not t:
+        return "` `"
+    if t.startswith(("`", " ")) or t.endswith(("`", " ")):  # CommonMark strips one space off each end
         t = f" {t} "
     return f"{fence}{t}{fence}"
 
