@@ -193,3 +193,60 @@ def test_stderr_lines_escape_file_names(evil, tmp_path, capsys):
     assert main(["inspect", "missing" + CSI + FAKE + ".glb"]) == 2
     err = capsys.readouterr().err
     assert err == f"rigcheck: error: missing\\x1b[31m{printable(FAKE)}.glb: no such file\n"
+
+
+# Issue 12: the CI formats. Each escapes the hostile names for what reads it: SARIF's plain text (no
+# embedded link, controls escaped) and a percent-encoded URI; JUnit XML that parses and validates; GitHub
+# workflow commands one per line with GitHub's escapes; GitLab's JSON; Markdown with the names in code spans.
+def test_ci_formats_escape_asset_strings(evil, tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+    from urllib.parse import unquote
+
+    import jsonschema
+    import xmlschema
+
+    from rigcheck.reports import github
+
+    data = Path(__file__).resolve().parent / "data"
+    formats = ["sarif", "junit", "github", "gitlab", "markdown"]
+    outputs = [f"--output={fmt}:out.{fmt}" for fmt in formats]
+    assert main(["lint", "--isolated", "--output-format", "json", *outputs, "."]) == 1
+    report = json.loads(capsys.readouterr().out)
+    diags = report["files"][0]["diagnostics"]
+    written = {fmt: (tmp_path / f"out.{fmt}").read_text(encoding="utf-8") for fmt in formats}
+
+    log = json.loads(written["sarif"])
+    schema = json.loads((data / "sarif-schema-2.1.0.json").read_text(encoding="utf-8"))
+    assert not list(jsonschema.Draft4Validator(schema).iter_errors(log))
+    results = log["runs"][0]["results"]
+    assert len(results) == len(diags)
+    for r in results:
+        assert RAW.search(r["message"]["text"]) is None
+        uri = r["locations"][0]["physicalLocation"]["artifactLocation"]["uri"]
+        assert re.fullmatch(r"[A-Za-z0-9%._~/-]+", uri) and unquote(uri) == FILE_NAME
+    rig008 = next(r for r in results if r["ruleId"] == "RIG008")
+    assert "'Spine\\\\x1b\\[31m\\\\nx.glb:/meshes/0: SKN001 \\[E\\] weights" in rig008["message"]["text"]
+
+    xml = written["junit"]
+    assert RAW.search(xml.replace("\n", "")) is None
+    xmlschema.XMLSchema(str(data / "junit-10.xsd")).validate(xml)
+    suite = ET.fromstring(xml).find("testsuite")
+    assert suite.get("name") == printable(FILE_NAME) and len(suite.findall("testcase")) == 6
+
+    lines = written["github"].split("\n")
+    assert len(lines) == len(diags) + 1 and lines[-1] == ""
+    assert RAW.search(written["github"].replace("\n", "")) is None
+    prop = github.escape_property(FILE_NAME)
+    assert all(line.startswith(("::error ", "::warning ", "::notice ")) for line in lines[:-1])
+    assert all(line.split(" ", 1)[1].startswith(f"file={prop},title=") for line in lines[:-1])
+    assert "%0A" in prop and "%3A" in prop and "\\x1b" in prop  # the file name's newline, colon and ESC
+
+    issues = json.loads(written["gitlab"])
+    assert len(issues) == len(diags) and {i["location"]["path"] for i in issues} == {FILE_NAME}
+    assert all(RAW.search(i["description"]) is None for i in issues)
+
+    md = written["markdown"]
+    assert RAW.search(md.replace("\n", "")) is None
+    outside = re.sub(r"(`+).*?\1", "", md)  # the Markdown once every code span is taken out
+    for word in ("pwned", "Spine", "Tail", "evil", "x.glb"):
+        assert word not in outside
