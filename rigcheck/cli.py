@@ -234,19 +234,23 @@ def parse_outputs(specs: list[str], output_file: Path | None, report_dir: Path |
     from .api import UsageError
 
     out: list[tuple[str, Path]] = []
-    taken: dict[Path, str] = {}
+    taken: dict[Path, tuple[str, str | None]] = {}
 
-    def claim(path: Path, what: str) -> None:
+    def claim(path: Path, what: str, fmt: str | None = None) -> None:
+        """``fmt`` None: any content (``-o``); a report-folder file may be named again for its own format
+        (``-o DIR/index.html`` is the page with thumbnails), never for another."""
         key = Path(os.path.abspath(path))
         if key in taken:
-            raise UsageError(f"{what}: {path} is also written by {taken[key]}")
-        taken[key] = what
+            other, other_fmt = taken[key]
+            if not (other == "--report-dir" and fmt in (None, other_fmt)):
+                raise UsageError(f"{what}: {path} is also written by {other}")
+        taken[key] = (what, fmt)
 
+    if report_dir is not None:
+        claim(report_dir / "index.html", "--report-dir", "html")
+        claim(report_dir / "report.json", "--report-dir", "json")
     if output_file is not None:
         claim(output_file, "--output-file")
-    if report_dir is not None:
-        claim(report_dir / "index.html", "--report-dir")
-        claim(report_dir / "report.json", "--report-dir")
     for spec in specs:
         fmt, sep, name = spec.partition(":")
         if not sep or not name:
@@ -254,7 +258,7 @@ def parse_outputs(specs: list[str], output_file: Path | None, report_dir: Path |
         if fmt not in REPORT_FORMATS:
             raise UsageError(f"--output {spec!r}: unknown format {fmt!r} (one of {', '.join(REPORT_FORMATS)})")
         path = Path(name)
-        claim(path, f"--output {spec}")
+        claim(path, f"--output {spec}", fmt)
         if path.is_dir():
             raise UsageError(f"--output {spec}: {path} is a folder")
         parent = Path(os.path.abspath(path)).parent

@@ -93,9 +93,17 @@ def test_a_file_written_twice_is_a_usage_error(work, capsys):
     assert "--output sarif:r.json: r.json is also written by --output json:r.json" in capsys.readouterr().err
     assert main(["lint", "--isolated", "-o", "r.json", "--output", "sarif:./r.json", "."]) == 2
     assert "is also written by --output-file" in capsys.readouterr().err
-    assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "json:rep/report.json", "."]) == 2
+    assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "sarif:rep/report.json", "."]) == 2
+    assert "--output sarif:rep/report.json: rep/report.json is also written by --report-dir" in capsys.readouterr().err
+    assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "json:rep/index.html", "."]) == 2
     assert "is also written by --report-dir" in capsys.readouterr().err
     assert not (work / "r.json").exists() and not (work / "rep").exists()
+    # the report folder's own files in their own format: the same report (-o DIR/index.html has thumbnails)
+    assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "json:rep/report.json", "."]) == 1
+    page = ["--output-format", "html", "-o", "rep/index.html"]
+    assert main(["lint", "--isolated", "--report-dir", "rep", *page, "."]) == 1
+    assert "thumbs/" in (work / "rep" / "index.html").read_text(encoding="utf-8")
+    capsys.readouterr()
 
 
 def test_unwritable_output_place_is_a_usage_error(work, capsys, monkeypatch):
