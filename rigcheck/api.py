@@ -11,7 +11,7 @@ from __future__ import annotations
 import glob as globlib
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -28,10 +28,11 @@ from .config import (
     relative_to_root,
 )
 from .engine import INTERNAL_ERROR, Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
-from .executor import Executor, SerialExecutor
+from .executor import Executor, choose_executor
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
+from .shard import in_shard
 from .words import plural
 from .xas import CrossAssetPass, FileSummary, summarize_file
 
@@ -440,11 +441,16 @@ class WorkerSpec:
 
 @dataclass
 class FileJob:
-    """One file of a run: its index in the run's order, its path and its name in reports."""
+    """One file of a run: its index in the run's order, its path and its name in reports.
+
+    ``summary_only``: the file is loaded for its cross-asset summary alone (no rule, no thumbnail, no
+    IO008; its ``FileOutcome.entry`` holds no diagnostic and is not reported): ``--shard`` lints the
+    files of its shard, but the cross-asset pass must still see the models and clips of every file."""
 
     index: int
     path: Path
     display: str
+    summary_only: bool = False
 
 
 @dataclass
@@ -485,6 +491,18 @@ class FileWorker:
         else:
             with quiet_numpy():
                 asset = load_asset(path, display, compiled)
+        return self.finish(job, asset)
+
+    def finish(self, job: FileJob, asset: Asset) -> FileOutcome:
+        """The rest of a file's work once its ``asset`` is loaded (or stands for a file that could not be:
+        ``executor.ProcessExecutor`` makes the outcome of a file whose worker process died from this)."""
+        load_builtin_rules()
+        path, display = job.path, job.display
+        compiled = self.resolver.compiled_for(path)
+        if job.summary_only:  # another shard's file: only what the cross-asset pass needs of it
+            with quiet_numpy():
+                summary, errors = summarize_file(asset, path, compiled)
+            return FileOutcome(job.index, FileResult(display, asset.format, [], {}), summary, errors)
         if "IO008" in compiled.codes:
             asset.issues.extend(self.git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
@@ -510,6 +528,9 @@ def lint_files(
     errors_only: bool = False,
     allow_empty: bool = False,
     executor: Executor | None = None,
+    jobs: int | None = None,
+    shard: tuple[int, int] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -525,7 +546,14 @@ def lint_files(
 
     ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
     it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
-    report are made here from them, so every executor gives the same report.
+    report are made here from them, so every executor gives the same report. Without one, ``jobs``
+    (default 1) chooses it: ``executor.choose_executor`` lints in ``jobs`` worker processes when the run
+    is large enough for them to pay (``executor.SERIAL_BELOW``), else in this process.
+
+    ``shard=(i, n)`` reports only the files of shard ``i`` of ``n`` (``rigcheck.shard``: a stable hash of
+    each file's path relative to its configuration's folder); the files of other shards are still loaded
+    for the cross-asset pass (``FileJob.summary_only``), so the n shards' reports together hold the same
+    file entries as the unsharded one. ``progress(done, total)`` is called after each file.
     """
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
@@ -536,24 +564,36 @@ def lint_files(
     check_found(found, allow_empty)
     files = found.files
     spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
-    jobs = [FileJob(i, p, display_path(p, base_p)) for i, p in enumerate(files)]
+    mine = in_shard(files, resolver, shard) if shard is not None else [True] * len(files)
+    work = [FileJob(i, p, display_path(p, base_p), not m) for i, (p, m) in enumerate(zip(files, mine, strict=True))]
+    if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
+        result.notes.append(f"no file in shard {shard[0]}/{shard[1]}")
     xas = CrossAssetPass()
-    entries: list[tuple[FileResult, Compiled]] = []
-    for outcome in (executor or SerialExecutor()).map(spec, jobs):
-        compiled = resolver.compiled_for(files[outcome.index])
-        xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
-        # each worker process says once that thumbnails are not available: the run says it once
-        result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
-        entries.append((outcome.entry, compiled))
-        interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
+    entries: list[tuple[int, FileResult, Compiled]] = []
+    outcomes = iter((executor or choose_executor(jobs, sum(mine))).map(spec, work))
+    try:
+        for done, outcome in enumerate(outcomes, 1):
+            compiled = resolver.compiled_for(files[outcome.index])
+            k = xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
+            # each worker process says once that thumbnails are not available: the run says it once
+            result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
+            if mine[outcome.index]:
+                entries.append((k, outcome.entry, compiled))
+            if progress is not None:
+                progress(done, len(work))
+            interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
+    finally:  # stop an executor's workers now (Ctrl-C, an error), not when the generator is collected
+        close = getattr(outcomes, "close", None)
+        if close is not None:
+            close()
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
     with quiet_numpy():
         extra = xas.run()
     limits: list[int | None] = []
-    for i, (entry, compiled) in enumerate(entries):
-        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
+    for k, entry, compiled in entries:
+        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(k, []))
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
@@ -617,12 +657,25 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
 
     Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
     ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
-    prefixes or rule names. An unknown option is a UsageError."""
+    prefixes or rule names; ``jobs`` (worker processes, default 1: see ``rigcheck.executor``; the calling
+    script then needs an ``if __name__ == "__main__":`` guard) and ``shard`` (``(i, n)`` or ``"i/n"``). An
+    unknown option is a UsageError."""
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
     errors_only = options.pop("errors_only", False)
     allow_empty = options.pop("allow_empty", False)
+    jobs = options.pop("jobs", 1)
+    shard = options.pop("shard", None)
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise UsageError(f"jobs must be a positive integer, got {jobs!r}")
+    if shard is not None:
+        from .shard import parse_shard
+
+        try:
+            shard = parse_shard(shard)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     ov = Overrides(
         select=options.pop("select", None),
         extend_select=options.pop("extend_select", []),
@@ -645,6 +698,8 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
         report_dir=Path(report_dir) if report_dir else None,
         errors_only=errors_only,
         allow_empty=allow_empty,
+        jobs=jobs,
+        shard=shard,
     )
 
 

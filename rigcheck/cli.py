@@ -21,6 +21,39 @@ def _codes(value: str) -> list[str]:
     return [c for c in (x.strip() for x in value.split(",")) if c]
 
 
+def _jobs(value: str) -> int:
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value!r}")
+    return n
+
+
+def _shard(value: str) -> tuple[int, int]:
+    from .shard import parse_shard
+
+    try:
+        return parse_shard(value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def run_options(args: argparse.Namespace) -> dict[str, Any]:
+    """``lint_files``'s ``jobs``, ``shard`` and ``progress`` from ``--jobs``, ``--shard`` and the
+    progress decision (``rigcheck.progress.wanted``)."""
+    from .executor import usable_cpus
+    from .progress import Progress, wanted
+
+    show = wanted(sys.stderr, os.environ, args.quiet, args.statistics, args.no_progress)
+    return {
+        "jobs": args.jobs if args.jobs is not None else usable_cpus(),
+        "shard": args.shard,
+        "progress": Progress(sys.stderr) if show else None,
+    }
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rigcheck", description="Lint rigs, skins and clips in glTF and USD assets.")
     p.add_argument("--version", action="version", version=f"rigcheck {__version__}")
@@ -69,6 +102,22 @@ def build_parser() -> argparse.ArgumentParser:
         default="auto",
         help="colour severities in text output (auto: on a terminal, unless NO_COLOR is set)",
     )
+    # -- parallel runs, progress, CI shards (issue 12 item 3) --
+    lint.add_argument(
+        "--jobs",
+        "-j",
+        type=_jobs,
+        default=None,
+        metavar="N",
+        help="lint in N worker processes (default: the usable CPUs; runs of a few files stay in one process)",
+    )
+    lint.add_argument(
+        "--shard",
+        type=_shard,
+        metavar="I/N",
+        help="lint and report only shard I of N (a stable hash of each path; the cross-asset pass sees all)",
+    )
+    lint.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
@@ -182,14 +231,20 @@ def cmd_lint(args: argparse.Namespace) -> int:
             args.report_dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
-    result = lint_files(
-        args.paths,
-        overrides=ov,
-        isolated=args.isolated,
-        report_dir=args.report_dir,
-        errors_only=args.quiet,
-        allow_empty=args.allow_empty,
-    )
+    run = run_options(args)
+    try:
+        result = lint_files(
+            args.paths,
+            overrides=ov,
+            isolated=args.isolated,
+            report_dir=args.report_dir,
+            errors_only=args.quiet,
+            allow_empty=args.allow_empty,
+            **run,
+        )
+    finally:
+        if run["progress"] is not None:
+            run["progress"].close()  # the bar is gone before anything else is written
     interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
     if args.report_dir is not None:
