@@ -43,7 +43,8 @@ process and the workers are ready after 0.5-1.5 s, so 2 workers pay for themselv
 process and is never slower than before.
 
 Test hook: ``RIGCHECK_TEST_KILL_WORKER=NAME[:SIGNAL]`` makes a worker process kill itself (SIGKILL by
-default) when it is handed a file named ``NAME``; it is read in the worker processes only.
+default) when it is handed a file named ``NAME`` (``NAME:sleep=SECONDS``: sleep first, a slow file); it
+is read in the worker processes only, never by a serial run.
 """
 
 from __future__ import annotations
@@ -110,9 +111,13 @@ def _kill_hook(job: FileJob) -> None:
     hook = os.environ.get(KILL_HOOK)
     if not hook:
         return
-    name, _, sig = hook.partition(":")
-    if job.path.name == name:
-        os.kill(os.getpid(), getattr(signal, sig or "SIGKILL"))
+    name, _, what = hook.partition(":")
+    if job.path.name != name:
+        return
+    if what.startswith("sleep="):  # a slow file (Ctrl-C and progress tests)
+        time.sleep(float(what[6:]))
+    else:
+        os.kill(os.getpid(), getattr(signal, what or "SIGKILL"))
 
 
 def _worker_main(conn: Connection, spec: WorkerSpec, env: dict[str, str]) -> None:
@@ -224,6 +229,7 @@ class ProcessExecutor:
         self.jobs = jobs
         self.window = window if window is not None else 4 * jobs
         self.restarts = 0  # workers started again after one died (tests read it)
+        self.max_pending = 0  # the most files handed out or done but not yet yielded at once (<= window)
 
     def map(self, spec: WorkerSpec, jobs: Sequence[FileJob]) -> Iterator[FileOutcome]:
         if not jobs:
@@ -247,6 +253,7 @@ class ProcessExecutor:
                         p.job = jobs[sent]
                         p.conn.send(p.job)
                         sent += 1
+                        self.max_pending = max(self.max_pending, sent - nxt)
                 events = set(wait([p.conn for p in procs] + [p.process.sentinel for p in procs]))
                 for k, p in enumerate(procs):
                     if p.conn not in events and p.process.sentinel not in events:
