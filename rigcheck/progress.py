@@ -10,6 +10,8 @@ the report (stdout) or the notes (stderr).
 
 from __future__ import annotations
 
+import io
+import os
 from collections.abc import Mapping
 from typing import Any, TextIO
 
@@ -25,6 +27,13 @@ def wanted(stream: Any, env: Mapping[str, str], quiet: bool, statistics: bool, d
         return False
 
 
+def _columns(stream: Any) -> int:
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError, io.UnsupportedOperation):
+        return 0
+
+
 class Progress:
     """``progress(done, total)`` for ``api.lint_files``: a tqdm bar of files, made at the first file."""
 
@@ -36,7 +45,12 @@ class Progress:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, unit="file", delay=1, leave=False, file=self.stream, dynamic_ncols=True)
+            # a terminal that reports no size (0 x 0: some pseudo-terminals) would get no bar at all
+            wide = _columns(self.stream) > 0
+            self.bar = tqdm(
+                total=total, unit="file", delay=1, leave=False, file=self.stream, dynamic_ncols=wide,
+                ncols=None if wide else 80, nrows=None if wide else 24,
+            )  # fmt: skip
         self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
