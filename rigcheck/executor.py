@@ -32,9 +32,9 @@ outcomes in the jobs' order.
   worker. Its severity, ``ignore`` and ``per-file-ignores`` are the file's own (the parent runs the
   file's rules on a failed load that carries the IO001, as for any unreadable file).
 - **Ctrl-C**: the workers ignore SIGINT (the terminal sends it to the whole process group); the parent
-  gets it, and closing ``map`` (``lint_files`` does at once) ends them with SIGTERM, which a worker turns
-  into ``SystemExit`` so its loader children stop and their private folders are removed; one that
-  does not end within ``STOP_SECONDS`` is killed.
+  gets it, and closing ``map`` (``lint_files`` does at once) ends them with SIGTERM, on which a worker
+  stops its loader children, removes their private folders and exits at once; one that does not end
+  within ``STOP_SECONDS`` is killed.
 
 ``choose_executor(jobs, files)``: serial for ``jobs`` <= 1 or fewer than ``SERIAL_BELOW`` (32) files to
 lint, else ``ProcessExecutor(min(jobs, files))``. Measured here: a small file lints in 40-80 ms in this
@@ -104,7 +104,15 @@ class WorkerStartError(RuntimeError):
 
 
 def _stop(signum: int, frame: Any) -> None:
-    raise SystemExit(128 + signum)
+    """SIGTERM (the parent stops the run): the loaders' children and their private folders go, then this
+    process at once, without unwinding what it was doing (a PNG half written by the renderer would make
+    libpng complain on stderr, after the run's "interrupted")."""
+    from .loaders import _isolate
+
+    try:
+        _isolate._shutdown(True)
+    finally:
+        os._exit(128 + signum)
 
 
 def _kill_hook(job: FileJob) -> None:
