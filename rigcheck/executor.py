@@ -49,16 +49,18 @@ is read in the worker processes only, never by a serial run.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 import time
 from collections.abc import Iterator, Sequence
-from multiprocessing.connection import Connection, wait
 from typing import TYPE_CHECKING, Any, Protocol
 
 if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+
     from .api import FileJob, FileOutcome, FileWorker, WorkerSpec
+
+# multiprocessing is imported only when worker processes are used (80 ms of every run's start otherwise)
 
 SERIAL_BELOW = 32  # files to lint; below this, worker processes cannot pay for their start
 STOP_SECONDS = 5.0
@@ -174,6 +176,7 @@ def _picklable(exc: Exception) -> Exception:
 
 def _context() -> Any:
     """The ``forkserver`` context, its server importing rigcheck and every rule before it forks workers."""
+    import multiprocessing
     import pkgutil
 
     import rigcheck.rules as pkg
@@ -242,6 +245,8 @@ class ProcessExecutor:
     def map(self, spec: WorkerSpec, jobs: Sequence[FileJob]) -> Iterator[FileOutcome]:
         if not jobs:
             return
+        from multiprocessing.connection import wait
+
         ctx = _context()
         procs: list[_Proc] = []
         done: dict[int, FileOutcome] = {}
