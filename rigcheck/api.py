@@ -11,7 +11,7 @@ from __future__ import annotations
 import glob as globlib
 import os
 import re
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
@@ -28,10 +28,11 @@ from .config import (
     relative_to_root,
 )
 from .engine import INTERNAL_ERROR, Diagnostic, LoadIssue, issue_diagnostic, load_builtin_rules, quiet_numpy, run_rules
-from .executor import Executor, SerialExecutor
+from .executor import Executor, choose_executor
 from .gitignore import GitIgnore
 from .model import ERROR, INFO, SEVERITIES, SEVERITY_RANK, WARNING, Asset, Site
 from .resources import GitIndex, is_resource, referrers, search_bound
+from .shard import in_shard
 from .words import plural
 from .xas import CrossAssetPass, FileSummary, summarize_file
 
@@ -476,11 +477,16 @@ class WorkerSpec:
 
 @dataclass
 class FileJob:
-    """One file of a run: its index in the run's order, its path and its name in reports."""
+    """One file of a run: its index in the run's order, its path and its name in reports.
+
+    ``summary_only``: the file is loaded for its cross-asset summary alone (no rule, no thumbnail, no
+    IO008; its ``FileOutcome.entry`` holds no diagnostic and is not reported): ``--shard`` lints the
+    files of its shard, but the cross-asset pass must still see the models and clips of every file."""
 
     index: int
     path: Path
     display: str
+    summary_only: bool = False
 
 
 @dataclass
@@ -521,6 +527,18 @@ class FileWorker:
         else:
             with quiet_numpy():
                 asset = load_asset(path, display, compiled)
+        return self.finish(job, asset)
+
+    def finish(self, job: FileJob, asset: Asset) -> FileOutcome:
+        """The rest of a file's work once its ``asset`` is loaded (or stands for a file that could not be:
+        ``executor.ProcessExecutor`` makes the outcome of a file whose worker process died from this)."""
+        load_builtin_rules()
+        path, display = job.path, job.display
+        compiled = self.resolver.compiled_for(path)
+        if job.summary_only:  # another shard's file: only what the cross-asset pass needs of it
+            with quiet_numpy():
+                summary, errors = summarize_file(asset, path, compiled)
+            return FileOutcome(job.index, FileResult(display, asset.format, [], {}), summary, errors)
         if "IO008" in compiled.codes:
             asset.issues.extend(self.git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
@@ -546,6 +564,9 @@ def lint_files(
     errors_only: bool = False,
     allow_empty: bool = False,
     executor: Executor | None = None,
+    jobs: int | None = None,
+    shard: tuple[int, int] | None = None,
+    progress: Callable[[int, int], None] | None = None,
     baseline: str | Path | None = None,
     write_baseline: str | Path | None = None,
 ) -> LintResult:
@@ -563,6 +584,14 @@ def lint_files(
 
     ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
     it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
+    report are made here from them, so every executor gives the same report. Without one, ``jobs``
+    (default 1) chooses it: ``executor.choose_executor`` lints in ``jobs`` worker processes when the run
+    is large enough for them to pay (``executor.SERIAL_BELOW``), else in this process.
+
+    ``shard=(i, n)`` reports only the files of shard ``i`` of ``n`` (``rigcheck.shard``: a stable hash of
+    each file's path relative to its configuration's folder); the files of other shards are still loaded
+    for the cross-asset pass (``FileJob.summary_only``), so the n shards' reports together hold the same
+    file entries as the unsharded one. ``progress(done, total)`` is called after each file.
     report are made here from them, so every executor gives the same report.
     ``baseline`` (``--baseline``, ``rigcheck.baseline``): diagnostics the baseline file holds are known
     (``FileResult.known``: neither listed nor failing), the others new; its fixed entries are listed in
@@ -580,32 +609,46 @@ def lint_files(
     check_found(found, allow_empty)
     files = found.files
     spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
-    jobs = [FileJob(i, p, display_path(p, base_p)) for i, p in enumerate(files)]
+    mine = in_shard(files, resolver, shard) if shard is not None else [True] * len(files)
+    work = [FileJob(i, p, display_path(p, base_p), not m) for i, (p, m) in enumerate(zip(files, mine, strict=True))]
+    if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
+        result.notes.append(f"no file in shard {shard[0]}/{shard[1]}")
     xas = CrossAssetPass()
-    entries: list[tuple[FileResult, Compiled]] = []
-    for outcome in (executor or SerialExecutor()).map(spec, jobs):
-        compiled = resolver.compiled_for(files[outcome.index])
-        xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
-        # each worker process says once that thumbnails are not available: the run says it once
-        result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
-        entries.append((outcome.entry, compiled))
-        interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
+    entries: list[tuple[int, FileResult, Compiled]] = []
+    outcomes = iter((executor or choose_executor(jobs, sum(mine))).map(spec, work))
+    try:
+        for done, outcome in enumerate(outcomes, 1):
+            compiled = resolver.compiled_for(files[outcome.index])
+            k = xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
+            # each worker process says once that thumbnails are not available: the run says it once
+            result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
+            if mine[outcome.index]:
+                entries.append((k, outcome.entry, compiled))
+            if progress is not None:
+                progress(done, len(work))
+            interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
+    finally:  # stop an executor's workers now (Ctrl-C, an error), not when the generator is collected
+        close = getattr(outcomes, "close", None)
+        if close is not None:
+            close()
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
     with quiet_numpy():
         extra = xas.run()
     limits: list[int | None] = []
-    for i, (entry, compiled) in enumerate(entries):
-        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(i, []))
+    linted: list[Path] = []  # the reported files' paths (with a shard, not every file of the run)
+    for k, entry, compiled in entries:
+        entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(k, []))
         if write_baseline is None and known is not None:  # known ones neither fail nor are listed
-            known.split(entry, files[i], compiled.codes)
+            known.split(entry, files[k], compiled.codes)
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
         entry.fail_on = compiled.settings.fail_on
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
+        linted.append(files[k])
     result.select_shown(limits, errors_only=errors_only)
-    baseline_finish(result, known, write_baseline, files)
+    baseline_finish(result, known, write_baseline, linted)
     return result
 
 
@@ -705,6 +748,9 @@ RUN_SETTINGS = {
     "baseline": "a baseline file: its diagnostics are known, the others new; fixed entries are removed",
     "write_baseline": "record every diagnostic of the run in this baseline file",
     "executor": "who lints the files: an object with rigcheck.executor.Executor's map (default: this process)",
+    "jobs": "worker processes (default 1; the calling script needs an if __name__ == '__main__': guard)",
+    "shard": "(i, n) or 'i/n': report only the files of shard i of n (the cross-asset pass sees all)",
+    "progress": "a callable progress(done, total), called after each file",
 }
 
 
@@ -722,6 +768,16 @@ def lint(paths: Iterable[str | Path], **settings: Any) -> LintResult:
     over["config"] = Path(over["config"]) if over.get("config") else None
     run = {k: v for k, v in settings.items() if k in RUN_SETTINGS}
     run["report_dir"] = Path(run["report_dir"]) if run.get("report_dir") else None
+    jobs = run.get("jobs", 1)
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise UsageError(f"jobs must be a positive integer, got {jobs!r}")
+    if run.get("shard") is not None:
+        from .shard import parse_shard
+
+        try:
+            run["shard"] = parse_shard(run["shard"])
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     return lint_files(paths, overrides=Overrides(**over), **run)
 
 

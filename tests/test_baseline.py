@@ -343,3 +343,26 @@ def test_an_internal_error_is_never_recorded_nor_known(tmp_path):
     result = FileResult("a.glb", "gltf", [crash, other], {})
     base.split(result, src, {"IO010", "SKN001"})
     assert [d.code for d in result.diagnostics] == ["IO010"] and [d.code for d in result.known] == ["SKN001"]
+
+
+def test_a_sharded_run_writes_and_judges_only_its_own_files(tmp_path, capsys, monkeypatch):
+    """With ``--shard``, a baseline holds the shard's files only, and a shard's run prunes nothing of
+    the files of other shards."""
+    assets = copy_fixtures(tmp_path, "skn001", "xas001")
+    monkeypatch.chdir(tmp_path)
+    whole = tmp_path / "whole.json"
+    lint_json(capsys, "assets", "--write-baseline", str(whole))
+    parts = []
+    for i in (1, 2):
+        bl = tmp_path / f"shard{i}.json"
+        code, report = lint_json(capsys, "assets", "--shard", f"{i}/2", "--write-baseline", str(bl))
+        assert code == 0
+        parts.append(json.loads(bl.read_text(encoding="utf-8"))["diagnostics"])
+        assert {e["file"] for e in parts[-1]} <= {f["path"] for f in report["files"]}  # both from tmp_path
+    entries = json.loads(whole.read_text(encoding="utf-8"))["diagnostics"]
+    assert sorted(e["fingerprint"] for e in parts[0] + parts[1]) == sorted(e["fingerprint"] for e in entries)
+    before = whole.read_bytes()
+    code, report = lint_json(capsys, "assets", "--shard", "1/2", "--baseline", str(whole))
+    assert code == 0 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 0
+    assert whole.read_bytes() == before
+    assert assets.is_dir()
