@@ -17,6 +17,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from . import __version__, interrupt
+from .cache import Cache, CacheSpec, make_spec
 from .config import (
     Compiled,
     ConfigResolver,
@@ -433,6 +434,7 @@ class WorkerSpec:
     isolated: bool = False
     report_dir: Path | None = None
     count: int = 0  # files in the run (thumbnail prefixes are numbered to its width)
+    cache: CacheSpec | None = None  # the content cache (rigcheck.cache); None: off
 
     def make_worker(self) -> FileWorker:
         return FileWorker(self)
@@ -474,12 +476,20 @@ class FileWorker:
         if spec.report_dir is not None:
             self.thumbs = Thumbnailer(Path(spec.report_dir), spec.count, self.thumb_warnings)
         self.pending = list(self.thumb_warnings)  # the renderer's own warning goes out with the first file
+        self.cache = Cache(spec.cache) if spec.cache is not None else None
 
     def __call__(self, job: FileJob) -> FileOutcome:
         load_builtin_rules()
         path, display = job.path, job.display
         compiled = self.resolver.compiled_for(path)
         outside = link_outside(path, self.resolver)
+        # the content cache: an unchanged file (and resources, settings, version) is not loaded again
+        probe = None
+        if self.cache is not None and outside is None:
+            probe = self.cache.probe(job, compiled, self.git, pictures=self.thumbs is not None)
+            if probe is not None and probe.outcome is not None:
+                probe.outcome.warnings = self._cache_warnings()
+                return probe.outcome
         if outside is not None:  # a link out of the repository (a PR can add one): never read
             asset = Asset(path=display, format="unknown", issues=[outside])
         else:
@@ -498,7 +508,16 @@ class FileWorker:
             self.pending = []
         with quiet_numpy():  # the summary measures bones too (a 1e308 scale overflows their lengths)
             summary, errors = summarize_file(asset, path, compiled)  # the Asset (and its memory maps) goes now
-        return FileOutcome(job.index, entry, summary, errors, warnings)
+        if probe is not None:
+            probe.store(asset, entry, summary, errors)
+        return FileOutcome(job.index, entry, summary, errors, warnings + self._cache_warnings())
+
+    def _cache_warnings(self) -> list[str]:
+        """The cache's warnings not yet sent (an unwritable folder: once per worker)."""
+        if self.cache is None or not self.cache.warnings:
+            return []
+        out, self.cache.warnings = self.cache.warnings, []
+        return out
 
 
 def lint_files(
@@ -510,6 +529,8 @@ def lint_files(
     errors_only: bool = False,
     allow_empty: bool = False,
     executor: Executor | None = None,
+    cache: bool = False,
+    cache_dir: str | Path | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -526,6 +547,10 @@ def lint_files(
     ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
     it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
     report are made here from them, so every executor gives the same report.
+
+    ``cache`` uses the content cache (``rigcheck.cache``: ``.rigcheck_cache/`` in each file's
+    configuration folder, else the cwd; ``cache_dir`` or ``RIGCHECK_CACHE_DIR`` instead), which never
+    changes a result; the CLI caches unless ``--no-cache``.
     """
     load_builtin_rules()
     resolver = ConfigResolver(overrides, isolated=isolated)
@@ -536,6 +561,7 @@ def lint_files(
     check_found(found, allow_empty)
     files = found.files
     spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
+    spec.cache = make_spec(cache, cache_dir, result.warnings)
     jobs = [FileJob(i, p, display_path(p, base_p)) for i, p in enumerate(files)]
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
@@ -616,13 +642,16 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
     """``rigcheck.lint(paths, select=[...], ignore=[...], profile=..., fail_on=...)``.
 
     Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
-    ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
-    prefixes or rule names. An unknown option is a UsageError."""
+    ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``, ``cache``
+    (the content cache, default off in the API: a library call writes no folder unasked) and
+    ``cache_dir``; codes, prefixes or rule names. An unknown option is a UsageError."""
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
     errors_only = options.pop("errors_only", False)
     allow_empty = options.pop("allow_empty", False)
+    cache = bool(options.pop("cache", False))
+    cache_dir = options.pop("cache_dir", None)
     ov = Overrides(
         select=options.pop("select", None),
         extend_select=options.pop("extend_select", []),
@@ -645,6 +674,8 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
         report_dir=Path(report_dir) if report_dir else None,
         errors_only=errors_only,
         allow_empty=allow_empty,
+        cache=cache,
+        cache_dir=cache_dir,
     )
 
 

@@ -1,4 +1,5 @@
-"""The ``rigcheck`` command line: ``lint``, ``rules``, ``rule CODE``, ``inspect``, ``render``, ``diff``.
+"""The ``rigcheck`` command line: ``lint``, ``rules``, ``rule CODE``, ``inspect``, ``render``, ``diff``,
+``clean`` (the content cache).
 
 Exit codes: 0 nothing at or above the fail level; 1 diagnostics at or above it;
 2 usage or configuration error (or a bug of rigcheck's own outside any file: a rule's exception is
@@ -63,6 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="apply exclude to paths named on the command line too (config force-exclude)",
     )
+    # the content cache (rigcheck.cache)
+    lint.add_argument("--no-cache", action="store_true", help="neither read nor write the cache (.rigcheck_cache/)")
+    lint.add_argument(
+        "--cache-dir", type=Path, metavar="DIR", help="the cache folder (default: .rigcheck_cache/ by the config)"
+    )
     lint.add_argument(
         "--color",
         choices=["auto", "always", "never"],
@@ -97,6 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument(
         "--view", choices=["three-quarter", "front", "back", "left", "right", "top"], default="three-quarter"
     )
+
+    cln = sub.add_parser(
+        "clean",
+        help="remove the cache",
+        description="Remove the content cache (.rigcheck_cache/) of the current folder's configuration, or "
+        "with --older-than only the entries no run used for that many days.",
+    )
+    cln.add_argument("--cache-dir", type=Path, metavar="DIR", help="the cache folder (default: as lint finds it)")
+    cln.add_argument("--older-than", type=float, metavar="DAYS", help="remove only entries unused for DAYS days")
+    cln.add_argument("--config", type=Path, help="use this rigcheck.toml / pyproject.toml instead of searching")
 
     dif = sub.add_parser(
         "diff",
@@ -189,6 +205,8 @@ def cmd_lint(args: argparse.Namespace) -> int:
         report_dir=args.report_dir,
         errors_only=args.quiet,
         allow_empty=args.allow_empty,
+        cache=not args.no_cache,
+        cache_dir=args.cache_dir,
     )
     interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
@@ -332,6 +350,26 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_clean(args: argparse.Namespace) -> int:
+    """``rigcheck clean``: the cache folder lint would use here (``--cache-dir``, ``RIGCHECK_CACHE_DIR``,
+    the configuration's ``cache-dir`` or folder, the cwd); only a folder rigcheck made is removed."""
+    from .api import UsageError
+    from .cache import CacheSpec, clean, folder_for
+    from .config import ConfigResolver, Overrides
+
+    if args.older_than is not None and not args.older_than >= 0:
+        raise UsageError("--older-than must be a number of days (0 or more)")
+    directory = args.cache_dir or os.environ.get("RIGCHECK_CACHE_DIR") or None
+    spec = CacheSpec(b"", Path(os.path.abspath(directory)) if directory else None)
+    folder = folder_for(spec, ConfigResolver(Overrides(config=args.config)).compiled_for(Path.cwd() / "_"))
+    removed, problems = clean([folder], args.older_than)
+    for problem in problems:
+        _stderr(f"rigcheck: warning: {problem}")
+    what = "entries" if args.older_than is not None else "cache folders"
+    sys.stdout.write(f"removed {removed} {what} ({folder})\n")
+    return 0
+
+
 def cmd_diff(args: argparse.Namespace) -> int:
     from .api import UsageError
     from .config import Overrides
@@ -401,6 +439,7 @@ def _run(argv: list[str] | None) -> int:
         "inspect": cmd_inspect,
         "render": cmd_render,
         "diff": cmd_diff,
+        "clean": cmd_clean,
     }
     try:
         with quiet_numpy():  # render, diff and inspect pose hostile values too

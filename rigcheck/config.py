@@ -48,6 +48,7 @@ KEYS = {
     "respect-gitignore",
     "force-exclude",
     "rigs",
+    "cache-dir",
 }
 FAIL_LEVELS = ("error", "warning", "info", "never")
 
@@ -76,6 +77,7 @@ class Settings:
     rigs: dict[str, list[str]] = field(default_factory=dict)
     root: Path = field(default_factory=Path.cwd)
     source: Path | None = None
+    cache_dir: Path | None = None  # the content cache's folder (rigcheck.cache), relative to root
 
 
 def _check_prefixes(prefixes: list[str], where: str) -> list[str]:
@@ -134,6 +136,10 @@ def parse_table(table: dict[str, Any], where: str, root: Path) -> Settings:
         s.respect_gitignore = _bool(table["respect-gitignore"], f"{where}: respect-gitignore")
     if "force-exclude" in table:
         s.force_exclude = _bool(table["force-exclude"], f"{where}: force-exclude")
+    if "cache-dir" in table:
+        if not isinstance(table["cache-dir"], str) or not table["cache-dir"].strip():
+            raise ConfigError(f"{where}: cache-dir: expected a folder name, got {table['cache-dir']!r}")
+        s.cache_dir = root / os.path.expanduser(table["cache-dir"])
     pfi = table.get("per-file-ignores", {})
     if not isinstance(pfi, dict):
         raise ConfigError(f"{where}: per-file-ignores must be a table of glob = [codes]")
@@ -320,6 +326,7 @@ class ConfigResolver:
         self._by_source: dict[Path | None, Settings] = {}
         self._by_dir: dict[Path, Path | None] = {}
         self._compiled: dict[tuple[Path | None, str], Compiled] = {}
+        self._groups: dict[tuple[Path | None, tuple[str, ...]], Compiled] = {}
 
     def source_for(self, path: Path) -> Path | None:
         if self.overrides.config is not None:
@@ -343,7 +350,15 @@ class ConfigResolver:
         rel = relative_to_root(path, s.root)
         key = (s.source, rel)
         if key not in self._compiled:
-            self._compiled[key] = compile_settings(s, rel)
+            # files with the same per-file-ignores share one Compiled (compiling costs ~2 ms a file)
+            name = PurePosixPath(rel).name
+            matched = tuple(
+                g for g in s.per_file_ignores if fnmatch.fnmatchcase(rel, g) or fnmatch.fnmatchcase(name, g)
+            )
+            group = (s.source, matched)
+            if group not in self._groups:
+                self._groups[group] = compile_settings(s, rel)
+            self._compiled[key] = self._groups[group]
         return self._compiled[key]
 
 

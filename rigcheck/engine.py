@@ -191,8 +191,14 @@ def io_rule(code: str, name: str, severity: str, summary: str, doc: str, options
     return register(code, name, None, severity, summary, options, None, None, doc)
 
 
+_LOADED: list[bool] = []
+
+
 def load_builtin_rules() -> dict[str, Rule]:
-    """Import every module under ``rigcheck.rules`` (each registers itself)."""
+    """Import every module under ``rigcheck.rules`` (each registers itself), once per process: the
+    package walk costs ~10 ms, and a cached file costs little more than that."""
+    if _LOADED:
+        return REGISTRY
     import importlib
     import pkgutil
 
@@ -200,6 +206,7 @@ def load_builtin_rules() -> dict[str, Rule]:
 
     for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
         importlib.import_module(info.name)
+    _LOADED.append(True)
     return REGISTRY
 
 

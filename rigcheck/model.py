@@ -322,12 +322,18 @@ class Clip:
 class Resource:
     """An external file the asset needs and the loader found: ``path`` (the file as the loader
     resolved it, not followed through symlinks), ``site`` (where the file names it), ``what``
-    (``"buffer file"``, ``"image"``, ``"layer"``) and the URI or asset path as written."""
+    (``"buffer file"``, ``"image"``, ``"layer"``) and the URI or asset path as written.
+
+    ``found`` False: a file the asset names that the loader looked for and did not use (missing, not a
+    file, a link loop or a link out of the folder, over a size limit): its IO003/IO004/IO005 depends on
+    the file system, not on the asset's bytes, so the content cache (``rigcheck.cache``) keys it too;
+    git (IO008) is asked only about found ones."""
 
     path: Path
     site: Site
     what: str
     uri: str
+    found: bool = True
 
 
 @dataclass
@@ -336,7 +342,8 @@ class Asset:
 
     ``up_axis``: the world's up axis, ``"Y"`` (glTF, and USD's default) or ``"Z"`` (USD ``upAxis``
     stage metadata); positions are never rotated by the loader. ``resources``: the external files
-    it references that exist (read by nothing after loading; ``rigcheck.resources`` asks git about them).
+    it references (read by nothing after loading; ``rigcheck.resources`` asks git about the ``found``
+    ones, ``rigcheck.cache`` keys all of them).
     """
 
     path: str

@@ -212,6 +212,8 @@ class GitIndex:
         missing: dict[Path, list[tuple[str, object]]] = {}
         seen: set[Path] = set()
         for res in asset.resources:
+            if not res.found:  # looked for and not used (missing, a link out): nothing for git to track
+                continue
             p = Path(os.path.abspath(res.path))
             if p in seen:
                 continue

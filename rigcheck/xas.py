@@ -513,21 +513,28 @@ def run_pairs(files: list[FileSummary], matches: list[Match]) -> dict[int, list[
     return out
 
 
+def file_context(path: Path, compiled: Compiled) -> tuple[tuple[str, ...], frozenset[tuple[str, str]]]:
+    """A summary's ``folder`` (the file's real folder) and rig ``groups``: from the path and the
+    configuration, not the file's bytes (the content cache recomputes them on a hit)."""
+    from .config import real_path, relative_to_root, rig_groups
+
+    s = compiled.settings
+    groups: frozenset[tuple[str, str]] = frozenset()
+    if s.rigs:
+        groups = frozenset((str(s.source), g) for g in rig_groups(s, relative_to_root(path, s.root)))
+    try:
+        folder = real_path(Path(path)).parent.parts
+    except OSError:
+        folder = Path(path).parent.parts
+    return folder, groups
+
+
 def summarize_file(asset: Asset, path: Path, compiled: Compiled) -> tuple[FileSummary, list[Diagnostic]]:
     """The cross-asset summary of one linted file, with ``compiled`` left out (``CrossAssetPass.add_summary``
     attaches it), and the IO010 of the pass when summarizing failed (the file then takes no part)."""
-    from .config import real_path, relative_to_root, rig_groups
-
     try:
-        s = compiled.settings
         rules = xas_rules(compiled)
-        groups: frozenset[tuple[str, str]] = frozenset()
-        if s.rigs:
-            groups = frozenset((str(s.source), g) for g in rig_groups(s, relative_to_root(path, s.root)))
-        try:
-            folder = real_path(Path(path)).parent.parts
-        except OSError:
-            folder = Path(path).parent.parts
+        folder, groups = file_context(path, compiled)
         summary = summarize(asset, folder, groups, compiled if rules else None, with_clips=bool(rules))
     except Exception as exc:  # a bug here must not stop the run: the file takes no part in the pass
         return FileSummary(path=asset.path, format=asset.format), [internal_error(PASS, exc, compiled.severities)]

@@ -987,6 +987,11 @@ class _UsdLoader:
         real, why = real_inside(norm, self._real[1])
         return "" if why == "outside" and real == self._real[0] else why
 
+    def _looked_for(self, norm: str, obj: str, dep: str, what: str = "layer", ppath: str | None = None) -> None:
+        """A file the stage names that is not read (missing, not a file, a link out or loop, too large):
+        listed with ``found=False``, so that the content cache misses when it appears or changes."""
+        self.asset.resources.append(Resource(Path(norm), Site(path=ppath, object=obj), what, dep, found=False))
+
     def _classify(self, layer: Any, dep: str, obj: str) -> str | None:
         """The identifier a dependency resolves to inside the asset's folder, or None (reported)."""
         if dep.startswith("`"):
@@ -1013,6 +1018,9 @@ class _UsdLoader:
             self.issue(
                 "IO003", f"layer {_short(dep)!r} not found beside the asset (search paths are not used)", obj=obj
             )
+            anchor = getattr(layer, "realPath", "") or ""
+            if anchor and not inner:  # found beside its layer, it would be read: the cache must know
+                self._looked_for(os.path.join(os.path.dirname(anchor), outer), obj, dep)
             return None
         norm = os.path.normpath(outer)
         inside = norm == self.abs_path or norm.startswith(self.base.rstrip(os.sep) + os.sep)
@@ -1029,20 +1037,25 @@ class _UsdLoader:
                 obj=obj,
                 asset=_short(dep),
             )
+            self._looked_for(norm, obj, dep)
             return None
         if why == "loop":
             self.issue("IO003", f"layer {_short(dep)!r} is a symbolic link loop", obj=obj, asset=_short(dep))
+            self._looked_for(norm, obj, dep)
             return None
         if not inner:
             try:
                 st = os.stat(norm)
             except (OSError, ValueError):
                 self.issue("IO003", f"layer {_short(dep)!r} not found beside the asset", obj=obj, asset=_short(dep))
+                self._looked_for(norm, obj, dep)
                 return None
             if not os.path.isfile(norm):
                 self.issue("IO003", f"layer {_short(dep)!r} is not a file", obj=obj, asset=_short(dep))
+                self._looked_for(norm, obj, dep)
                 return None
             if st.st_size > self.max_file:
+                self._looked_for(norm, obj, dep)
                 self.issue(
                     "IO005",
                     f"layer {_short(dep)!r} has {plural(st.st_size, 'byte')}, more than max-file-bytes "
@@ -1249,6 +1262,9 @@ class _UsdLoader:
         norm = os.path.normpath(outer) if outer else ""
         if not norm or not os.path.isfile(norm):
             self.issue("IO003", f"value clip asset {_short(authored)!r} not found beside the asset", ppath, obj)
+            if not norm and not os.path.isabs(a):  # unresolved: where it would be found, beside the asset
+                norm = os.path.normpath(os.path.join(self.base, a))
+            self._looked_for(norm, obj, authored, "value clip", ppath)
             return False
         if not (norm == self.abs_path or norm.startswith(self.base.rstrip(os.sep) + os.sep)):
             self.issue(
@@ -1267,9 +1283,11 @@ class _UsdLoader:
                 obj,
                 asset=_short(a),
             )
+            self._looked_for(norm, obj, authored, "value clip", ppath)
             return False
         if os.path.getsize(norm) > self.max_file:
             self.issue("IO005", f"value clip asset {_short(authored)!r} is larger than max-file-bytes", ppath, obj)
+            self._looked_for(norm, obj, authored, "value clip", ppath)
             return False
         self.asset.resources.append(Resource(Path(norm), Site(path=ppath, object=obj), "value clip", authored))
         lfs = file_pointer_size(norm)

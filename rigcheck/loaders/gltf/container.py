@@ -119,6 +119,7 @@ class _Container(_Base):
                     f"URI {_short(uri)!r} resolves outside the asset's folder (a link): not read",
                     uri=_short(uri),
                 )
+                self._looked_for(named, pointer, uri)
                 return None
             return named, Path(real)
         if why in ("drive", "absolute"):
@@ -137,6 +138,11 @@ class _Container(_Base):
             self.issue("IO001", pointer, f"URI {_short(uri)!r} names no file")
         return None
 
+    def _looked_for(self, named: Path, pointer: str, uri: str, what: str = "file") -> None:
+        """A file the asset names that is not used (missing, not a file, a link out): listed with
+        ``found=False``, so that the content cache misses when it appears or changes."""
+        self.asset.resources.append(Resource(named, Site(pointer=pointer), what, uri, found=False))
+
     def _file_size(self, paths: tuple[Path, Path], pointer: str, uri: str, what: str) -> int | None:
         """The size of an external file the asset names (recorded in ``Asset.resources`` under the
         name the asset gives it, which is what git tracks), or None (IO003) when it is missing, a
@@ -149,9 +155,11 @@ class _Container(_Base):
             loop = getattr(e, "errno", None) == errno.ELOOP
             how = "is a symbolic link loop" if loop else "not found beside the asset"
             self.issue("IO003", pointer, f"{what} {_short(uri)!r} {how}", uri=_short(uri))
+            self._looked_for(named, pointer, uri, what)
             return None
         if not path.is_file():
             self.issue("IO003", pointer, f"{what} {_short(uri)!r} is not a file", uri=_short(uri))
+            self._looked_for(named, pointer, uri, what)
             return None
         self.asset.resources.append(Resource(named, Site(pointer=pointer), what, uri))
         lfs = file_pointer_size(path, st.st_size)
