@@ -10,6 +10,15 @@ ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT.parent / "shared" / "corpus"
 
 
+@pytest.fixture(autouse=True)
+def _cache_in_tmp(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The CLI caches by default (``rigcheck.cache``): each test its own cache folder and key, so that
+    no test hits another's entries and none writes ``.rigcheck_cache/`` or a key into the checkout or
+    the home folder."""
+    monkeypatch.setenv("RIGCHECK_CACHE_DIR", str(tmp_path_factory.mktemp("rigcheck_cache")))
+    monkeypatch.setenv("RIGCHECK_CACHE_KEY", "tests-only-cache-key-0123456789abcdef")
+
+
 @pytest.fixture
 def corpus() -> Path:
     if not CORPUS.is_dir():
