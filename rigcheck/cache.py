@@ -565,6 +565,7 @@ class Cache:
         need the Asset, and its load is the cost a hit saves (caching PNGs would tie entries to a
         report folder, the run's numbering of thumbnails and the renderer); the entry is stored."""
         try:
+            before = _stamp(job.path)
             digest = file_digest(job.path)
             real = os.path.realpath(job.path)
         except (OSError, ValueError):
@@ -574,7 +575,7 @@ class Cache:
         )
         name = self._mac(material.encode())
         folder = folder_for(self.spec, compiled)
-        probe = Probe(self, folder, name, os.path.dirname(real), job, compiled)
+        probe = Probe(self, folder, name, os.path.dirname(real), job, compiled, before)
         if not pictures:
             probe.outcome = probe.lookup(git)
         return probe
@@ -615,6 +616,11 @@ class Cache:
         self._warned.add(folder)
         why = exc if isinstance(exc, str) else (exc.strerror or str(exc))
         self.warnings.append(f"cache folder {folder}: {why}: results are not cached there")
+
+
+def _stamp(path: str | Path) -> tuple[int, int, int]:
+    st = os.stat(path)
+    return (st.st_ino, st.st_size, st.st_mtime_ns)
 
 
 def _safe_name(text: str) -> str:
@@ -676,6 +682,7 @@ class Probe:
     asset_dir: str
     job: FileJob
     compiled: Compiled
+    stamp: tuple[int, int, int] = (0, 0, 0)  # the file's (inode, size, mtime) when hashed
     outcome: FileOutcome | None = None
 
     def lookup(self, git: GitIndex) -> FileOutcome | None:
@@ -745,6 +752,11 @@ class Probe:
         """Write the entry of a linted file (IO008 left out: recomputed on a hit), unless the load was
         cut short (``_unstable``) or its summary failed."""
         if pass_errors or _unstable(asset):
+            return
+        try:  # the file changed while it was linted: its result may be of other bytes than the key's
+            if _stamp(self.job.path) != self.stamp:
+                return
+        except OSError:
             return
         try:
             resources = [

@@ -269,17 +269,25 @@ def find_config(start: Path) -> Path | None:
     d = start if start.is_dir() else start.parent
     d = d.resolve()
     for folder in (d, *d.parents):
-        cand = folder / "rigcheck.toml"
-        if cand.is_file():
-            return cand
-        py = folder / "pyproject.toml"
-        if py.is_file():
-            try:
-                data = tomllib.loads(py.read_text(encoding="utf-8"))
-            except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-                return py
-            if "rigcheck" in data.get("tool", {}):
-                return py
+        found = config_in(folder)
+        if found is not None:
+            return found
+    return None
+
+
+def config_in(folder: Path) -> Path | None:
+    """``folder``'s own configuration file, if any (``find_config`` for one folder)."""
+    cand = folder / "rigcheck.toml"
+    if cand.is_file():
+        return cand
+    py = folder / "pyproject.toml"
+    if py.is_file():
+        try:
+            data = tomllib.loads(py.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            return py
+        if "rigcheck" in data.get("tool", {}):
+            return py
     return None
 
 
@@ -335,7 +343,20 @@ class ConfigResolver:
             return None
         d = (path if path.is_dir() else path.parent).resolve()
         if d not in self._by_dir:
-            self._by_dir[d] = find_config(d)
+            # as find_config, but every folder on the way up is remembered: a walk of many folders
+            # reads each folder's configuration once, not once per folder below it
+            walked: list[Path] = []
+            found = None
+            for folder in (d, *d.parents):
+                if folder in self._by_dir:
+                    found = self._by_dir[folder]
+                    break
+                walked.append(folder)
+                found = config_in(folder)
+                if found is not None:
+                    break
+            for folder in walked:
+                self._by_dir[folder] = found
         return self._by_dir[d]
 
     def settings_for(self, path: Path) -> Settings:

@@ -9,8 +9,6 @@ import struct
 import subprocess
 from pathlib import Path
 
-import numpy as np
-
 from rigcheck.api import lint_files
 from rigcheck.cli import main
 from rigcheck.resources import GitIndex, referrers, search_bound, uri_target
@@ -305,11 +303,13 @@ def test_loaders_record_the_resources_they_found(tmp_path):
     (tmp_path / "hero.bin").write_bytes(bytes(b.bin))
     path.write_bytes(b.gltf_bytes("hero.bin"))
     asset = load(path, "hero.gltf")
-    assert [(r.what, r.uri, r.path, r.site.pointer) for r in asset.resources] == [
-        ("buffer file", "hero.bin", tmp_path / "hero.bin", "/buffers/0/uri"),
-        ("image", "t.png", tmp_path / "t.png", "/images/2/uri"),
+    assert [(r.what, r.uri, r.path, r.site.pointer, r.found) for r in asset.resources] == [
+        ("buffer file", "hero.bin", tmp_path / "hero.bin", "/buffers/0/uri", True),
+        # looked for and missing (IO003): listed for the content cache, not for git
+        ("image", "missing.png", tmp_path / "missing.png", "/images/0/uri", False),
+        ("image", "t.png", tmp_path / "t.png", "/images/2/uri", True),
     ]
-    assert np.all([r.path.is_file() for r in asset.resources])
+    assert [r.path.is_file() for r in asset.resources] == [r.found for r in asset.resources]
 
 
 def test_every_corpus_resource_is_linted_through_the_gltf_files_that_load_it(corpus, monkeypatch):
@@ -322,6 +322,8 @@ def test_every_corpus_resource_is_linted_through_the_gltf_files_that_load_it(cor
     users: dict[Path, set[Path]] = {}
     for g in gltfs:
         for r in load(g, g.as_posix()).resources:
+            if not r.found:
+                continue
             users.setdefault(r.path.resolve(), set()).add(g)
     resources = sorted(p for p in Path(".").rglob("*") if p.suffix.lower() in (".bin", ".png", ".jpg", ".jpeg"))
     assert len(resources) == 57
