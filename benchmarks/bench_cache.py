@@ -2,8 +2,10 @@
 user runs it (a fresh process each time, wall time), on ``fixtures/`` and on ``../shared/corpus``:
 cold (an empty cache folder, so the run also writes every entry), warm (every file a hit) and
 ``--no-cache``; median of ``--runs``. Each warm report is checked byte for byte against the cold one.
+Python's bytecode is cached (in a temporary ``PYTHONPYCACHEPREFIX``) as for an installed rigcheck, even
+where ``PYTHONDONTWRITEBYTECODE`` is set: else every run compiles rigcheck's modules again (~0.5 s).
 
-    python benchmarks/bench_cache.py [--runs 3] [--no-corpus]
+    python benchmarks/bench_cache.py [--runs 3] [--no-corpus] [--no-bytecode]
 """
 
 from __future__ import annotations
@@ -22,8 +24,11 @@ ROOT = Path(__file__).resolve().parents[1]
 CORPUS = ROOT.parent / "shared" / "corpus"
 
 
+ENV = dict(os.environ)
+
+
 def run(target: Path, out: Path, *extra: str) -> float:
-    env = {**os.environ, "RIGCHECK_CACHE_KEY": os.environ.get("RIGCHECK_CACHE_KEY", "bench-cache-key-0123456789abcdef")}
+    env = {**ENV, "RIGCHECK_CACHE_KEY": os.environ.get("RIGCHECK_CACHE_KEY", "bench-cache-key-0123456789abcdef")}
     cmd = [sys.executable, "-m", "rigcheck", "lint", str(target), "--output-format", "json", "-o", str(out), *extra]
     t = time.perf_counter()
     done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, check=False)
@@ -61,7 +66,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--no-corpus", action="store_true")
+    ap.add_argument("--no-bytecode", action="store_true", help="keep PYTHONDONTWRITEBYTECODE as it is")
     args = ap.parse_args()
+    if not args.no_bytecode:
+        ENV.pop("PYTHONDONTWRITEBYTECODE", None)
+        ENV["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="rigcheck-pyc-")
     bench("fixtures/", ROOT / "fixtures", args.runs)
     if not args.no_corpus and CORPUS.is_dir():
         bench("corpus", CORPUS, args.runs)

@@ -77,6 +77,7 @@ CACHEDIR_TAG = (
     "# For information about cache directory tags, see:\n"
     "#\thttps://bford.info/cachedir/\n"
 )
+LOOKED_FOR_HASH_BYTES = 64 << 20  # a file named but not read is hashed up to this size, else keyed by size
 DTYPES = frozenset({"<f8", "<f4", "<i8", "<i4", "<i2", "<u4", "<u2", "|u1", "|i1", "|b1"})
 DECODERS = {"ufbx": "ufbx", "DracoPy": "DracoPy", "meshoptimizer": "meshoptimizer", "pxr": "usd-core"}
 
@@ -502,7 +503,7 @@ class _States:
             return [rel, "missing", None]
         if not stat.S_ISREG(st.st_mode):
             return [rel, "other", None]
-        if not found:  # not read: its presence and size are what the loader judged
+        if not found and st.st_size > LOOKED_FOR_HASH_BYTES:  # not read (over a size limit): its size is what counts
             return [rel, "file", st.st_size]
         memo = (real, st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, found)
         if memo not in self._memo:

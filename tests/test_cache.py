@@ -178,8 +178,11 @@ def test_a_missing_usd_sublayer_that_appears_misses(tmp_path, monkeypatch):
     assert ("shot.usda", "IO003") in codes(missing)
     assert report([root], tmp_path / "c", tmp_path) == missing and loads.take() == ["shot.usda"]
     (tmp_path / "anim.usda").write_text('#usda 1.0\n\ndef Xform "Other"\n{\n}\n')
-    assert ("shot.usda", "IO003") not in codes(report([root], tmp_path / "c", tmp_path))
-    assert loads.take() == ["shot.usda"]
+    found = report([root], tmp_path / "c", tmp_path)
+    assert ("shot.usda", "IO003") not in codes(found)
+    assert report([root], tmp_path / "c", tmp_path) == found and loads.take() == ["shot.usda"]
+    (tmp_path / "anim.usda").write_text('#usda 1.0\n\ndef Xform "Other2"\n{\n}\n')  # the sublayer changes
+    assert report([root], tmp_path / "c", tmp_path) == found and loads.take() == ["shot.usda"]
 
 
 def test_a_changed_setting_misses(tmp_path, monkeypatch):

@@ -1043,6 +1043,8 @@ class _UsdLoader:
             self.issue("IO003", f"layer {_short(dep)!r} is a symbolic link loop", obj=obj, asset=_short(dep))
             self._looked_for(norm, obj, dep)
             return None
+        if inner and norm != self.abs_path:  # a layer inside another package: USD reads that package
+            self._looked_for(norm, obj, dep)
         if not inner:
             try:
                 st = os.stat(norm)
