@@ -182,13 +182,28 @@ def folder_for(spec: CacheSpec, compiled: Compiled) -> Path:
 # -- the key --------------------------------------------------------------------------------------
 
 
-def _version(dist: str) -> str | None:
-    from importlib import metadata
-
+def _version(spec: Any, dist: str) -> str:
+    """The installed version of ``dist`` (whose module ``spec`` found), from the ``.dist-info`` folder
+    beside it: ``importlib.metadata`` alone costs ~50 ms to import, more than a hit."""
+    origin = spec.origin if spec.origin not in (None, "namespace") else None
+    if origin is None and spec.submodule_search_locations:
+        origin = os.path.join(list(spec.submodule_search_locations)[0], "__init__.py")
+    if not origin:
+        return "present"
+    where = os.path.dirname(origin)
+    if spec.submodule_search_locations:  # a package: its folder's parent holds the dist-info
+        where = os.path.dirname(where)
+    want = dist.lower().replace("-", "_").replace(".", "_")
     try:
-        return metadata.version(dist)
-    except Exception:
-        return "unknown"
+        names = os.listdir(where)
+    except OSError:
+        return "present"
+    for name in sorted(names):
+        if name.endswith(".dist-info") and "-" in name:
+            project, version = name[: -len(".dist-info")].split("-", 1)
+            if project.lower().replace("-", "_").replace(".", "_") == want:
+                return version
+    return "present"
 
 
 def context() -> dict[str, Any]:
@@ -200,13 +215,13 @@ def context() -> dict[str, Any]:
 
     from . import __version__
 
-    decoders = {}
+    decoders: dict[str, str | None] = {}
     for module, dist in DECODERS.items():
         try:
-            found = importlib.util.find_spec(module) is not None
+            spec = importlib.util.find_spec(module)
         except (ImportError, ValueError):
-            found = False
-        decoders[module] = _version(dist) if found else None
+            spec = None
+        decoders[module] = _version(spec, dist) if spec is not None else None
     return {
         "format": ENTRY_FORMAT,
         "rigcheck": __version__,

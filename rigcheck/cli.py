@@ -362,11 +362,22 @@ def cmd_clean(args: argparse.Namespace) -> int:
     directory = args.cache_dir or os.environ.get("RIGCHECK_CACHE_DIR") or None
     spec = CacheSpec(b"", Path(os.path.abspath(directory)) if directory else None)
     folder = folder_for(spec, ConfigResolver(Overrides(config=args.config)).compiled_for(Path.cwd() / "_"))
-    removed, problems = clean([folder], args.older_than)
+    folders = [folder]
+    if directory is None:  # and, as ruff's, every .rigcheck_cache below the cwd (nested configurations)
+        from .api import SKIP_DIRS
+        from .cache import CACHE_DIR_NAME
+
+        for top, dirnames, _ in os.walk("."):
+            if CACHE_DIR_NAME in dirnames:
+                found = Path(os.path.abspath(os.path.join(top, CACHE_DIR_NAME)))
+                if found != Path(os.path.abspath(folder)):
+                    folders.append(found)
+            dirnames[:] = sorted(d for d in dirnames if d not in SKIP_DIRS and d != CACHE_DIR_NAME)
+    removed, problems = clean(folders, args.older_than)
     for problem in problems:
         _stderr(f"rigcheck: warning: {problem}")
     what = "entries" if args.older_than is not None else "cache folders"
-    sys.stdout.write(f"removed {removed} {what} ({folder})\n")
+    sys.stdout.write(f"removed {removed} {what} ({', '.join(str(f) for f in folders)})\n")
     return 0
 
 

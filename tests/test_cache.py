@@ -490,7 +490,11 @@ def test_clean(tmp_path, monkeypatch, capsys):
     assert main(["clean", "--older-than", "7"]) == 0 and not entry.exists()
     assert "removed 1 entries" in capsys.readouterr().out
     assert main(["lint", "--isolated", str(f)]) == 0
+    chain(tmp_path / "sub" / "b.glb")
+    (tmp_path / "sub" / "rigcheck.toml").write_text("")
+    assert main(["lint", "sub"]) == 0 and entries(tmp_path / "sub" / ".rigcheck_cache")
     assert main(["clean"]) == 0 and not (tmp_path / ".rigcheck_cache").exists()
+    assert not (tmp_path / "sub" / ".rigcheck_cache").exists()  # a nested configuration's too
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "keep.txt").write_text("x")
     assert main(["clean", "--cache-dir", "mine"]) == 0  # not a rigcheck cache: left alone
