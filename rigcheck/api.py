@@ -17,6 +17,7 @@ from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
 
 from . import __version__, interrupt
+from .cache import Cache, CacheSpec, Probe, make_spec
 from .config import (
     Compiled,
     ConfigResolver,
@@ -470,6 +471,7 @@ class WorkerSpec:
     isolated: bool = False
     report_dir: Path | None = None
     count: int = 0  # files in the run (thumbnail prefixes are numbered to its width)
+    cache: CacheSpec | None = None  # the content cache (rigcheck.cache); None: off
 
     def make_worker(self) -> FileWorker:
         return FileWorker(self)
@@ -516,22 +518,31 @@ class FileWorker:
         if spec.report_dir is not None:
             self.thumbs = Thumbnailer(Path(spec.report_dir), spec.count, self.thumb_warnings)
         self.pending = list(self.thumb_warnings)  # the renderer's own warning goes out with the first file
+        self.cache = Cache(spec.cache) if spec.cache is not None else None
 
     def __call__(self, job: FileJob) -> FileOutcome:
         load_builtin_rules()
         path, display = job.path, job.display
         compiled = self.resolver.compiled_for(path)
         outside = link_outside(path, self.resolver)
+        # the content cache: an unchanged file (and resources, settings, version) is not loaded again
+        probe = None
+        if self.cache is not None and outside is None:
+            probe = self.cache.probe(job, compiled, self.git, pictures=self.thumbs is not None)
+            if probe is not None and probe.outcome is not None:
+                probe.outcome.warnings = self._cache_warnings()
+                return probe.outcome
         if outside is not None:  # a link out of the repository (a PR can add one): never read
             asset = Asset(path=display, format="unknown", issues=[outside])
         else:
             with quiet_numpy():
                 asset = load_asset(path, display, compiled)
-        return self.finish(job, asset)
+        return self.finish(job, asset, probe)
 
-    def finish(self, job: FileJob, asset: Asset) -> FileOutcome:
+    def finish(self, job: FileJob, asset: Asset, probe: Probe | None = None) -> FileOutcome:
         """The rest of a file's work once its ``asset`` is loaded (or stands for a file that could not be:
-        ``executor.ProcessExecutor`` makes the outcome of a file whose worker process died from this)."""
+        ``executor.ProcessExecutor`` makes the outcome of a file whose worker process died from this).
+        ``probe`` (the cache's miss) stores the outcome; a summary-only job stores nothing (no rule ran)."""
         load_builtin_rules()
         path, display = job.path, job.display
         compiled = self.resolver.compiled_for(path)
@@ -552,7 +563,16 @@ class FileWorker:
             self.pending = []
         with quiet_numpy():  # the summary measures bones too (a 1e308 scale overflows their lengths)
             summary, errors = summarize_file(asset, path, compiled)  # the Asset (and its memory maps) goes now
-        return FileOutcome(job.index, entry, summary, errors, warnings)
+        if probe is not None:
+            probe.store(asset, entry, summary, errors)
+        return FileOutcome(job.index, entry, summary, errors, warnings + self._cache_warnings())
+
+    def _cache_warnings(self) -> list[str]:
+        """The cache's warnings not yet sent (an unwritable folder: once per worker)."""
+        if self.cache is None or not self.cache.warnings:
+            return []
+        out, self.cache.warnings = self.cache.warnings, []
+        return out
 
 
 def lint_files(
@@ -569,6 +589,8 @@ def lint_files(
     progress: Callable[[int, int], None] | None = None,
     baseline: str | Path | None = None,
     write_baseline: str | Path | None = None,
+    cache: bool = False,
+    cache_dir: str | Path | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -598,6 +620,10 @@ def lint_files(
     ``LintResult.baseline`` and removed from the file. ``write_baseline`` (``--write-baseline``) records
     every diagnostic of the run in that file (``exit_code()`` is then 0). A missing or malformed baseline
     is a UsageError, raised before anything is linted; both at once too.
+
+    ``cache`` uses the content cache (``rigcheck.cache``: ``.rigcheck_cache/`` in each file's
+    configuration folder, else the cwd; ``cache_dir`` or ``RIGCHECK_CACHE_DIR`` instead), which never
+    changes a result; the CLI caches unless ``--no-cache``.
     """
     load_builtin_rules()
     base_p = Path(base) if base is not None else Path.cwd()
@@ -609,6 +635,7 @@ def lint_files(
     check_found(found, allow_empty)
     files = found.files
     spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
+    spec.cache = make_spec(cache, cache_dir, result.warnings)
     mine = in_shard(files, resolver, shard) if shard is not None else [True] * len(files)
     work = [FileJob(i, p, display_path(p, base_p), not m) for i, (p, m) in enumerate(zip(files, mine, strict=True))]
     if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
@@ -751,6 +778,8 @@ RUN_SETTINGS = {
     "jobs": "worker processes (default 1; the calling script needs an if __name__ == '__main__': guard)",
     "shard": "(i, n) or 'i/n': report only the files of shard i of n (the cross-asset pass sees all)",
     "progress": "a callable progress(done, total), called after each file",
+    "cache": "use the content cache (default off in the API: a library call writes no folder unasked)",
+    "cache_dir": "the cache folder (default: .rigcheck_cache/ in each file's configuration folder, else the cwd)",
 }
 
 

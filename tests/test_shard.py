@@ -45,9 +45,9 @@ def test_other_shards_files_are_loaded_for_the_cross_asset_pass_only(monkeypatch
     seen: list[tuple[str, bool]] = []
     finish = api.FileWorker.finish
 
-    def spy(self, job, asset):
+    def spy(self, job, asset, probe=None):
         seen.append((job.display, job.summary_only))
-        out = finish(self, job, asset)
+        out = finish(self, job, asset, probe)
         if job.summary_only:
             assert out.entry.diagnostics == [] and out.warnings == []
         return out
