@@ -12,6 +12,7 @@ import glob as globlib
 import os
 import re
 from collections.abc import Iterable
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -539,13 +540,16 @@ def lint_files(
     jobs = [FileJob(i, p, display_path(p, base_p)) for i, p in enumerate(files)]
     xas = CrossAssetPass()
     entries: list[tuple[FileResult, Compiled]] = []
-    for outcome in (executor or SerialExecutor()).map(spec, jobs):
-        compiled = resolver.compiled_for(files[outcome.index])
-        xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
-        # each worker process says once that thumbnails are not available: the run says it once
-        result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
-        entries.append((outcome.entry, compiled))
-        interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
+    # closing(): on Ctrl-C or an error the executor's generator ends at once (its finally cancels and
+    # closes what it started), not when the traceback that holds this frame is freed
+    with closing((executor or SerialExecutor()).map(spec, jobs)) as outcomes:
+        for outcome in outcomes:
+            compiled = resolver.compiled_for(files[outcome.index])
+            xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
+            # each worker process says once that thumbnails are not available: the run says it once
+            result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
+            entries.append((outcome.entry, compiled))
+            interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
@@ -617,7 +621,15 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
 
     Also ``extend_select``, ``max_issues``, ``config``, ``base``, ``isolated``, ``report_dir``,
     ``errors_only`` (``--quiet``), ``allow_empty``, ``respect_gitignore``, ``force_exclude``; codes,
-    prefixes or rule names. An unknown option is a UsageError."""
+    prefixes or rule names. An unknown option is a UsageError.
+
+    Where the files are linted: ``executor="dask"`` with ``scheduler="tcp://host:8786"`` (else a
+    ``LocalCluster`` on this machine), or ``client=`` a ``dask.distributed.Client`` the caller owns (never
+    closed here); ``rigcheck.dask_executor``. ``executor`` may also be an object with ``map``
+    (``rigcheck.executor``)."""
+    from .dask_executor import make_executor
+
+    executor = make_executor(options.pop("executor", None), options.pop("scheduler", None), options.pop("client", None))
     base = options.pop("base", None)
     isolated = options.pop("isolated", False)
     report_dir = options.pop("report_dir", None)
@@ -645,6 +657,7 @@ def lint(paths: Iterable[str | Path], **options: Any) -> LintResult:
         report_dir=Path(report_dir) if report_dir else None,
         errors_only=errors_only,
         allow_empty=allow_empty,
+        executor=executor,
     )
 
 

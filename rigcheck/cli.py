@@ -70,6 +70,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="colour severities in text output (auto: on a terminal, unless NO_COLOR is set)",
     )
 
+    # where the files are linted (rigcheck.dask_executor)
+    lint.add_argument(
+        "--executor",
+        choices=["local", "dask"],
+        default="local",
+        help="local: this machine (--jobs); dask: a Dask cluster (pip install 'rigcheck[dask]')",
+    )
+    lint.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="the Dask scheduler (tcp://host:8786) for --executor dask (default: a LocalCluster of --jobs workers)",
+    )
+
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
 
@@ -189,6 +202,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
         report_dir=args.report_dir,
         errors_only=args.quiet,
         allow_empty=args.allow_empty,
+        executor=cluster_executor(args),
     )
     interrupt.check()  # a Ctrl-C that a library swallowed: no report of a half-run
     report = result.to_json()
@@ -219,6 +233,23 @@ def cmd_lint(args: argparse.Namespace) -> int:
             color = True
         _emit(text.render(report, statistics=args.statistics, color=color), args.output_file)
     return result.exit_code(args.exit_zero)
+
+
+def cluster_executor(args: argparse.Namespace) -> Any:
+    """``--executor dask`` [``--scheduler ADDRESS``]: a ``DaskExecutor`` (without a scheduler, a LocalCluster
+    of ``--jobs`` workers, default the CPU count); ``local``: None (``lint_files`` and ``--jobs`` choose)."""
+    from .api import UsageError
+
+    if args.executor != "dask":
+        if args.scheduler is not None:
+            raise UsageError("--scheduler needs --executor dask")
+        return None
+    from .dask_executor import DaskExecutor
+
+    jobs = getattr(args, "jobs", None)  # --jobs, where this build has it
+    if jobs is not None and jobs < 1:
+        raise UsageError("--jobs must be a positive integer")
+    return DaskExecutor(scheduler=args.scheduler, n_workers=jobs)
 
 
 def rules_table() -> list[dict[str, Any]]:
