@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
@@ -38,7 +39,8 @@ cloudpickle.register_pickle_by_value(sys.modules[__name__])
 def cluster():
     """One LocalCluster for the module. allowed-failures 1: a task whose worker dies is run once more
     elsewhere, and a second death makes it a KilledWorker (two worker restarts, not four)."""
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "Port 8787 is already in use": another cluster on the machine
         c = distributed.LocalCluster(
             n_workers=2,
             threads_per_worker=1,
@@ -105,12 +107,12 @@ def test_report_dir_thumbnails_equal_the_serial_run(cluster, tmp_path, monkeypat
     assert (rep_d / "index.html").read_bytes() == (rep_s / "index.html").read_bytes()
 
 
-def test_python_api_with_a_client_the_caller_owns(client, monkeypatch):
+def test_python_api_with_a_client_the_caller_owns(cluster, client, monkeypatch):
     monkeypatch.chdir(ROOT)
-    serial = rigcheck.lint(XAS)
-    dasked = rigcheck.lint(XAS, client=client, select=["ALL"])
-    assert json.dumps(dasked.to_json()) == json.dumps(serial.to_json())
+    serial = json.dumps(rigcheck.lint(XAS).to_json())
+    assert json.dumps(rigcheck.lint(XAS, client=client, select=["ALL"]).to_json()) == serial
     assert client.status == "running"  # never closed by rigcheck
+    assert json.dumps(rigcheck.lint(XAS, executor="dask", scheduler=cluster.scheduler_address).to_json()) == serial
     with pytest.raises(UsageError, match="need --executor dask"):
         rigcheck.lint(XAS, executor="local", scheduler="tcp://127.0.0.1:1")
     with pytest.raises(UsageError, match="unknown executor 'spark'"):
