@@ -5,9 +5,9 @@
 **absolute**: a worker reads the file (and the resources it references, the configuration beside it,
 ``--report-dir``'s ``thumbs/``) from that same path, so every worker must see the assets where the client
 sees them (one shared mount, the same path on every machine). A worker builds one ``FileWorker`` per
-spec and keeps it (``_worker_for``: a small memo per worker process, keyed by the spec's digest), lints the
-file and sends back its ``FileOutcome`` (the file's result and its small cross-asset summary: plain data,
-never the Asset). The cross-asset pass, the sorting and the report are made by the client, so the
+run and keeps it (``_worker_for``: a small memo per worker process, keyed by the spec's digest and the
+run), lints the file and sends back its ``FileOutcome`` (the file's result and its small cross-asset
+summary: plain data, never the Asset). The cross-asset pass, the sorting and the report are made by the client, so the
 report is the one a local run gives, byte for byte.
 
 The client keeps at most ``in_flight`` tasks submitted (two per worker thread by default) and yields the
@@ -211,8 +211,10 @@ class DaskExecutor:
         pending: deque[tuple[FileJob, Any]] = deque()
         try:
             wspec = absolute_spec(spec)
-            token = spec_token(wspec)
             run = uuid.uuid4().hex[:12]
+            # one FileWorker per worker and run: a later run with the same spec asks git (IO008) and reads
+            # the configuration files afresh
+            token = f"{spec_token(wspec)}-{run}"
             window = self._window(client)
             todo = iter(jobs)
 
