@@ -193,9 +193,13 @@ def test_a_worker_killed_mid_run_is_replaced_and_the_report_is_unchanged(client,
 
 
 def test_a_file_whose_workers_keep_dying_is_one_io010(client, trap, tmp_path, monkeypatch):
+    """One task at a time (``in_flight=1``): a worker's death counts against every task assigned to it, so
+    with more in flight a file queued beside the poison one could share its fate (README)."""
+    from rigcheck.dask_executor import DaskExecutor
+
     monkeypatch.chdir(ROOT)
     trap("bad.gltf", "die", tmp_path / "unused")
-    dasked = rigcheck.lint(["fixtures/xas001"], client=client)
+    dasked = rigcheck.api.lint_files(["fixtures/xas001"], executor=DaskExecutor(client=client, in_flight=1))
     (hit,), rest = split(dasked, "/bad.gltf")
     assert hit["format"] == "unknown" and hit["counts"] == {"errors": 1, "warnings": 0, "infos": 0}
     (diag,) = hit["diagnostics"]
