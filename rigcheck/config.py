@@ -339,9 +339,12 @@ class ConfigResolver:
         return self._by_source[src]
 
     def compiled_for(self, path: Path) -> Compiled:
+        """The file's Compiled, shared by every file of a configuration whose ``per-file-ignores`` match
+        the same globs (the path matters only through them): one per configuration in most runs, not one
+        per file (about 13 KB each, kept for the whole run by ``lint_files`` and the cross-asset pass)."""
         s = self.settings_for(path)
         rel = relative_to_root(path, s.root)
-        key = (s.source, rel)
+        key = (s.source, tuple(glob for glob in s.per_file_ignores if per_file_glob_matches(rel, glob)))
         if key not in self._compiled:
             self._compiled[key] = compile_settings(s, rel)
         return self._compiled[key]
@@ -398,11 +401,16 @@ class Compiled:
         return SEVERITY_RANK[severity] >= SEVERITY_RANK[self.settings.fail_on]
 
 
+def per_file_glob_matches(rel_path: str, glob: str) -> bool:
+    """A ``per-file-ignores`` glob applies to the file: its path relative to the configuration, or its name."""
+    return fnmatch.fnmatchcase(rel_path, glob) or fnmatch.fnmatchcase(PurePosixPath(rel_path).name, glob)
+
+
 def compile_settings(s: Settings, rel_path: str) -> Compiled:
     reg = load_builtin_rules()
     ignore = list(s.ignore)
     for glob, codes in s.per_file_ignores.items():
-        if fnmatch.fnmatchcase(rel_path, glob) or fnmatch.fnmatchcase(PurePosixPath(rel_path).name, glob):
+        if per_file_glob_matches(rel_path, glob):
             ignore += codes
     select = list(s.select) + list(s.extend_select)
     rules = [r for code, r in sorted(reg.items()) if is_selected(code, select, ignore)]

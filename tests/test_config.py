@@ -53,6 +53,22 @@ def test_per_file_ignores_match_relative_glob():
     assert "SKN001" in compile_settings(s, "chars/hero.glb").codes
 
 
+def test_files_share_one_compiled_unless_per_file_ignores_tell_them_apart(tmp_path):
+    """Issue 12 (bench_scale): one Compiled (~13 KB) per file made the run's memory grow with the file count;
+    files whose per-file-ignores match the same globs share one, and a matching glob still applies."""
+    from rigcheck.config import ConfigResolver
+
+    (tmp_path / "rigcheck.toml").write_text('[per-file-ignores]\n"props/*.glb" = ["SKN"]\n"*.gltf" = ["RIG"]\n')
+    r = ConfigResolver()
+    a, b = r.compiled_for(tmp_path / "chars" / "a.glb"), r.compiled_for(tmp_path / "chars" / "b.glb")
+    lamp, chair = r.compiled_for(tmp_path / "props" / "lamp.glb"), r.compiled_for(tmp_path / "props" / "chair.glb")
+    doc = r.compiled_for(tmp_path / "props" / "doc.gltf")
+    assert a is b and lamp is chair and len({id(a), id(lamp), id(doc)}) == 3
+    assert "SKN001" in a.codes and "RIG001" in a.codes
+    assert "SKN001" not in lamp.codes and "RIG001" in lamp.codes
+    assert "SKN001" in doc.codes and "RIG001" not in doc.codes  # props/*.glb does not match a .gltf
+
+
 @pytest.mark.parametrize(
     ("table", "fragment"),
     [
