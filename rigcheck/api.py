@@ -654,7 +654,8 @@ def lint_files(
             if progress is not None:
                 progress(done, len(work))
             interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
-    finally:  # stop an executor's workers now (Ctrl-C, an error), not when the generator is collected
+    finally:  # on Ctrl-C or an error the executor's generator ends now (its finally stops the workers,
+        # cancels and closes what it started), not when the traceback that holds this frame is freed
         close = getattr(outcomes, "close", None)
         if close is not None:
             close()
@@ -774,12 +775,17 @@ RUN_SETTINGS = {
     "allow_empty": "accept paths that hold no asset",
     "baseline": "a baseline file: its diagnostics are known, the others new; fixed entries are removed",
     "write_baseline": "record every diagnostic of the run in this baseline file",
-    "executor": "who lints the files: an object with rigcheck.executor.Executor's map (default: this process)",
+    "executor": "who lints the files: 'local' (default: jobs decides), 'dask', or an object with Executor's map",
     "jobs": "worker processes (default 1; the calling script needs an if __name__ == '__main__': guard)",
     "shard": "(i, n) or 'i/n': report only the files of shard i of n (the cross-asset pass sees all)",
     "progress": "a callable progress(done, total), called after each file",
     "cache": "use the content cache (default off in the API: a library call writes no folder unasked)",
     "cache_dir": "the cache folder (default: .rigcheck_cache/ in each file's configuration folder, else the cwd)",
+}
+# Settings that choose the executor with ``executor`` (``rigcheck.dask_executor.make_executor``):
+EXECUTOR_SETTINGS = {
+    "scheduler": "a Dask scheduler's address (tcp://host:8786) for executor='dask' (else a LocalCluster)",
+    "client": "a dask.distributed.Client the caller owns (never closed here): executor='dask' on it",
 }
 
 
@@ -788,9 +794,10 @@ def lint(paths: Iterable[str | Path], **settings: Any) -> LintResult:
 
     ``settings`` are the keywords of ``CONFIG_SETTINGS`` (overriding the configuration files, as the
     command line does; codes, prefixes or rule names) and ``RUN_SETTINGS`` (``lint_files``'s own), e.g.
-    ``rigcheck.lint(["assets/"], select=["SKN"], profile="mobile", baseline="rigcheck-baseline.json")``.
+    ``rigcheck.lint(["assets/"], select=["SKN"], profile="mobile", baseline="rigcheck-baseline.json")``;
+    ``executor="dask"`` with ``scheduler=`` or ``client=`` (``EXECUTOR_SETTINGS``) lints on a Dask cluster.
     An unknown setting is a UsageError, as a bad path or a malformed baseline is."""
-    unknown = set(settings) - set(CONFIG_SETTINGS) - set(RUN_SETTINGS)
+    unknown = set(settings) - set(CONFIG_SETTINGS) - set(RUN_SETTINGS) - set(EXECUTOR_SETTINGS)
     if unknown:
         raise UsageError(f"unknown option(s): {', '.join(sorted(unknown))}")
     over = {k: v for k, v in settings.items() if k in CONFIG_SETTINGS and v is not None}
@@ -807,6 +814,12 @@ def lint(paths: Iterable[str | Path], **settings: Any) -> LintResult:
             run["shard"] = parse_shard(run["shard"])
         except ValueError as exc:
             raise UsageError(str(exc)) from None
+    if any(k in settings for k in ("executor", *EXECUTOR_SETTINGS)):
+        from .dask_executor import make_executor
+
+        workers = run.get("jobs") if "jobs" in settings else None  # a LocalCluster of that many workers
+        chosen = settings.get("executor"), settings.get("scheduler"), settings.get("client")
+        run["executor"] = make_executor(*chosen, workers)
     return lint_files(paths, overrides=Overrides(**over), **run)
 
 

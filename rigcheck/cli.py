@@ -153,6 +153,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     lint.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
+    # where the files are linted (rigcheck.dask_executor)
+    lint.add_argument(
+        "--executor",
+        choices=["local", "dask"],
+        default="local",
+        help="local: this machine (--jobs); dask: a Dask cluster (pip install 'rigcheck[dask]')",
+    )
+    lint.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="the Dask scheduler (tcp://host:8786) for --executor dask (default: a LocalCluster of --jobs workers)",
+    )
+
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
 
@@ -302,6 +315,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
             write_baseline=args.write_baseline,
             cache=not args.no_cache,
             cache_dir=args.cache_dir,
+            executor=cluster_executor(args),
             **run,
         )
     finally:
@@ -442,6 +456,23 @@ def baseline_notes(result: Any, written: Path | None) -> None:
         files = len({f.path for f in result.files if f.diagnostics})
         what = f"{plural(result.baseline_written, 'diagnostic')} of {plural(files, 'file')}"
         result.notes.append(f"wrote {what} to the baseline {written.as_posix()}")
+
+
+def cluster_executor(args: argparse.Namespace) -> Any:
+    """``--executor dask`` [``--scheduler ADDRESS``]: a ``DaskExecutor`` (without a scheduler, a LocalCluster
+    of ``--jobs`` workers, default the CPU count); ``local``: None (``lint_files`` and ``--jobs`` choose)."""
+    from .api import UsageError
+
+    if args.executor != "dask":
+        if args.scheduler is not None:
+            raise UsageError("--scheduler needs --executor dask")
+        return None
+    from .dask_executor import DaskExecutor
+
+    jobs = getattr(args, "jobs", None)  # --jobs, where this build has it
+    if jobs is not None and jobs < 1:
+        raise UsageError("--jobs must be a positive integer")
+    return DaskExecutor(scheduler=args.scheduler, n_workers=jobs)
 
 
 def rules_table() -> list[dict[str, Any]]:

@@ -333,8 +333,7 @@ class ConfigResolver:
         self.isolated = isolated
         self._by_source: dict[Path | None, Settings] = {}
         self._by_dir: dict[Path, Path | None] = {}
-        self._compiled: dict[tuple[Path | None, str], Compiled] = {}
-        self._groups: dict[tuple[Path | None, tuple[str, ...]], Compiled] = {}
+        self._compiled: dict[tuple[Path | None, tuple[str, ...]], Compiled] = {}
 
     def source_for(self, path: Path) -> Path | None:
         if self.overrides.config is not None:
@@ -367,19 +366,14 @@ class ConfigResolver:
         return self._by_source[src]
 
     def compiled_for(self, path: Path) -> Compiled:
+        """The file's Compiled, shared by every file of a configuration whose ``per-file-ignores`` match
+        the same globs (the path matters only through them): one per configuration in most runs, not one
+        per file (about 13 KB each, kept for the whole run by ``lint_files`` and the cross-asset pass)."""
         s = self.settings_for(path)
         rel = relative_to_root(path, s.root)
-        key = (s.source, rel)
+        key = (s.source, tuple(glob for glob in s.per_file_ignores if per_file_glob_matches(rel, glob)))
         if key not in self._compiled:
-            # files with the same per-file-ignores share one Compiled (compiling costs ~2 ms a file)
-            name = PurePosixPath(rel).name
-            matched = tuple(
-                g for g in s.per_file_ignores if fnmatch.fnmatchcase(rel, g) or fnmatch.fnmatchcase(name, g)
-            )
-            group = (s.source, matched)
-            if group not in self._groups:
-                self._groups[group] = compile_settings(s, rel)
-            self._compiled[key] = self._groups[group]
+            self._compiled[key] = compile_settings(s, rel)
         return self._compiled[key]
 
 
@@ -434,11 +428,16 @@ class Compiled:
         return SEVERITY_RANK[severity] >= SEVERITY_RANK[self.settings.fail_on]
 
 
+def per_file_glob_matches(rel_path: str, glob: str) -> bool:
+    """A ``per-file-ignores`` glob applies to the file: its path relative to the configuration, or its name."""
+    return fnmatch.fnmatchcase(rel_path, glob) or fnmatch.fnmatchcase(PurePosixPath(rel_path).name, glob)
+
+
 def compile_settings(s: Settings, rel_path: str) -> Compiled:
     reg = load_builtin_rules()
     ignore = list(s.ignore)
     for glob, codes in s.per_file_ignores.items():
-        if fnmatch.fnmatchcase(rel_path, glob) or fnmatch.fnmatchcase(PurePosixPath(rel_path).name, glob):
+        if per_file_glob_matches(rel_path, glob):
             ignore += codes
     select = list(s.select) + list(s.extend_select)
     rules = [r for code, r in sorted(reg.items()) if is_selected(code, select, ignore)]

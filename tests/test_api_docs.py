@@ -40,7 +40,7 @@ def test_the_readme_example_runs_on_the_fixtures(monkeypatch, capsys):
 def test_the_settings_table_lists_what_lint_takes():
     rows = [line for line in section().splitlines() if line.startswith("| `")]
     documented = {name for row in rows for name in re.findall(r"`(\w+)`", row.split("|")[1])}
-    assert documented == set(api.CONFIG_SETTINGS) | set(api.RUN_SETTINGS)
+    assert documented == set(api.CONFIG_SETTINGS) | set(api.RUN_SETTINGS) | set(api.EXECUTOR_SETTINGS)
     taken = set(inspect.signature(api.lint_files).parameters) - {"paths", "overrides"}
     assert set(api.RUN_SETTINGS) == taken  # a new keyword of lint_files is a setting of rigcheck.lint
     from rigcheck.config import Overrides
