@@ -17,6 +17,7 @@ from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
 
 from . import __version__, interrupt
+from .baseline import load_incomplete
 from .cache import Cache, CacheSpec, Probe, make_spec
 from .config import (
     Compiled,
@@ -77,7 +78,9 @@ class FileResult:
     counted in ``LintResult.baseline``, never listed or failing); ``shown`` the ones the report prints
     (``max-issues``, ``--quiet``), ``None`` for all of them. ``info`` counts joints, skins, clips,
     vertices and the most influences per vertex; ``fails`` is whether a diagnostic is at or above the
-    file's fail level; ``thumbnails`` (with ``report_dir``) are paths relative to that folder."""
+    file's fail level; ``thumbnails`` (with ``report_dir``) are paths relative to that folder.
+    ``incomplete``: the file was not read or judged completely (``baseline.load_incomplete``), whether or
+    not the selection reports why; ``--baseline`` then judges only its IO entries."""
 
     path: str
     format: str
@@ -89,6 +92,9 @@ class FileResult:
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
     shown: list[Diagnostic] | None = None
     known: list[Diagnostic] = field(default_factory=list)  # in the baseline (--baseline): not new
+    # not read or judged completely (an IO load issue of baseline.INCOMPLETE's kinds, or IO010), decided from
+    # the Asset before select/ignore: a baseline judges none of its non-IO entries fixed (not in the report)
+    incomplete: bool = False
 
     @property
     def visible(self) -> list[Diagnostic]:
@@ -554,6 +560,7 @@ class FileWorker:
             asset.issues.extend(self.git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
+        entry.incomplete = load_incomplete(asset.issues, run.diagnostics)  # before select/ignore hid why
         warnings: list[str] = []
         if self.thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
             self.thumb_warnings.clear()

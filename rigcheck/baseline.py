@@ -21,7 +21,8 @@ only ever removes, never adds). Entries of files this run did not lint (pre-comm
 changed files), of codes not selected, of cross-asset codes (``XAS``: they depend on which other
 files the run lints), and of a file the run could not read or judge completely (``INCOMPLETE``: an IO
 error such as an LFS pointer in its place, IO006, IO010; then only its IO entries) are neither fixed nor
-removed.
+removed. Whether a file was read completely is ``FileResult.incomplete`` (``load_incomplete``: decided
+from the load before select/ignore, so ``--select SKN`` cannot make an unread file's SKN entries fixed).
 
 IO010 (a rule that crashed on a file) is never recorded and never known: a baseline must not hide a
 bug of rigcheck's.
@@ -52,6 +53,14 @@ CROSS_ASSET_PREFIX = "XAS"  # judged against other files of the run: never "fixe
 # only its IO entries can be fixed (an LFS pointer in place of a baselined file must not prune its debt).
 INCOMPLETE = frozenset({"IO001", "IO002", "IO003", "IO004", "IO005", "IO006", "IO007", "IO010"})
 _HEX = re.compile(r"^[0-9a-f]{32}$")
+
+
+def load_incomplete(issues: Iterable[Any], diagnostics: Iterable[Any] = ()) -> bool:
+    """Whether a file was not read or judged completely: a load issue (``Asset.issues``, before any
+    select or ignore) of an ``INCOMPLETE`` code, or an IO010 among its diagnostics. ``FileWorker`` sets
+    ``FileResult.incomplete`` from it, so ``--select SKN`` or ``ignore = ["IO001"]`` cannot hide that an
+    LFS pointer stands in place of the file."""
+    return any(i.code in INCOMPLETE for i in issues) or any(d.code == INTERNAL_ERROR for d in diagnostics)
 
 
 @dataclass(frozen=True)
@@ -237,7 +246,9 @@ class Baseline:
         self.new += len(kept)
         self.known += len(known)
         codes = set(selected)
-        if any(d.code in INCOMPLETE for d in kept + known):
+        # incomplete: from the load itself (the selection may hide its IO001), or a reported IO error
+        # (the cross-asset pass's IO010 joins the file after its worker)
+        if result.incomplete or any(d.code in INCOMPLETE for d in kept + known):
             codes = {c for c in codes if c.startswith("IO")}
         for fp, e in self.entries.items():
             if e.file == name and e.code in codes and not e.code.startswith(CROSS_ASSET_PREFIX):
@@ -270,4 +281,14 @@ class Baseline:
         return out
 
 
-__all__ = ["Baseline", "Entry", "Outcome", "file_entries", "render", "site_label", "write"]
+__all__ = [
+    "INCOMPLETE",
+    "Baseline",
+    "Entry",
+    "Outcome",
+    "file_entries",
+    "load_incomplete",
+    "render",
+    "site_label",
+    "write",
+]

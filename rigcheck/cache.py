@@ -15,11 +15,12 @@ forge an entry) is made of
   are importable (ufbx, DracoPy, meshoptimizer: without them a file is IO006/IO002), and
   ``RIGCHECK_USD_IN_PROCESS``.
 
-The entry records every resource the loader listed (``Asset.resources``: glTF buffers and images,
-USD layers and value clips, and with ``found=False`` the ones it looked for and did not use: missing,
-a link out of the folder, too large) with its state (its real path relative to the asset's folder, and
-its SHA-256, or its size or absence); a hit requires each to be in the same state, so a changed buffer
-or a missing one that appears is a miss.
+The entry holds the file's result (its format, info, diagnostics and ``FileResult.incomplete``, which
+the selection may not show) and its cross-asset summary. It records every resource the loader listed
+(``Asset.resources``: glTF buffers and images, USD layers and value clips, and with ``found=False`` the
+ones it looked for and did not use: missing, a link out of the folder, too large) with its state (its
+real path relative to the asset's folder, and its SHA-256, or its size or absence); a hit requires each
+to be in the same state, so a changed buffer or a missing one that appears is a miss.
 
 **Not cached**: IO004 for a link out of the repository (decided from the path before the lookup), IO008
 (git tracking changes without any byte changing: recomputed on a hit from the recorded resources with
@@ -734,8 +735,10 @@ class Probe:
         doc = json.loads(payload)
         if not isinstance(doc, dict) or doc.get("entry") != ENTRY_FORMAT or doc.get("name") != self.name:
             return None
-        if set(doc) != {"entry", "name", "resources", "format", "info", "diagnostics", "summary"}:
-            raise _Bad("entry keys")
+        if set(doc) != {"entry", "name", "resources", "format", "info", "diagnostics", "summary", "incomplete"}:
+            raise _Bad("entry keys")  # an entry of an older layout (no "incomplete") is a miss too
+        if not isinstance(doc["incomplete"], bool):
+            raise _Bad("incomplete")
         resources = []
         if not isinstance(doc["resources"], list):
             raise _Bad("resources")
@@ -762,6 +765,7 @@ class Probe:
 
         summary.folder, summary.groups = file_context(self.job.path, self.compiled)
         entry = FileResult(path=self.job.display, format=doc["format"], diagnostics=diagnostics, info=info)
+        entry.incomplete = doc["incomplete"]
         return FileOutcome(self.job.index, entry, summary)
 
     def store(self, asset: Asset, entry: FileResult, summary: FileSummary, pass_errors: list[Diagnostic]) -> None:
@@ -794,6 +798,7 @@ class Probe:
                 "info": entry.info,
                 "diagnostics": [_diag_json(d) for d in entry.diagnostics if d.code != "IO008"],
                 "summary": _summary_json(summary),
+                "incomplete": bool(entry.incomplete),  # FileResult.incomplete: what --baseline may judge
             }
             payload = json.dumps(doc, ensure_ascii=True, separators=(",", ":")).encode()
         except (TypeError, ValueError):  # a value JSON cannot hold: not cached

@@ -366,3 +366,56 @@ def test_a_sharded_run_writes_and_judges_only_its_own_files(tmp_path, capsys, mo
     assert code == 0 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 0
     assert whole.read_bytes() == before
     assert assets.is_dir()
+
+
+LFS_POINTER = "version https://git-lfs.github.com/spec/v1\noid sha256:" + "0" * 64 + "\nsize 1\n"
+
+
+def test_an_unread_file_prunes_nothing_when_its_io_code_is_not_selected(tmp_path, capsys, monkeypatch):
+    """``--select SKN`` hides the LFS pointer's IO001, but the file was still not read: its SKN entry is
+    neither fixed nor removed (``FileResult.incomplete``, set from the load before select/ignore)."""
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(FIXTURES / "skn002" / "bad.gltf", "a.gltf")
+    assert main(["lint", "--isolated", "--write-baseline", "b.json", "a.gltf"]) == 0
+    capsys.readouterr()
+    written = Path("b.json").read_bytes()
+    assert [e["code"] for e in json.loads(written)["diagnostics"]] == ["SKN002"]
+    Path("a.gltf").write_text(LFS_POINTER)
+    code, report = lint_json(capsys, "--isolated", "--select", "SKN", "--baseline", "b.json", "a.gltf")
+    assert code == 0 and report["files"][0]["diagnostics"] == []
+    assert report["baseline"]["fixed"] == [] and report["baseline"]["known"] == 0
+    assert Path("b.json").read_bytes() == written
+    # ignore = ["IO001"] through the API: the same
+    res = rigcheck.lint(["a.gltf"], isolated=True, ignore=["IO001"], baseline="b.json")
+    assert res.files[0].incomplete and res.files[0].diagnostics == [] and res.baseline.fixed == []
+    assert Path("b.json").read_bytes() == written
+    # once the file is back and fixed, the entry is fixed as ever
+    shutil.copy(FIXTURES / "skn002" / "good.gltf", "a.gltf")
+    code, report = lint_json(capsys, "--isolated", "--select", "SKN", "--baseline", "b.json", "a.gltf")
+    assert [e["code"] for e in report["baseline"]["fixed"]] == ["SKN002"]
+    assert json.loads(Path("b.json").read_text())["diagnostics"] == []
+
+
+def test_an_undecodable_compressed_file_prunes_no_skin_entry(tmp_path, capsys):
+    """IO006 (a Draco stream that does not decode: skin rules skipped) ignored: its SKN entries stay."""
+    src = tmp_path / "bad.gltf"
+    shutil.copy(FIXTURES / "io006" / "bad.gltf", src)
+    bl = tmp_path / "bl.json"
+    bl.write_text(render(file_entries("bad.gltf", [diag("SKN002", "/meshes/0/primitives/0")])), encoding="utf-8")
+    written = bl.read_bytes()
+    res = rigcheck.lint([src], isolated=True, ignore=["IO006"], baseline=bl)
+    assert res.files[0].incomplete and res.files[0].diagnostics == [] and res.baseline.fixed == []
+    assert bl.read_bytes() == written
+
+
+def test_split_of_an_incomplete_result_judges_only_io_entries(tmp_path):
+    src = tmp_path / "a.glb"
+    src.write_bytes(b"")
+    bl = tmp_path / "bl.json"
+    bl.write_text(render(file_entries("a.glb", [diag("IO003", "/buffers/0"), diag("SKN001", "/y")])), encoding="utf-8")
+    base = Baseline.read(bl)
+    base.split(FileResult("a.glb", "gltf", [], {}, incomplete=True), src, {"IO003", "SKN001"})
+    assert [e.code for e in base.fixed()] == ["IO003"]
+    base = Baseline.read(bl)
+    base.split(FileResult("a.glb", "gltf", [], {}), src, {"IO003", "SKN001"})
+    assert [e.code for e in base.fixed()] == ["IO003", "SKN001"]

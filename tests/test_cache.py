@@ -261,6 +261,28 @@ def _git(repo: Path, *args: str) -> None:
     subprocess.run(["git", "-C", str(repo), *args], capture_output=True, env=env, check=True)
 
 
+def test_incomplete_load_is_kept_on_a_hit(tmp_path, monkeypatch):
+    """An LFS pointer linted with ``--select SKN`` reports nothing, but was not read: the entry keeps
+    ``FileResult.incomplete`` (a baseline must not judge its SKN entries fixed on a warm run)."""
+    f = tmp_path / "a.gltf"
+    f.write_text("version https://git-lfs.github.com/spec/v1\noid sha256:" + "0" * 64 + "\nsize 1\n")
+    good = chain(tmp_path / "b.glb")
+    runs = []
+    loads = Loads(monkeypatch)
+    for _ in range(2):
+        res = api.lint_files(
+            [f, good],
+            base=tmp_path,
+            isolated=True,
+            cache=True,
+            cache_dir=tmp_path / "c",
+            overrides=api.Overrides(select=["SKN"]),
+        )
+        runs.append([(r.path, r.incomplete, r.diagnostics) for r in res.files])
+    assert loads.take() == ["a.gltf", "b.glb"]  # the second run hit both
+    assert runs[0] == runs[1] == [("a.gltf", True, []), ("b.glb", False, [])]
+
+
 @pytest.mark.slow
 def test_io008_is_recomputed_on_a_hit(tmp_path, monkeypatch):
     """git tracking changes without a byte changing: IO008 comes and goes while the entry hits."""
@@ -401,6 +423,8 @@ def _rewrite(entry: Path, edit) -> None:
         lambda d: d["summary"]["models"][0]["lengths"].__setitem__("b64", "!!"),
         lambda d: d.__setitem__("info", {"joints": "3"}),
         lambda d: d.__setitem__("extra", 1),
+        lambda d: d.pop("incomplete"),  # an entry of the layout before FileResult.incomplete
+        lambda d: d.__setitem__("incomplete", 0),
         lambda d: b"\x80not json",
         lambda d: b"[1, 2]",
         lambda d: json.dumps({**d, "name": "0" * 64}).encode(),

@@ -98,13 +98,17 @@ def test_a_dead_worker_is_its_files_io001_and_the_run_goes_on(tmp_path, monkeypa
 
 
 def test_the_dead_files_io001_follows_its_configuration(tmp_path, monkeypatch):
-    _chains(tmp_path, 3)
-    (tmp_path / "rigcheck.toml").write_text('[per-file-ignores]\n"c01.gltf" = ["IO001"]\n')
+    files = _chains(tmp_path, 3)
+    files[2].write_text("version https://git-lfs.github.com/spec/v1\noid sha256:" + "0" * 64 + "\nsize 1\n")
+    (tmp_path / "rigcheck.toml").write_text('[per-file-ignores]\n"c0[12].gltf" = ["IO001"]\n')
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv(executor.KILL_HOOK, "c01.gltf")
-    report = lint_files(["."], executor=ProcessExecutor(2)).to_json()
+    result = lint_files(["."], executor=ProcessExecutor(2))
+    report = result.to_json()
     assert [f["diagnostics"] for f in report["files"]] == [[], [], []]
     assert report["files"][1]["format"] == "unknown"
+    # not read (the dead worker's file; an LFS pointer, its outcome pickled back), whatever is ignored
+    assert [f.incomplete for f in result.files] == [False, True, True]
 
 
 def test_outcomes_come_in_order_within_a_bounded_window(tmp_path):
