@@ -68,7 +68,9 @@ def baseline_lines(b: dict[str, Any]) -> list[str]:
     name = printable(b["file"])
     lines = [f"{plural(b['known'], 'known diagnostic')} in the baseline {name} (not listed)."]
     if b["fixed"]:
-        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, removed from the baseline:")
+        # "pruned" False: the file could not be rewritten (the run's warning says why), the entries stay
+        done = "removed from the baseline" if b.get("pruned") else "not removed from the baseline (see the warning)"
+        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, {done}:")
         for e in b["fixed"]:
             where = f"{e['file']}:{e['site']}" if e["site"] else e["file"]
             lines.append(printable(f"  {where}: {e['code']}"))

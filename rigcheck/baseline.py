@@ -98,6 +98,7 @@ class Outcome:
             "new": self.new,
             "known": self.known,
             "fixed": [e.to_json() for e in self.fixed],
+            "pruned": self.pruned,
         }
 
 

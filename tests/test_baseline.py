@@ -142,7 +142,7 @@ def test_fixed_entries_in_the_json_report(tmp_path, capsys, monkeypatch):
     b.write(tmp_path / "hero.gltf")
     code, report = lint_json(capsys, "--isolated", "hero.gltf", "--baseline", "bl.json")
     assert code == 0
-    assert report["baseline"] == {"file": "bl.json", "new": 0, "known": 0, "fixed": [entry]}
+    assert report["baseline"] == {"file": "bl.json", "new": 0, "known": 0, "fixed": [entry], "pruned": True}
     assert entry["code"] == "SKN001" and entry["site"] == "/meshes/0/primitives/0" and entry["file"] == "hero.gltf"
     jsonschema.validate(report, json_report.schema())
     assert json.loads(Path("bl.json").read_text())["diagnostics"] == []
@@ -157,7 +157,7 @@ def test_a_subset_run_or_unselected_codes_prune_nothing(tmp_path, capsys, monkey
     shutil.copy("clp001/good.glb", "clp001/bad.glb")  # fixed, but not linted by the next runs
     # pre-commit passes the changed files only
     code, report = lint_json(capsys, "skn001/bad.glb", "clp001/bad.gltf", "--baseline", "bl.json")
-    assert code == 0 and report["baseline"] == {"file": "bl.json", "new": 0, "known": 2, "fixed": []}
+    assert code == 0 and report["baseline"] == {"file": "bl.json", "new": 0, "known": 2, "fixed": [], "pruned": False}
     # linted, but its code is not selected
     code, report = lint_json(capsys, ".", "--select", "SKN", "--baseline", "bl.json")
     assert code == 0 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 0
@@ -419,3 +419,31 @@ def test_split_of_an_incomplete_result_judges_only_io_entries(tmp_path):
     base = Baseline.read(bl)
     base.split(FileResult("a.glb", "gltf", [], {}), src, {"IO003", "SKN001"})
     assert [e.code for e in base.fixed()] == ["IO003", "SKN001"]
+
+
+def test_a_failed_prune_is_not_reported_as_removed(tmp_path, capsys, monkeypatch):
+    """The baseline file cannot be rewritten: the text says the fixed entries were not removed, the JSON
+    has ``pruned: false`` and the run warns why."""
+    monkeypatch.chdir(tmp_path)
+    weights_off(tmp_path / "hero.gltf", 3)
+    assert main(["lint", "--isolated", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    capsys.readouterr()
+    written = Path("bl.json").read_bytes()
+    b, _ = skinned_chain()
+    b.write(tmp_path / "hero.gltf")
+
+    def refuse(self, fixed):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(Baseline, "prune", refuse)
+    assert main(["lint", "--isolated", "hero.gltf", "--baseline", "bl.json"]) == 0
+    out, err = capsys.readouterr()
+    assert out.splitlines()[-2:] == [
+        "1 fixed diagnostic, not removed from the baseline (see the warning):",
+        "  hero.gltf:/meshes/0/primitives/0: SKN001",
+    ]
+    assert "rigcheck: warning: --baseline bl.json: fixed entries not removed: Read-only file system" in err
+    code, report = lint_json(capsys, "--isolated", "hero.gltf", "--baseline", "bl.json")
+    assert report["baseline"]["pruned"] is False and len(report["baseline"]["fixed"]) == 1
+    jsonschema.validate(report, json_report.schema())
+    assert Path("bl.json").read_bytes() == written
