@@ -612,7 +612,8 @@ def lint_files(
     warning (``LintResult.warnings``), never a failure of the lint.
 
     ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
-    it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
+    it gives back each file's outcome in the run's order (checked: an executor that leaves one out,
+    repeats or reorders them is a RuntimeError, ``check_outcome_order``), and the cross-asset pass, the sorting and the
     report are made here from them, so every executor gives the same report. Without one, ``jobs``
     (default 1) chooses it: ``executor.choose_executor`` lints in ``jobs`` worker processes when the run
     is large enough for them to pay (``executor.SERIAL_BELOW``), else in this process.
@@ -621,7 +622,6 @@ def lint_files(
     each file's path relative to its configuration's folder); the files of other shards are still loaded
     for the cross-asset pass (``FileJob.summary_only``), so the n shards' reports together hold the same
     file entries as the unsharded one. ``progress(done, total)`` is called after each file.
-    report are made here from them, so every executor gives the same report.
     ``baseline`` (``--baseline``, ``rigcheck.baseline``): diagnostics the baseline file holds are known
     (``FileResult.known``: neither listed nor failing), the others new; its fixed entries are listed in
     ``LintResult.baseline`` and removed from the file. ``write_baseline`` (``--write-baseline``) records
@@ -648,16 +648,18 @@ def lint_files(
     if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
         result.notes.append(f"no file in shard {shard[0]}/{shard[1]}")
     xas = CrossAssetPass()
-    entries: list[tuple[int, FileResult, Compiled]] = []
+    entries: list[tuple[int, int, FileResult, Compiled]] = []  # (xas index, the job's index, ...)
     outcomes = iter((executor or choose_executor(jobs, sum(mine))).map(spec, work))
+    done = 0
     try:
         for done, outcome in enumerate(outcomes, 1):
+            check_outcome_order(outcome, done - 1, len(work))
             compiled = resolver.compiled_for(files[outcome.index])
             k = xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
             # each worker process says once that thumbnails are not available: the run says it once
             result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
             if mine[outcome.index]:
-                entries.append((k, outcome.entry, compiled))
+                entries.append((k, outcome.index, outcome.entry, compiled))
             if progress is not None:
                 progress(done, len(work))
             interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
@@ -665,6 +667,8 @@ def lint_files(
         close = getattr(outcomes, "close", None)
         if close is not None:
             close()
+    if done != len(work):
+        raise RuntimeError(f"the executor gave back {done} of {len(work)} file outcomes (it must give every job's)")
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
@@ -672,18 +676,30 @@ def lint_files(
         extra = xas.run()
     limits: list[int | None] = []
     linted: list[Path] = []  # the reported files' paths (with a shard, not every file of the run)
-    for k, entry, compiled in entries:
+    for k, index, entry, compiled in entries:
         entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(k, []))
         if write_baseline is None and known is not None:  # known ones neither fail nor are listed
-            known.split(entry, files[k], compiled.codes)
+            known.split(entry, files[index], compiled.codes)
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
         entry.fail_on = compiled.settings.fail_on
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
-        linted.append(files[k])
+        linted.append(files[index])
     result.select_shown(limits, errors_only=errors_only)
     baseline_finish(result, known, write_baseline, linted)
     return result
+
+
+def check_outcome_order(outcome: Any, expected: int, total: int) -> None:
+    """An executor gives back every job's outcome exactly once, in the run's order (``Executor.map``'s
+    contract): anything else is a programming error of a custom executor, a RuntimeError, never a
+    report that joins one file's results to another's path."""
+    index = getattr(outcome, "index", None)
+    if index != expected:
+        raise RuntimeError(
+            f"the executor gave back the outcome of job {index!r} where job {expected} of {total} was due "
+            "(an executor must give back every job's outcome once, in the order of the jobs)"
+        )
 
 
 def baseline_read(baseline: str | Path | None, write: str | Path | None, base: Path) -> Baseline | None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -212,3 +213,36 @@ def test_corpus_jobs_2_equals_serial(corpus):
     serial = json.dumps(lint_files(paths, base=corpus).to_json())
     parallel = json.dumps(lint_files(paths, base=corpus, executor=ProcessExecutor(2)).to_json())
     assert parallel == serial
+
+
+class _Shuffled:
+    """A misbehaving custom executor: lints every job in this process, then yields ``pick(outcomes)``."""
+
+    def __init__(self, pick):
+        self.pick = pick
+
+    def map(self, spec, jobs):
+        worker = spec.make_worker()
+        yield from self.pick([worker(job) for job in jobs])
+
+
+@pytest.mark.parametrize(
+    ("pick", "words"),
+    [
+        (lambda o: o[::-1], "the outcome of job 2 where job 0 of 3 was due"),
+        (lambda o: [o[0], o[0], o[2]], "the outcome of job 0 where job 1 of 3 was due"),
+        (lambda o: o[:2], "gave back 2 of 3 file outcomes"),
+        (lambda o: [*o, o[0]], "the outcome of job 0 where job 3 of 3 was due"),
+    ],
+)
+def test_an_executor_that_breaks_the_order_is_a_runtime_error(tmp_path, pick, words):
+    """Results are never attached to another file's path (nor to its baseline entries): an executor must
+    give back every job's outcome exactly once, in order."""
+    _chains(tmp_path, 3)
+    with pytest.raises(RuntimeError, match=re.escape(words)):
+        lint_files([tmp_path], base=tmp_path, executor=_Shuffled(pick))
+    assert [f.path for f in lint_files([tmp_path], base=tmp_path, executor=_Shuffled(list)).files] == [
+        "c00.gltf",
+        "c01.gltf",
+        "c02.gltf",
+    ]
