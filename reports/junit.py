@@ -9,7 +9,9 @@ the family as the text report does); a rule that stopped on the file (IO010, cou
 rule that stopped) makes the test an ``<error>`` instead. Diagnostics of a passing family are listed in its
 ``<system-out>``. ``tests``, ``failures`` and ``errors`` count those testcases on every suite and on the root;
 ``time`` is 0 (reports are deterministic). A file whose report lists fewer diagnostics than it has
-(``max-issues``, ``--quiet``) says so in its suite's ``<system-out>``.
+(``max-issues``, ``--quiet``) says so in its suite's ``<system-out>``; when some of those are failing (by the
+file's exact ``counts`` and fail-on, not only what is listed), its suite gets one more testcase,
+``unlisted``, a ``<failure>`` saying how many, so JUnit fails whenever the run does.
 
 Every string from the report goes through ``words.printable`` (XML 1.0 cannot carry most control
 characters at all; a newline would forge a line of the listing) and ElementTree's escaping of ``<&>"``.
@@ -71,6 +73,30 @@ def _testcase(suite: ET.Element, path: str, fam: str, diags: list[dict[str, Any]
     return "pass"
 
 
+def _unlisted_failing(f: dict[str, Any], level: str) -> int:
+    """How many of the file's failing diagnostics (by its exact ``counts`` and fail-on, as
+    ``markdown.py`` decides) the report does not list."""
+    total = sum(f["counts"][k] for sev, k in _KEYS if fails(sev, level))
+    listed = sum(1 for d in f["diagnostics"] if fails(d["severity"], level))
+    return max(total - listed, 0)
+
+
+def _unlisted_testcase(suite: ET.Element, path: str, n: int, c: dict[str, int]) -> str:
+    """The ``unlisted`` testcase of a file whose failing diagnostics are not all listed: a failure."""
+    case = ET.SubElement(suite, "testcase", name=UNLISTED, classname=xml_text(path), time="0")
+    message = f"{plural(n, 'failing diagnostic')} not listed (max-issues or --quiet)"
+    el = ET.SubElement(case, "failure", type=UNLISTED, message=message)
+    el.text = (
+        f"{message}; the file has {plural(c['errors'], 'error')}, {plural(c['warnings'], 'warning')}, "
+        f"{plural(c['infos'], 'info')}: see the full report.\n"
+    )
+    return "failure"
+
+
+UNLISTED = "unlisted"
+_KEYS = (("error", "errors"), ("warning", "warnings"), ("info", "infos"))
+
+
 def build(report: dict[str, Any], fail_on: FailOn = "error") -> ET.Element:
     """The ``<testsuites>`` element of ``report``; ``fail_on``: one fail-on, or each file's by path."""
     fams = families()
@@ -85,6 +111,9 @@ def build(report: dict[str, Any], fail_on: FailOn = "error") -> ET.Element:
             by_family.setdefault(_family_of(d), []).append(d)
         extra = sorted(set(by_family) - set(fams))  # a family this version does not register
         outcomes = [_testcase(suite, path, fam, by_family.get(fam, []), level) for fam in fams + extra]
+        unlisted = _unlisted_failing(f, level)
+        if unlisted:  # failing diagnostics max-issues or --quiet left out: the file still fails
+            outcomes.append(_unlisted_testcase(suite, path, unlisted, f["counts"]))
         counts = {"tests": len(outcomes), "failures": outcomes.count("failure"), "errors": outcomes.count("error")}
         for k, v in counts.items():
             suite.set(k, str(v))

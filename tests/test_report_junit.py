@@ -129,3 +129,48 @@ def test_hidden_diagnostics_are_said(monkeypatch):
     XSD.validate(xml)
     out = suites(xml)["fixtures/rig004/bad.gltf"].find("system-out")
     assert out.text == "1 diagnostic not listed (max-issues or --quiet); the file has 0 errors, 1 warning, 0 infos.\n"
+
+
+def test_failing_diagnostics_left_out_still_fail(monkeypatch):
+    """``--quiet`` with fail-on warning (or max-issues) leaves failing diagnostics out of the listing:
+    the file still fails, in an ``unlisted`` testcase saying how many (decided from its counts)."""
+    monkeypatch.chdir(ROOT)
+    res = lint_files(
+        ["fixtures/clp003", "fixtures/skn001/bad.gltf"],
+        isolated=True,
+        errors_only=True,
+        overrides=Overrides(fail_on="warning"),
+    )
+    assert res.exit_code() == 1
+    xml = junit.render(res.to_json(), res.fail_levels())
+    XSD.validate(xml)
+    root = ET.fromstring(xml)
+    assert root.get("failures") != "0"
+    got = suites(xml)
+    bad = got["fixtures/clp003/bad.glb"]
+    (failure,) = [c.find("failure") for c in bad.findall("testcase") if c.find("failure") is not None]
+    assert (
+        failure.get("type") == "unlisted"
+        and failure.get("message") == "1 failing diagnostic not listed (max-issues or --quiet)"
+    )
+    assert [c.get("name") for c in bad.findall("testcase")] == [*FAMILIES, "unlisted"] and bad.get("failures") == "1"
+    good = got["fixtures/clp003/good.glb"]
+    assert [c.get("name") for c in good.findall("testcase")] == FAMILIES and good.get("failures") == "0"
+    # listed errors fail in their family as ever, with no unlisted testcase
+    skn = got["fixtures/skn001/bad.gltf"]
+    assert case(skn, "SKN").find("failure") is not None and "unlisted" not in [
+        c.get("name") for c in skn.findall("testcase")
+    ]
+    # max-issues: the same from the counts
+    res = lint_files(
+        ["fixtures/skn001/bad.gltf", "fixtures/rig004/bad.gltf"],
+        isolated=True,
+        overrides=Overrides(max_issues=1, fail_on="warning"),
+    )
+    xml = junit.render(res.to_json(), res.fail_levels())
+    got = suites(xml)
+    assert case(got["fixtures/skn001/bad.gltf"], "SKN").find("failure") is not None
+    rig = got["fixtures/rig004/bad.gltf"]
+    assert case(rig, "RIG").find("failure") is None  # its RIG004 is not listed
+    assert case(rig, "unlisted").find("failure").get("message").startswith("1 failing diagnostic not listed")
+    assert ET.fromstring(xml).get("failures") == "2"
