@@ -283,7 +283,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
     )
     if args.config is not None and not args.config.is_file():
         raise UsageError(f"--config {args.config}: no such file")
-    outputs = parse_outputs(args.output, args.output_file, args.report_dir)
+    outputs = parse_outputs(args.output, args.output_file, args.report_dir, args.output_format)
     if args.report_dir is not None:
         try:
             args.report_dir.mkdir(parents=True, exist_ok=True)
@@ -331,30 +331,35 @@ def cmd_lint(args: argparse.Namespace) -> int:
     return result.exit_code(args.exit_zero)
 
 
-def parse_outputs(specs: list[str], output_file: Path | None, report_dir: Path | None) -> list[tuple[str, Path]]:
+def parse_outputs(
+    specs: list[str], output_file: Path | None, report_dir: Path | None, output_format: str = "text"
+) -> list[tuple[str, Path]]:
     """``--output FORMAT:FILE`` values as (format, path), checked before anything is linted: a format
-    rigcheck does not write, a missing file name, a file named twice (with ``-o`` or the report folder's
-    ``index.html`` / ``report.json``), a folder, or a place that cannot be written is a usage error (exit 2)."""
+    rigcheck does not write, a missing file name, a file named twice (with ``-o``, which writes
+    ``output_format``, or the report folder's ``index.html`` / ``report.json``), a folder, or a place that
+    cannot be written is a usage error (exit 2)."""
     from .api import UsageError
 
     out: list[tuple[str, Path]] = []
-    taken: dict[Path, tuple[str, str | None]] = {}
+    taken: dict[Path, tuple[str, str]] = {}
 
-    def claim(path: Path, what: str, fmt: str | None = None) -> None:
-        """``fmt`` None: any content (``-o``); a report-folder file may be named again for its own format
-        (``-o DIR/index.html`` is the page with thumbnails), never for another."""
-        key = Path(os.path.abspath(path))
+    def claim(path: Path, what: str, fmt: str) -> None:
+        """A report-folder file may be named again for its own format only (``-o DIR/index.html
+        --output-format html`` is the page with thumbnails), never for another. Paths compare as the
+        file system resolves them (a link to the report folder is that folder)."""
+        key = Path(os.path.realpath(path))
         if key in taken:
             other, other_fmt = taken[key]
-            if not (other == "--report-dir" and fmt in (None, other_fmt)):
-                raise UsageError(f"{what}: {path} is also written by {other}")
+            if not (other == "--report-dir" and fmt == other_fmt):
+                as_ = f" (its {other_fmt} report; {what} writes {fmt})" if other == "--report-dir" else ""
+                raise UsageError(f"{what}: {path} is also written by {other}{as_}")
         taken[key] = (what, fmt)
 
     if report_dir is not None:
         claim(report_dir / "index.html", "--report-dir", "html")
         claim(report_dir / "report.json", "--report-dir", "json")
     if output_file is not None:
-        claim(output_file, "--output-file")
+        claim(output_file, "--output-file", output_format)
     for spec in specs:
         fmt, sep, name = spec.partition(":")
         if not sep or not name:

@@ -97,12 +97,36 @@ def test_a_file_written_twice_is_a_usage_error(work, capsys):
     assert "--output sarif:rep/report.json: rep/report.json is also written by --report-dir" in capsys.readouterr().err
     assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "json:rep/index.html", "."]) == 2
     assert "is also written by --report-dir" in capsys.readouterr().err
+    # -o writes --output-format: into the report folder, only the folder's own file of that format
+    for fmt, name in [
+        ("json", "index.html"),
+        ("text", "index.html"),
+        ("html", "report.json"),
+        ("sarif", "report.json"),
+    ]:
+        assert (
+            main(["lint", "--isolated", "--report-dir", "rep", "--output-format", fmt, "-o", f"rep/{name}", "."]) == 2
+        )
+        err = capsys.readouterr().err
+        assert f"--output-file: rep/{name} is also written by --report-dir (its " in err and f"writes {fmt})" in err
+    (work / "link").symlink_to("rep")  # through a link to the folder: the same file
+    assert (
+        main(["lint", "--isolated", "--report-dir", "rep", "--output-format", "json", "-o", "link/index.html", "."])
+        == 2
+    )
+    assert "is also written by --report-dir" in capsys.readouterr().err
+    (work / "link").unlink()
     assert not (work / "r.json").exists() and not (work / "rep").exists()
     # the report folder's own files in their own format: the same report (-o DIR/index.html has thumbnails)
     assert main(["lint", "--isolated", "--report-dir", "rep", "--output", "json:rep/report.json", "."]) == 1
     page = ["--output-format", "html", "-o", "rep/index.html"]
     assert main(["lint", "--isolated", "--report-dir", "rep", *page, "."]) == 1
     assert "thumbs/" in (work / "rep" / "index.html").read_text(encoding="utf-8")
+    assert (
+        main(["lint", "--isolated", "--report-dir", "rep", "--output-format", "json", "-o", "rep/report.json", "."])
+        == 1
+    )
+    assert json.loads((work / "rep" / "report.json").read_text(encoding="utf-8"))["summary"]["files"] == 2
     capsys.readouterr()
 
 
