@@ -1,5 +1,6 @@
 """What the CI report writers (SARIF, JUnit, GitHub, GitLab, Markdown) share: the rule catalogue, each rule's
-documentation URL, the rule families, each file's fingerprints and the escapes that are not a format's own."""
+documentation URL, the rule families, each file's fingerprints, the escapes that are not a format's own, and
+``site_label``, the one spelling of a site (the text report and baseline entries use it too)."""
 
 from __future__ import annotations
 
@@ -63,3 +64,35 @@ def fail_level(fail_on: FailOn, path: str) -> str:
 def fails(severity: str, level: str) -> bool:
     """Whether a diagnostic of ``severity`` fails under fail-on ``level`` (error, warning, info, never)."""
     return level != "never" and SEVERITY_ORDER[severity] <= SEVERITY_ORDER[level]
+
+
+LINE_STYLES = ("number", "words", "omit")
+
+
+def site_label(site: Mapping[str, Any], line: str = "number", details: bool = False) -> str:
+    """A diagnostic's site for people, as every writer and the baseline spell it: the JSON pointer (``/``
+    for the root), else the SdfPath, else the line; the instance node of a pointer as ``(on NODE)``.
+
+    ``line`` says how a site that is only a line is written: ``number`` (``12``: the text report's
+    ``path:12:``), ``words`` (``line 12``: Markdown, baseline entries) or ``omit`` (``""``: the writer gives
+    the line apart, GitHub's ``line=`` and GitLab's ``lines.begin``). ``details`` (baseline entries) adds
+    the object of a site with none of those, the node of any site and the joint: ``/skins/0 (on Body,
+    joint hip)``."""
+    if line not in LINE_STYLES:
+        raise ValueError(f"line must be one of {LINE_STYLES}, got {line!r}")
+    pointer = site.get("pointer")
+    if pointer is not None:
+        where = pointer or "/"
+    elif site.get("path") is not None:
+        where = str(site["path"])
+    elif site.get("line") is not None:
+        n = site["line"]
+        where = {"number": str(n), "words": f"line {n}", "omit": ""}[line]
+    else:
+        where = str(site.get("object") or "") if details else ""
+    extra = []
+    if site.get("node") and (details or pointer is not None):
+        extra.append(f"on {site['node']}")
+    if details and site.get("joint"):
+        extra.append(f"joint {site['joint']}")
+    return f"{where} ({', '.join(extra)})" if extra else where

@@ -16,7 +16,7 @@ from typing import Any
 
 from rigcheck.words import printable
 
-from .text import site_label
+from ._common import site_label
 
 COMMANDS = {"error": "error", "warning": "warning", "info": "notice"}
 
@@ -37,9 +37,7 @@ def command(path: str, d: dict[str, Any]) -> str:
     if "line" in site:
         props.append(f"line={int(site['line'])}")
     props.append(f"title={escape_property(d['code'] + ' ' + d['name'])}")
-    label = site_label(site)
-    if label == str(site.get("line")):  # the line property says it
-        label = ""
+    label = site_label(site, line="omit")  # the line property says it
     message = f"{label}: {d['message']}" if label else d["message"]
     return f"::{COMMANDS[d['severity']]} {','.join(props)}::{escape_data(message)}"
 

@@ -17,8 +17,7 @@ from typing import Any
 
 from rigcheck.words import printable
 
-from ._common import file_fingerprints
-from .text import site_label
+from ._common import file_fingerprints, site_label
 
 SEVERITIES = {"error": "major", "warning": "minor", "info": "info"}
 
@@ -28,8 +27,8 @@ def issues(report: dict[str, Any]) -> list[dict[str, Any]]:
     for f in report["files"]:
         for d, fp in zip(f["diagnostics"], file_fingerprints(f), strict=True):
             site = d.get("site") or {}
-            label = site_label(site)
-            where = f" at {label}" if label and label != str(site.get("line")) else ""
+            label = site_label(site, line="omit")  # location.lines says it
+            where = f" at {label}" if label else ""
             out.append(
                 {
                     "description": printable(f"{d['code']} {d['name']}{where}: {d['message']}"),

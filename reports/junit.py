@@ -25,8 +25,8 @@ from typing import Any
 
 from rigcheck.words import plural, printable
 
-from ._common import FailOn, fail_level, fails, families, family
-from .text import SEVERITY_TAG, site_label
+from ._common import FailOn, fail_level, fails, families, family, site_label
+from .text import SEVERITY_TAG
 
 _NOT_XML = re.compile("[\ufffe\uffff]")
 

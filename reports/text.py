@@ -16,6 +16,8 @@ from typing import Any
 
 from rigcheck.words import plural, printable
 
+from ._common import site_label  # the one spelling of a site (rigcheck.diff and summary import it from here)
+
 SEVERITY_TAG = {"error": "E", "warning": "W", "info": "I"}
 # ANSI SGR: bold red, yellow, cyan; bold for paths.
 COLORS = {"error": "1;31", "warning": "33", "info": "36"}
@@ -24,17 +26,6 @@ BOLD = "1"
 
 def paint(text: str, sgr: str, color: bool) -> str:
     return f"\x1b[{sgr}m{text}\x1b[0m" if color else text
-
-
-def site_label(site: dict[str, Any]) -> str:
-    if "pointer" in site:
-        node = site.get("node")  # one of several instances of a mesh: say whose
-        return (site["pointer"] or "/") + (f" (on {node})" if node else "")
-    if "path" in site:
-        return site["path"]
-    if "line" in site:
-        return str(site["line"])
-    return ""
 
 
 def statistics_lines(report: dict[str, Any]) -> list[str]:

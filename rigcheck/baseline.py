@@ -36,7 +36,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
@@ -102,25 +102,6 @@ class Outcome:
         }
 
 
-def site_label(site: Mapping[str, Any]) -> str:
-    """A site for people: the pointer, SdfPath or line (else the object), the instance node, the joint."""
-    where = site.get("pointer")
-    if where is not None:
-        where = where or "/"
-    elif site.get("path") is not None:
-        where = site["path"]
-    elif site.get("line") is not None:
-        where = f"line {site['line']}"
-    else:
-        where = site.get("object") or ""
-    extra = []
-    if site.get("node"):
-        extra.append(f"on {site['node']}")
-    if site.get("joint"):
-        extra.append(f"joint {site['joint']}")
-    return f"{where} ({', '.join(extra)})" if extra else str(where)
-
-
 def baseline_name(source: Path, folder: Path) -> str:
     """How a baseline names a linted file: relative to the baseline's folder (``../assets/hero.glb`` when
     the baseline lives beside the assets' folder), symbolic links resolved as reports resolve them,
@@ -138,10 +119,12 @@ def baseline_name(source: Path, folder: Path) -> str:
 def file_entries(name: str, diagnostics: Iterable[Any]) -> list[Entry]:
     """The entries of one file's diagnostics (every one, in report order: occurrence numbers follow it),
     but for IO010: a rule that crashed is a bug of rigcheck's, never accepted debt."""
+    from .reports._common import site_label
+
     dicts = [d.to_dict() for d in diagnostics]
     fps = fingerprints(name, dicts)
     return [
-        Entry(fp, name, d["code"], site_label(d["site"]))
+        Entry(fp, name, d["code"], site_label(d["site"], line="words", details=True))
         for fp, d in zip(fps, dicts, strict=True)
         if d["code"] != INTERNAL_ERROR
     ]
@@ -290,6 +273,5 @@ __all__ = [
     "file_entries",
     "load_incomplete",
     "render",
-    "site_label",
     "write",
 ]
