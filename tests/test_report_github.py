@@ -81,8 +81,56 @@ def test_markdown_of_a_clean_run_and_a_limit(linted, monkeypatch):
     clean = {"summary": {**report["summary"], "errors": 0, "warnings": 0, "infos": 0, "rules": []}, "files": []}
     assert markdown.render(clean) == "## rigcheck\n\nAll checks passed! (5 files checked)\n"
     limited = markdown.render(report, limit=1)
-    assert limited.count("\n- **E**") == 1
-    assert limited.endswith("\n2 more diagnostics of failing files in the full report.\n")
+    assert limited.count("\n- **E**") == 1 and limited.count("\n#### ") == 1  # no heading past the limit
+    assert limited.endswith("\n2 more failing files and 2 more diagnostics of failing files in the full report.\n")
+
+
+def _many_failing(n: int, message: str = "m") -> dict:
+    files = [
+        {
+            "path": f"a/{i:05d}.glb",
+            "counts": {"errors": 1, "warnings": 0, "infos": 0},
+            "diagnostics": [{"code": "SKN001", "name": "x", "severity": "error", "message": message, "site": {}}],
+        }
+        for i in range(n)
+    ]
+    summary = {"files": n, "errors": n, "warnings": 0, "infos": 0, "hidden": 0, "truncated": False, "rules": []}
+    return {"summary": summary, "files": files}
+
+
+def test_markdown_limit_bounds_the_failing_files():
+    """20,000 failing files of one diagnostic each: 200 headings, the rest counted (once 640 KB of
+    headings, past what a PR comment takes)."""
+    out = markdown.render(_many_failing(20000), limit=200)
+    assert out.count("\n#### ") == 200 and out.count("\n- **E**") == 200
+    assert out.endswith("\n19800 more failing files and 19800 more diagnostics of failing files in the full report.\n")
+    assert len(out) < 25000  # 200 headings and lines of about 110 characters
+
+
+def test_markdown_size_guard():
+    """Long messages: the summary stops at max_chars (GitHub's 65,536 of a PR comment), at a whole line."""
+    out = markdown.render(_many_failing(500, "m" * 2000), limit=200)
+    assert len(out) <= markdown.MAX_CHARS
+    written = out.count("\n- **E**")
+    assert 0 < written < 200 and out.count("\n#### ") == written
+    left = 500 - written
+    assert out.endswith(
+        f"\n{left} more failing files and {left} more diagnostics of failing files in the full report.\n"
+    )
+    assert len(markdown.render(_many_failing(3, "m" * 2000), max_chars=3000)) <= 3000
+    # a file the report lists none of (--quiet) still gets its heading and count
+    q = _many_failing(2)
+    q["files"][0]["diagnostics"], q["files"][0]["hidden"] = [], 1
+    lines = markdown.render(q).splitlines()
+    assert lines[-7:] == [
+        "#### `a/00000.glb`",
+        "",
+        "- 1 diagnostic not listed",
+        "",
+        "#### `a/00001.glb`",
+        "",
+        f"- **E** [SKN001]({DOC}SKN001.md): `m`",
+    ]
 
 
 @pytest.mark.parametrize(
