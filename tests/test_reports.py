@@ -180,3 +180,33 @@ def test_text_colours_severities_and_codes_only_with_color():
     assert lines[0] == "\x1b[1ma.glb:/x\x1b[0m: \x1b[1;31mSKN001\x1b[0m \x1b[1;31m[E]\x1b[0m m1"
     assert lines[1] == "\x1b[1ma.glb\x1b[0m: \x1b[33mRIG004\x1b[0m \x1b[33m[W]\x1b[0m m2"
     assert lines[-1] == "Found 2 issues in 1 file: \x1b[1;31m1 error\x1b[0m, \x1b[33m1 warning\x1b[0m, 0 infos."
+
+
+@pytest.mark.parametrize(
+    ("site", "number", "omit", "entry"),
+    [
+        ({}, "", "", ""),
+        ({"pointer": ""}, "/", "/", "/"),
+        ({"pointer": "/meshes/0", "node": "Body"}, "/meshes/0 (on Body)", "/meshes/0 (on Body)", "/meshes/0 (on Body)"),
+        ({"pointer": "/skins/0", "joint": "hip"}, "/skins/0", "/skins/0", "/skins/0 (joint hip)"),
+        ({"path": "/World/Mesh", "node": "N"}, "/World/Mesh", "/World/Mesh", "/World/Mesh (on N)"),
+        ({"path": "/World", "line": 4}, "/World", "/World", "/World"),
+        ({"line": 12}, "12", "", "line 12"),
+        ({"object": "clip 'Walk'"}, "", "", "clip 'Walk'"),
+    ],
+)
+def test_one_site_label_for_every_writer(site, number, omit, entry):
+    """``reports._common.site_label``: the text report's ``path:12:``, GitHub/GitLab's label beside their
+    own line field, Markdown's ``line 12`` and a baseline entry's site (with object, node and joint)."""
+    from rigcheck.reports import _common, github, gitlab
+
+    assert text.site_label is _common.site_label  # rigcheck.diff and summary import it from text
+    assert _common.site_label(site) == number
+    assert _common.site_label(site, line="omit") == omit
+    assert _common.site_label(site, line="words", details=True) == entry
+    with pytest.raises(ValueError):
+        _common.site_label(site, line="column")
+    d = {"code": "SKN001", "name": "n", "severity": "error", "message": "m", "site": site}
+    assert github.command("a.glb", d).endswith(f"::{omit}: m" if omit else "::m")
+    (issue,) = gitlab.issues({"files": [{"path": "a.glb", "diagnostics": [d]}]})
+    assert issue["description"] == (f"SKN001 n at {omit}: m" if omit else "SKN001 n: m")
