@@ -231,9 +231,13 @@ class LintResult:
 
     def exit_code(self, exit_zero: bool = False) -> int:
         """The CLI's exit code: 1 when the run ``failed``, else 0; always 0 with ``exit_zero``
-        (``--exit-zero``) or after writing a baseline (every diagnostic is then recorded as known)."""
-        if exit_zero or self.baseline_written is not None:
+        (``--exit-zero``). After writing a baseline 0 (every diagnostic is then recorded as known), unless
+        a rule stopped on a file (IO010): a baseline never records one, so the next ``--baseline`` run
+        would fail on it; the write fails now, where it happened."""
+        if exit_zero:
             return 0
+        if self.baseline_written is not None:
+            return 1 if self.internal_errors else 0
         return 1 if self.failed else 0
 
 
@@ -625,8 +629,8 @@ def lint_files(
     ``baseline`` (``--baseline``, ``rigcheck.baseline``): diagnostics the baseline file holds are known
     (``FileResult.known``: neither listed nor failing), the others new; its fixed entries are listed in
     ``LintResult.baseline`` and removed from the file. ``write_baseline`` (``--write-baseline``) records
-    every diagnostic of the run in that file (``exit_code()`` is then 0). A missing or malformed baseline
-    is a UsageError, raised before anything is linted; both at once too.
+    every diagnostic of the run in that file (``exit_code()`` is then 0, or 1 with an IO010). A missing or
+    malformed baseline is a UsageError, raised before anything is linted; both at once too.
 
     ``cache`` uses the content cache (``rigcheck.cache``: ``.rigcheck_cache/`` in each file's
     configuration folder, else the cwd; ``cache_dir`` or ``RIGCHECK_CACHE_DIR`` instead), which never
@@ -796,7 +800,7 @@ RUN_SETTINGS = {
     "errors_only": "list errors only (--quiet)",
     "allow_empty": "accept paths that hold no asset",
     "baseline": "a baseline file: its diagnostics are known, the others new; fixed entries are removed",
-    "write_baseline": "record every diagnostic of the run in this baseline file",
+    "write_baseline": "record every diagnostic of the run in this baseline file (exit_code() 0, 1 with an IO010)",
     "executor": "who lints the files: an object with rigcheck.executor.Executor's map (default: this process)",
     "jobs": "worker processes (default 1; the calling script needs an if __name__ == '__main__': guard)",
     "shard": "(i, n) or 'i/n': report only the files of shard i of n (the cross-asset pass sees all)",

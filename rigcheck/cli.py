@@ -123,7 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="FILE",
         help="record every diagnostic of the run in FILE, replacing it (whatever --max-issues/--quiet list), and "
-        "exit 0: they are now the accepted debt, and a run with --baseline FILE passes",
+        "exit 0: they are now the accepted debt, and a run with --baseline FILE passes; exit 1 when a rule "
+        "stopped on a file (IO010 internal-error: never recorded)",
     )
     # the content cache (rigcheck.cache)
     lint.add_argument("--no-cache", action="store_true", help="neither read nor write the cache (.rigcheck_cache/)")
@@ -447,6 +448,12 @@ def baseline_notes(result: Any, written: Path | None) -> None:
         files = len({f.path for f in result.files if f.diagnostics})
         what = f"{plural(result.baseline_written, 'diagnostic')} of {plural(files, 'file')}"
         result.notes.append(f"wrote {what} to the baseline {written.as_posix()}")
+        crashed = len(result.internal_errors)
+        if crashed:  # never recorded: the next --baseline run would fail on them
+            result.warnings.append(
+                f"{plural(crashed, 'internal error')} (IO010) not recorded in the baseline: exit 1 "
+                "(a rule stopped on a file; please report it with the file)"
+            )
 
 
 def rules_table() -> list[dict[str, Any]]:

@@ -447,3 +447,28 @@ def test_a_failed_prune_is_not_reported_as_removed(tmp_path, capsys, monkeypatch
     assert report["baseline"]["pruned"] is False and len(report["baseline"]["fixed"]) == 1
     jsonschema.validate(report, json_report.schema())
     assert Path("bl.json").read_bytes() == written
+
+
+def test_write_baseline_exits_1_on_an_internal_error(tmp_path, capsys, monkeypatch):
+    """IO010 is never recorded, so the next --baseline run would fail on it: --write-baseline fails now."""
+    from rigcheck.engine import REGISTRY, load_builtin_rules
+
+    monkeypatch.chdir(tmp_path)
+    weights_off(tmp_path / "hero.gltf", 3)
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    load_builtin_rules()
+
+    def boom(obj, opts, report):
+        raise ValueError("kaput")
+
+    monkeypatch.setattr(REGISTRY["SKN009"], "func", boom)
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--write-baseline", "bl.json"]) == 1
+    err = capsys.readouterr().err
+    assert "rigcheck: warning: 1 internal error (IO010) not recorded in the baseline: exit 1" in err
+    assert [e["code"] for e in json.loads(Path("bl.json").read_text())["diagnostics"]] == ["SKN001"]
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--baseline", "bl.json"]) == 1  # what it spared
+    capsys.readouterr()
+    assert main(["lint", "--isolated", "--no-cache", "--exit-zero", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    res = rigcheck.lint(["hero.gltf"], isolated=True, write_baseline="bl.json")
+    assert res.baseline_written == 1 and res.exit_code() == 1 and res.exit_code(exit_zero=True) == 0
