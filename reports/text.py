@@ -16,6 +16,8 @@ from typing import Any
 
 from rigcheck.words import plural, printable
 
+from ._common import site_label  # the one spelling of a site (rigcheck.diff and summary import it from here)
+
 SEVERITY_TAG = {"error": "E", "warning": "W", "info": "I"}
 # ANSI SGR: bold red, yellow, cyan; bold for paths.
 COLORS = {"error": "1;31", "warning": "33", "info": "36"}
@@ -24,17 +26,6 @@ BOLD = "1"
 
 def paint(text: str, sgr: str, color: bool) -> str:
     return f"\x1b[{sgr}m{text}\x1b[0m" if color else text
-
-
-def site_label(site: dict[str, Any]) -> str:
-    if "pointer" in site:
-        node = site.get("node")  # one of several instances of a mesh: say whose
-        return (site["pointer"] or "/") + (f" (on {node})" if node else "")
-    if "path" in site:
-        return site["path"]
-    if "line" in site:
-        return str(site["line"])
-    return ""
 
 
 def statistics_lines(report: dict[str, Any]) -> list[str]:
@@ -68,7 +59,9 @@ def baseline_lines(b: dict[str, Any]) -> list[str]:
     name = printable(b["file"])
     lines = [f"{plural(b['known'], 'known diagnostic')} in the baseline {name} (not listed)."]
     if b["fixed"]:
-        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, removed from the baseline:")
+        # "pruned" False: the file could not be rewritten (the run's warning says why), the entries stay
+        done = "removed from the baseline" if b.get("pruned") else "not removed from the baseline (see the warning)"
+        lines.append(f"{plural(len(b['fixed']), 'fixed diagnostic')}, {done}:")
         for e in b["fixed"]:
             where = f"{e['file']}:{e['site']}" if e["site"] else e["file"]
             lines.append(printable(f"  {where}: {e['code']}"))

@@ -17,6 +17,7 @@ from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any
 
 from . import __version__, interrupt
+from .baseline import load_incomplete
 from .cache import Cache, CacheSpec, Probe, make_spec
 from .config import (
     Compiled,
@@ -77,7 +78,9 @@ class FileResult:
     counted in ``LintResult.baseline``, never listed or failing); ``shown`` the ones the report prints
     (``max-issues``, ``--quiet``), ``None`` for all of them. ``info`` counts joints, skins, clips,
     vertices and the most influences per vertex; ``fails`` is whether a diagnostic is at or above the
-    file's fail level; ``thumbnails`` (with ``report_dir``) are paths relative to that folder."""
+    file's fail level; ``thumbnails`` (with ``report_dir``) are paths relative to that folder.
+    ``incomplete``: the file was not read or judged completely (``baseline.load_incomplete``), whether or
+    not the selection reports why; ``--baseline`` then judges only its IO entries."""
 
     path: str
     format: str
@@ -89,6 +92,9 @@ class FileResult:
     thumbnail_titles: list[str] = field(default_factory=list)  # one per thumbnail (--report-dir)
     shown: list[Diagnostic] | None = None
     known: list[Diagnostic] = field(default_factory=list)  # in the baseline (--baseline): not new
+    # not read or judged completely (an IO load issue of baseline.INCOMPLETE's kinds, or IO010), decided from
+    # the Asset before select/ignore: a baseline judges none of its non-IO entries fixed (not in the report)
+    incomplete: bool = False
 
     @property
     def visible(self) -> list[Diagnostic]:
@@ -225,9 +231,13 @@ class LintResult:
 
     def exit_code(self, exit_zero: bool = False) -> int:
         """The CLI's exit code: 1 when the run ``failed``, else 0; always 0 with ``exit_zero``
-        (``--exit-zero``) or after writing a baseline (every diagnostic is then recorded as known)."""
-        if exit_zero or self.baseline_written is not None:
+        (``--exit-zero``). After writing a baseline 0 (every diagnostic is then recorded as known), unless
+        a rule stopped on a file (IO010): a baseline never records one, so the next ``--baseline`` run
+        would fail on it; the write fails now, where it happened."""
+        if exit_zero:
             return 0
+        if self.baseline_written is not None:
+            return 1 if self.internal_errors else 0
         return 1 if self.failed else 0
 
 
@@ -554,6 +564,7 @@ class FileWorker:
             asset.issues.extend(self.git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
+        entry.incomplete = load_incomplete(asset.issues, run.diagnostics)  # before select/ignore hid why
         warnings: list[str] = []
         if self.thumbs is not None:  # while the Asset is alive: the cross-asset pass keeps only a summary
             self.thumb_warnings.clear()
@@ -605,7 +616,8 @@ def lint_files(
     warning (``LintResult.warnings``), never a failure of the lint.
 
     ``executor`` lints the files (``rigcheck.executor``: in this process by default); whichever it is,
-    it gives back each file's outcome in the run's order, and the cross-asset pass, the sorting and the
+    it gives back each file's outcome in the run's order (checked: an executor that leaves one out,
+    repeats or reorders them is a RuntimeError, ``check_outcome_order``), and the cross-asset pass, the sorting and the
     report are made here from them, so every executor gives the same report. Without one, ``jobs``
     (default 1) chooses it: ``executor.choose_executor`` lints in ``jobs`` worker processes when the run
     is large enough for them to pay (``executor.SERIAL_BELOW``), else in this process.
@@ -614,12 +626,11 @@ def lint_files(
     each file's path relative to its configuration's folder); the files of other shards are still loaded
     for the cross-asset pass (``FileJob.summary_only``), so the n shards' reports together hold the same
     file entries as the unsharded one. ``progress(done, total)`` is called after each file.
-    report are made here from them, so every executor gives the same report.
     ``baseline`` (``--baseline``, ``rigcheck.baseline``): diagnostics the baseline file holds are known
     (``FileResult.known``: neither listed nor failing), the others new; its fixed entries are listed in
     ``LintResult.baseline`` and removed from the file. ``write_baseline`` (``--write-baseline``) records
-    every diagnostic of the run in that file (``exit_code()`` is then 0). A missing or malformed baseline
-    is a UsageError, raised before anything is linted; both at once too.
+    every diagnostic of the run in that file (``exit_code()`` is then 0, or 1 with an IO010). A missing or
+    malformed baseline is a UsageError, raised before anything is linted; both at once too.
 
     ``cache`` uses the content cache (``rigcheck.cache``: ``.rigcheck_cache/`` in each file's
     configuration folder, else the cwd; ``cache_dir`` or ``RIGCHECK_CACHE_DIR`` instead), which never
@@ -641,16 +652,18 @@ def lint_files(
     if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
         result.notes.append(f"no file in shard {shard[0]}/{shard[1]}")
     xas = CrossAssetPass()
-    entries: list[tuple[int, FileResult, Compiled]] = []
+    entries: list[tuple[int, int, FileResult, Compiled]] = []  # (xas index, the job's index, ...)
     outcomes = iter((executor or choose_executor(jobs, sum(mine))).map(spec, work))
+    done = 0
     try:
         for done, outcome in enumerate(outcomes, 1):
+            check_outcome_order(outcome, done - 1, len(work))
             compiled = resolver.compiled_for(files[outcome.index])
             k = xas.add_summary(outcome.summary, outcome.pass_errors, compiled)
             # each worker process says once that thumbnails are not available: the run says it once
             result.warnings.extend(w for w in outcome.warnings if w not in result.warnings)
             if mine[outcome.index]:
-                entries.append((k, outcome.entry, compiled))
+                entries.append((k, outcome.index, outcome.entry, compiled))
             if progress is not None:
                 progress(done, len(work))
             interrupt.check()  # a Ctrl-C that the loader's libraries swallowed still stops the run
@@ -659,6 +672,8 @@ def lint_files(
         close = getattr(outcomes, "close", None)
         if close is not None:
             close()
+    if done != len(work):
+        raise RuntimeError(f"the executor gave back {done} of {len(work)} file outcomes (it must give every job's)")
     # Cross-asset rules (XAS) judge clips against the models of other files once all are seen; their
     # diagnostics join the clip's file. Each file's list is then sorted (errors first, by code), and
     # max-issues (over the whole run) and errors_only choose what the report shows, never what counts.
@@ -666,18 +681,30 @@ def lint_files(
         extra = xas.run()
     limits: list[int | None] = []
     linted: list[Path] = []  # the reported files' paths (with a shard, not every file of the run)
-    for k, entry, compiled in entries:
+    for k, index, entry, compiled in entries:
         entry.diagnostics = sort_diagnostics(entry.diagnostics + extra.get(k, []))
         if write_baseline is None and known is not None:  # known ones neither fail nor are listed
-            known.split(entry, files[k], compiled.codes)
+            known.split(entry, files[index], compiled.codes)
         entry.fails = any(compiled.fails(d.severity) for d in entry.diagnostics)
         entry.fail_on = compiled.settings.fail_on
         limits.append(compiled.settings.max_issues)
         result.files.append(entry)
-        linted.append(files[k])
+        linted.append(files[index])
     result.select_shown(limits, errors_only=errors_only)
     baseline_finish(result, known, write_baseline, linted)
     return result
+
+
+def check_outcome_order(outcome: Any, expected: int, total: int) -> None:
+    """An executor gives back every job's outcome exactly once, in the run's order (``Executor.map``'s
+    contract): anything else is a programming error of a custom executor, a RuntimeError, never a
+    report that joins one file's results to another's path."""
+    index = getattr(outcome, "index", None)
+    if index != expected:
+        raise RuntimeError(
+            f"the executor gave back the outcome of job {index!r} where job {expected} of {total} was due "
+            "(an executor must give back every job's outcome once, in the order of the jobs)"
+        )
 
 
 def baseline_read(baseline: str | Path | None, write: str | Path | None, base: Path) -> Baseline | None:
@@ -774,7 +801,7 @@ RUN_SETTINGS = {
     "errors_only": "list errors only (--quiet)",
     "allow_empty": "accept paths that hold no asset",
     "baseline": "a baseline file: its diagnostics are known, the others new; fixed entries are removed",
-    "write_baseline": "record every diagnostic of the run in this baseline file",
+    "write_baseline": "record every diagnostic of the run in this baseline file (exit_code() 0, 1 with an IO010)",
     "executor": "who lints the files: 'local' (default: jobs decides), 'dask', or an object with Executor's map",
     "jobs": "worker processes (default 1; the calling script needs an if __name__ == '__main__': guard)",
     "shard": "(i, n) or 'i/n': report only the files of shard i of n (the cross-asset pass sees all)",

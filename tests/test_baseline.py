@@ -142,7 +142,7 @@ def test_fixed_entries_in_the_json_report(tmp_path, capsys, monkeypatch):
     b.write(tmp_path / "hero.gltf")
     code, report = lint_json(capsys, "--isolated", "hero.gltf", "--baseline", "bl.json")
     assert code == 0
-    assert report["baseline"] == {"file": "bl.json", "new": 0, "known": 0, "fixed": [entry]}
+    assert report["baseline"] == {"file": "bl.json", "new": 0, "known": 0, "fixed": [entry], "pruned": True}
     assert entry["code"] == "SKN001" and entry["site"] == "/meshes/0/primitives/0" and entry["file"] == "hero.gltf"
     jsonschema.validate(report, json_report.schema())
     assert json.loads(Path("bl.json").read_text())["diagnostics"] == []
@@ -157,7 +157,7 @@ def test_a_subset_run_or_unselected_codes_prune_nothing(tmp_path, capsys, monkey
     shutil.copy("clp001/good.glb", "clp001/bad.glb")  # fixed, but not linted by the next runs
     # pre-commit passes the changed files only
     code, report = lint_json(capsys, "skn001/bad.glb", "clp001/bad.gltf", "--baseline", "bl.json")
-    assert code == 0 and report["baseline"] == {"file": "bl.json", "new": 0, "known": 2, "fixed": []}
+    assert code == 0 and report["baseline"] == {"file": "bl.json", "new": 0, "known": 2, "fixed": [], "pruned": False}
     # linted, but its code is not selected
     code, report = lint_json(capsys, ".", "--select", "SKN", "--baseline", "bl.json")
     assert code == 0 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 0
@@ -366,3 +366,109 @@ def test_a_sharded_run_writes_and_judges_only_its_own_files(tmp_path, capsys, mo
     assert code == 0 and report["baseline"]["fixed"] == [] and report["baseline"]["new"] == 0
     assert whole.read_bytes() == before
     assert assets.is_dir()
+
+
+LFS_POINTER = "version https://git-lfs.github.com/spec/v1\noid sha256:" + "0" * 64 + "\nsize 1\n"
+
+
+def test_an_unread_file_prunes_nothing_when_its_io_code_is_not_selected(tmp_path, capsys, monkeypatch):
+    """``--select SKN`` hides the LFS pointer's IO001, but the file was still not read: its SKN entry is
+    neither fixed nor removed (``FileResult.incomplete``, set from the load before select/ignore)."""
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(FIXTURES / "skn002" / "bad.gltf", "a.gltf")
+    assert main(["lint", "--isolated", "--write-baseline", "b.json", "a.gltf"]) == 0
+    capsys.readouterr()
+    written = Path("b.json").read_bytes()
+    assert [e["code"] for e in json.loads(written)["diagnostics"]] == ["SKN002"]
+    Path("a.gltf").write_text(LFS_POINTER)
+    code, report = lint_json(capsys, "--isolated", "--select", "SKN", "--baseline", "b.json", "a.gltf")
+    assert code == 0 and report["files"][0]["diagnostics"] == []
+    assert report["baseline"]["fixed"] == [] and report["baseline"]["known"] == 0
+    assert Path("b.json").read_bytes() == written
+    # ignore = ["IO001"] through the API: the same
+    res = rigcheck.lint(["a.gltf"], isolated=True, ignore=["IO001"], baseline="b.json")
+    assert res.files[0].incomplete and res.files[0].diagnostics == [] and res.baseline.fixed == []
+    assert Path("b.json").read_bytes() == written
+    # once the file is back and fixed, the entry is fixed as ever
+    shutil.copy(FIXTURES / "skn002" / "good.gltf", "a.gltf")
+    code, report = lint_json(capsys, "--isolated", "--select", "SKN", "--baseline", "b.json", "a.gltf")
+    assert [e["code"] for e in report["baseline"]["fixed"]] == ["SKN002"]
+    assert json.loads(Path("b.json").read_text())["diagnostics"] == []
+
+
+def test_an_undecodable_compressed_file_prunes_no_skin_entry(tmp_path, capsys):
+    """IO006 (a Draco stream that does not decode: skin rules skipped) ignored: its SKN entries stay."""
+    src = tmp_path / "bad.gltf"
+    shutil.copy(FIXTURES / "io006" / "bad.gltf", src)
+    bl = tmp_path / "bl.json"
+    bl.write_text(render(file_entries("bad.gltf", [diag("SKN002", "/meshes/0/primitives/0")])), encoding="utf-8")
+    written = bl.read_bytes()
+    res = rigcheck.lint([src], isolated=True, ignore=["IO006"], baseline=bl)
+    assert res.files[0].incomplete and res.files[0].diagnostics == [] and res.baseline.fixed == []
+    assert bl.read_bytes() == written
+
+
+def test_split_of_an_incomplete_result_judges_only_io_entries(tmp_path):
+    src = tmp_path / "a.glb"
+    src.write_bytes(b"")
+    bl = tmp_path / "bl.json"
+    bl.write_text(render(file_entries("a.glb", [diag("IO003", "/buffers/0"), diag("SKN001", "/y")])), encoding="utf-8")
+    base = Baseline.read(bl)
+    base.split(FileResult("a.glb", "gltf", [], {}, incomplete=True), src, {"IO003", "SKN001"})
+    assert [e.code for e in base.fixed()] == ["IO003"]
+    base = Baseline.read(bl)
+    base.split(FileResult("a.glb", "gltf", [], {}), src, {"IO003", "SKN001"})
+    assert [e.code for e in base.fixed()] == ["IO003", "SKN001"]
+
+
+def test_a_failed_prune_is_not_reported_as_removed(tmp_path, capsys, monkeypatch):
+    """The baseline file cannot be rewritten: the text says the fixed entries were not removed, the JSON
+    has ``pruned: false`` and the run warns why."""
+    monkeypatch.chdir(tmp_path)
+    weights_off(tmp_path / "hero.gltf", 3)
+    assert main(["lint", "--isolated", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    capsys.readouterr()
+    written = Path("bl.json").read_bytes()
+    b, _ = skinned_chain()
+    b.write(tmp_path / "hero.gltf")
+
+    def refuse(self, fixed):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(Baseline, "prune", refuse)
+    assert main(["lint", "--isolated", "hero.gltf", "--baseline", "bl.json"]) == 0
+    out, err = capsys.readouterr()
+    assert out.splitlines()[-2:] == [
+        "1 fixed diagnostic, not removed from the baseline (see the warning):",
+        "  hero.gltf:/meshes/0/primitives/0: SKN001",
+    ]
+    assert "rigcheck: warning: --baseline bl.json: fixed entries not removed: Read-only file system" in err
+    code, report = lint_json(capsys, "--isolated", "hero.gltf", "--baseline", "bl.json")
+    assert report["baseline"]["pruned"] is False and len(report["baseline"]["fixed"]) == 1
+    jsonschema.validate(report, json_report.schema())
+    assert Path("bl.json").read_bytes() == written
+
+
+def test_write_baseline_exits_1_on_an_internal_error(tmp_path, capsys, monkeypatch):
+    """IO010 is never recorded, so the next --baseline run would fail on it: --write-baseline fails now."""
+    from rigcheck.engine import REGISTRY, load_builtin_rules
+
+    monkeypatch.chdir(tmp_path)
+    weights_off(tmp_path / "hero.gltf", 3)
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    load_builtin_rules()
+
+    def boom(obj, opts, report):
+        raise ValueError("kaput")
+
+    monkeypatch.setattr(REGISTRY["SKN009"], "func", boom)
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--write-baseline", "bl.json"]) == 1
+    err = capsys.readouterr().err
+    assert "rigcheck: warning: 1 internal error (IO010) not recorded in the baseline: exit 1" in err
+    assert [e["code"] for e in json.loads(Path("bl.json").read_text())["diagnostics"]] == ["SKN001"]
+    assert main(["lint", "--isolated", "--no-cache", "hero.gltf", "--baseline", "bl.json"]) == 1  # what it spared
+    capsys.readouterr()
+    assert main(["lint", "--isolated", "--no-cache", "--exit-zero", "hero.gltf", "--write-baseline", "bl.json"]) == 0
+    res = rigcheck.lint(["hero.gltf"], isolated=True, write_baseline="bl.json")
+    assert res.baseline_written == 1 and res.exit_code() == 1 and res.exit_code(exit_zero=True) == 0
