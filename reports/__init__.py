@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -10,7 +11,18 @@ from pathlib import Path
 def write_atomic(path: Path, text: str, errors: str = "strict") -> None:
     """Write ``text`` (UTF-8) to ``path`` through a temporary file in the same folder, then
     ``os.replace`` it into place: a reader, or an interrupted run (Ctrl-C, a full disk), sees the old
-    file or the whole new one, never a part. The temporary file is removed when writing fails."""
+    file or the whole new one, never a part. The temporary file is removed when writing fails.
+
+    A path that exists and is not a regular file (``-o /dev/null``, ``/dev/stdout``, a FIFO) is written
+    to as it is: replacing it would put a regular file in place of the device (as root, for everyone)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
+        with open(path, "w", encoding="utf-8", errors=errors) as fh:
+            fh.write(text)
+        return
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:

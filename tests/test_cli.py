@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -555,3 +556,21 @@ def test_lint_help_says_selection_takes_rule_names():
     helps = {a.dest: a.help for a in lint._actions}
     for dest in ("select", "extend_select", "ignore"):
         assert "rule names" in helps[dest], dest
+
+
+def test_output_to_a_fifo_or_device_writes_into_it_and_keeps_it(tmp_path, bad_weights_file):
+    """``-o /dev/null`` (or a FIFO, or /dev/stdout) is written to as it is, never replaced by a regular
+    file: an atomic replace run as root once turned the machine's /dev/null into an empty file."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    code = main(["lint", str(bad_weights_file), "--output-format", "json", "-o", str(fifo)])
+    reader.join(30)
+    assert code == 1 and stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert json.loads(got[0])["summary"]["errors"] >= 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["pipe", bad_weights_file.name])  # no temporary file
