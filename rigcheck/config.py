@@ -260,15 +260,26 @@ def read_config_file(path: Path) -> Settings:
     return s
 
 
-def find_config(start: Path) -> Path | None:
-    """The nearest ``rigcheck.toml`` or ``pyproject.toml`` with ``[tool.rigcheck]`` at or above ``start``.
+def search_folders(d: Path, ceiling: Path | None = None) -> tuple[Path, ...]:
+    """The folders a configuration search climbs from ``d`` (resolved): ``d`` and its parents, up to and
+    including ``ceiling`` when ``d`` lies inside it (a tree materialized in a temporary folder is
+    searched inside itself only, never in ``$TMPDIR``, ``/tmp`` or ``/``)."""
+    chain = (d, *d.parents)
+    if ceiling is not None and ceiling in chain:
+        return chain[: chain.index(ceiling) + 1]
+    return chain
+
+
+def find_config(start: Path, ceiling: Path | None = None) -> Path | None:
+    """The nearest ``rigcheck.toml`` or ``pyproject.toml`` with ``[tool.rigcheck]`` at or above ``start``
+    (not above ``ceiling``, resolved, when ``start`` lies inside it).
 
     A ``pyproject.toml`` that cannot be read or parsed is returned too (reading it then raises the
     ConfigError that names it): whether it holds ``[tool.rigcheck]`` cannot be known, and skipping
     it would silently lose its ``fail-on``."""
     d = start if start.is_dir() else start.parent
     d = d.resolve()
-    for folder in (d, *d.parents):
+    for folder in search_folders(d, ceiling):
         found = config_in(folder)
         if found is not None:
             return found
@@ -304,6 +315,10 @@ class Overrides:
     config: Path | None = None
     respect_gitignore: bool | None = None
     force_exclude: bool | None = None
+    # not options: the search of a tree materialized elsewhere (``diff --base``'s old side) stops at
+    # ``config_ceiling`` (resolved) and, finding nothing inside it, uses ``config_above``
+    config_ceiling: Path | None = None
+    config_above: Path | None = None
 
     def apply(self, s: Settings) -> Settings:
         s = replace(s, extend_select=list(s.extend_select), ignore=list(s.ignore))
@@ -347,7 +362,9 @@ class ConfigResolver:
             # reads each folder's configuration once, not once per folder below it
             walked: list[Path] = []
             found = None
-            for folder in (d, *d.parents):
+            ceiling = self.overrides.config_ceiling
+            chain = search_folders(d, ceiling)
+            for folder in chain:
                 if folder in self._by_dir:
                     found = self._by_dir[folder]
                     break
@@ -355,6 +372,9 @@ class ConfigResolver:
                 found = config_in(folder)
                 if found is not None:
                     break
+            else:
+                if ceiling is not None and chain[-1] == ceiling:
+                    found = self.overrides.config_above
             for folder in walked:
                 self._by_dir[folder] = found
         return self._by_dir[d]

@@ -8,14 +8,27 @@ makes the assets of the working tree that reference it (``api.resource_referrers
 ignores) changed too. Assets that the configuration's ``exclude`` leaves out are left out, as
 ``rigcheck lint PATHS`` would.
 
-The old versions are materialized with ``git archive REF -- <the folders the old assets live in>`` and
-the configuration files (``rigcheck.toml``, ``pyproject.toml``) above them, so that the old version is
+The old versions are materialized from git's object store, never with ``git archive`` (whose
+``export-ignore`` and ``export-subst`` attributes would leave files out or rewrite them):
+``git ls-tree -r -l -z REF -- <the folders the old assets live in> <the configuration files above
+them>`` lists them and ``git cat-file --batch`` writes each blob's bytes, so that the old version is
 linted with its own configuration and its resources (a loader reads only inside an asset's folder).
-The archive is extracted into a temporary folder, member by member and safely: only regular files
-and folders (a symbolic link is skipped and noted, never created or followed), no path that is
-absolute or leaves the folder, at most ``MAX_MEMBERS`` members and ``MAX_BYTES`` bytes in all. Nothing
-is ever written into the user's tree (pictures go to ``--out`` only). A ref that is not a commit, or a
-current folder that is not in a git work tree, is a ``UsageError`` (exit 2).
+Only regular files (mode 100644/100755) are written, into a temporary folder, safely: a symbolic link
+or a submodule is skipped and noted (never created or followed), no path that is absolute or leaves
+the folder, at most ``MAX_MEMBERS`` files and ``MAX_BYTES`` bytes in all. The bytes are the blob's as
+committed: no smudge filter runs (a Git LFS file is its pointer, which lint reports as IO001 as it does
+in a checkout without LFS) and no ``eol`` conversion. A changed or renamed asset whose old version could
+not be written is a note, not compared (never an *added* asset). Nothing is ever written into the
+user's tree (pictures go to ``--out`` only). A ref that is not a commit, or a current folder that is
+not in a git work tree, is a ``UsageError`` (exit 2).
+
+The old side's configuration search stops at the old tree's root (never a ``rigcheck.toml`` or
+``pyproject.toml`` of the temporary folder's parents); when the working tree's configuration lies above
+the work tree's top (it applies to the new side), the old side uses that same file too.
+
+Every git call takes its paths literally (``GIT_LITERAL_PATHSPECS=1``: a file named ``:!x`` or ``*.glb``
+is that file) and names paths from the work tree's top (``--no-relative``, whatever ``diff.relative``
+says).
 
 Only the changed assets are linted and rendered, on each side, together (the cross-asset pass sees
 the changed assets of its side, not the rest of the tree). Paths are relative to the work tree's top.
@@ -25,9 +38,7 @@ from __future__ import annotations
 
 import os
 import posixpath
-import shutil
 import subprocess
-import tarfile
 import tempfile
 from dataclasses import replace
 from pathlib import Path
@@ -49,12 +60,28 @@ def _usage(message: str) -> Exception:
     return UsageError(message)
 
 
-def git(args: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess[bytes]:
-    """Run ``git`` (no pager, no prompt, no external diff) and return its bytes; failures as UsageError."""
-    env = dict(os.environ, GIT_TERMINAL_PROMPT="0", GIT_PAGER="cat", LC_ALL="C")
+def git_env(literal: bool = True) -> dict[str, str]:
+    """The environment of every git call: no prompt, no pager, C messages and literal pathspecs (a path
+    from the tree or the command line is never read as pathspec magic such as ``:!x`` or a glob).
+    ``literal=False`` only for ``check-ignore``, which takes paths, not pathspecs, and refuses it."""
+    env = dict(os.environ, GIT_TERMINAL_PROMPT="0", GIT_PAGER="cat", LC_ALL="C", GIT_LITERAL_PATHSPECS="1")
+    if not literal:
+        del env["GIT_LITERAL_PATHSPECS"]
+    return env
+
+
+def git(
+    args: list[str], cwd: Path, check: bool = True, input: bytes | None = None, literal: bool = True
+) -> subprocess.CompletedProcess[bytes]:
+    """Run ``git`` (no pager, no prompt, no external diff, literal pathspecs) and return its bytes;
+    failures as UsageError."""
     try:
         proc = subprocess.run(
-            ["git", "-c", "core.quotepath=off", "--no-pager", *args], cwd=cwd, capture_output=True, env=env
+            ["git", "-c", "core.quotepath=off", "--no-pager", *args],
+            cwd=cwd,
+            capture_output=True,
+            env=git_env(literal),
+            input=input,
         )
     except FileNotFoundError:
         raise _usage("--base needs git, which is not on PATH") from None
@@ -85,7 +112,8 @@ def resolve_ref(ref: str, top: Path) -> str:
 def changes(commit: str, top: Path, paths: list[str], cwd: Path) -> list[Pair]:
     """Every changed file under ``paths`` (relative to ``cwd``) as ``Pair`` of top-relative paths."""
     specs = paths or ["."]
-    out = git(["diff", "--name-status", "-z", "-M90%", "--no-ext-diff", commit, "--", *specs], cwd).stdout
+    out = git(["diff", "--no-relative", "--name-status", "-z", "-M90%", "--no-ext-diff", commit, "--", *specs], cwd)
+    out = out.stdout
     fields = [os.fsdecode(f) for f in out.split(b"\0")]
     pairs: list[Pair] = []
     i = 0
@@ -111,80 +139,74 @@ def changes(commit: str, top: Path, paths: list[str], cwd: Path) -> list[Pair]:
     return pairs
 
 
-def _members_safe(tar: tarfile.TarFile, dest: Path, notes: list[str]) -> None:
-    """Extract a streamed archive into ``dest``: regular files and folders only, each inside ``dest``,
-    bounded in count and bytes (``MAX_MEMBERS``, ``MAX_BYTES``)."""
-    total = count = 0
-    links = 0
-    for m in tar:
+def plan_blobs(listing: bytes, dest: Path, notes: list[str]) -> list[tuple[str, Path]]:
+    """The ``(blob id, target)`` to write for ``git ls-tree -r -l -z`` output: regular files only
+    (mode 100644/100755), each inside ``dest``, bounded in count and bytes (``MAX_MEMBERS``,
+    ``MAX_BYTES``); the folders are made. Symbolic links and submodules are skipped and noted."""
+    total = count = links = 0
+    out: list[tuple[str, Path]] = []
+    real_dest = Path(os.path.realpath(dest))
+    for entry in listing.split(b"\0"):
+        if not entry:
+            continue
+        meta, _, raw = entry.partition(b"\t")
+        fields = meta.split()
+        if len(fields) != 4 or not raw:
+            continue
+        mode, kind, oid, size = (f.decode("ascii", "replace") for f in fields)
+        name = os.fsdecode(raw)
         count += 1
         if count > MAX_MEMBERS:
             raise _usage(
                 f"--base: the old versions' folders hold more than {plural(MAX_MEMBERS, 'file')}; narrow PATHS"
             )
-        name = posixpath.normpath(m.name)
-        if name.startswith(("/", "../")) or name == ".." or "\\" in m.name or ":" in name.split("/")[0]:
-            notes.append(f"git archive member {m.name!r} skipped: outside the folder")
-            continue
-        if name == ".":
-            continue
-        target = dest / name
-        if m.isdir():
-            target.mkdir(parents=True, exist_ok=True)
-            continue
-        if not m.isreg():  # symbolic links (and anything else) are never created, so never followed
+        if kind != "blob" or mode not in ("100644", "100755"):  # a link is never made, so never followed
             links += 1
             continue
-        total += m.size
+        norm = posixpath.normpath(name)
+        if norm.startswith(("/", "../")) or norm in ("..", ".") or "\\" in name or os.path.splitdrive(norm)[0]:
+            notes.append(f"old file {name!r} skipped: outside the folder")
+            continue
+        total += int(size) if size.isdigit() else 0
         if total > MAX_BYTES:
             raise _usage(f"--base: the old versions' folders hold more than {plural(MAX_BYTES, 'byte')}; narrow PATHS")
-        parent = target.parent
-        parent.mkdir(parents=True, exist_ok=True)
-        if Path(os.path.realpath(parent)) != Path(os.path.realpath(dest)) / Path(name).parent:
-            notes.append(f"git archive member {m.name!r} skipped: its folder is not where it should be")
+        target = dest / norm
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if Path(os.path.realpath(target.parent)) != real_dest / Path(norm).parent:
+            notes.append(f"old file {name!r} skipped: its folder is not where it should be")
             continue
-        src = tar.extractfile(m)
-        if src is None:
-            continue
-        with src, open(target, "xb") as fh:
-            shutil.copyfileobj(src, fh, length=1 << 20)
+        out.append((oid, target))
     if links:
-        notes.append(f"{plural(links, 'link')} (symbolic or hard) of the old version not materialized: never followed")
+        what = f"{plural(links, 'symbolic link')} or submodules"
+        notes.append(f"{what} of the old version not materialized: never followed")
+    return out
 
 
-def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: list[str]) -> None:
-    """The folders ``files`` (top-relative) live in at ``commit``, and the configuration files above
-    them, extracted safely into ``dest``."""
-    folders = sorted({posixpath.dirname(f) for f in files})
-    kept: list[str] = []
-    for f in folders:  # a folder inside another one that is archived anyway is not named twice
-        if not any(k == "" or f == k or f.startswith(k + "/") for k in kept):
-            kept.append(f)
-    configs: set[str] = set()
-    for f in folders:
-        parts = f.split("/") if f else []
-        for k in range(len(parts) + 1):
-            configs.update(posixpath.join(*parts[:k], n) if k else n for n in CONFIG_NAMES)
-    listed = git(["ls-tree", "-z", "--name-only", "--full-name", commit, "--", *sorted(configs)], top).stdout
-    specs = [f":(literal){k}" if k else "." for k in kept]
-    specs += [f":(literal){os.fsdecode(c)}" for c in listed.split(b"\0") if c]
-    dest.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, GIT_TERMINAL_PROMPT="0", LC_ALL="C")
-    with tempfile.TemporaryFile() as err:
+def write_blobs(blobs: list[tuple[str, Path]], top: Path) -> None:
+    """Write each blob's bytes (``git cat-file --batch``, streamed) to its target (a new file)."""
+    if not blobs:
+        return
+    with tempfile.TemporaryFile() as ids, tempfile.TemporaryFile() as err:
+        ids.write(b"".join(oid.encode("ascii") + b"\n" for oid, _ in blobs))
+        ids.seek(0)
         proc = subprocess.Popen(
-            ["git", "archive", "--format=tar", commit, "--", *specs],
-            cwd=top,
-            stdout=subprocess.PIPE,
-            stderr=err,
-            env=env,
+            ["git", "cat-file", "--batch"], cwd=top, stdin=ids, stdout=subprocess.PIPE, stderr=err, env=git_env()
         )
         assert proc.stdout is not None
         try:
-            with tarfile.open(fileobj=proc.stdout, mode="r|") as tar:
-                _members_safe(tar, dest, notes)
-        except tarfile.TarError as exc:
-            proc.kill()
-            raise _usage(f"--base: git archive gave an unreadable archive ({exc})") from None
+            for oid, target in blobs:
+                header = proc.stdout.readline().split()
+                if len(header) != 3 or header[1] != b"blob" or not header[2].isdigit():
+                    raise _usage(f"--base: git cat-file gave no blob for {oid}")
+                left = int(header[2])
+                with open(target, "xb") as fh:
+                    while left:
+                        chunk = proc.stdout.read(min(left, 1 << 20))
+                        if not chunk:
+                            raise _usage(f"--base: git cat-file stopped inside {oid}")
+                        fh.write(chunk)
+                        left -= len(chunk)
+                proc.stdout.read(1)  # the newline after the contents
         except BaseException:
             proc.kill()
             raise
@@ -194,7 +216,26 @@ def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: lis
         if rc != 0 and rc != -9:
             err.seek(0)
             lines = err.read().decode("utf-8", "backslashreplace").strip().splitlines()
-            raise _usage(f"git archive failed: {lines[-1] if lines else f'exit {rc}'}")
+            raise _usage(f"git cat-file failed: {lines[-1] if lines else f'exit {rc}'}")
+
+
+def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: list[str]) -> None:
+    """The folders ``files`` (top-relative) live in at ``commit``, and the configuration files above
+    them, written safely into ``dest`` from git's objects (``plan_blobs``, ``write_blobs``)."""
+    folders = sorted({posixpath.dirname(f) for f in files})
+    kept: list[str] = []
+    for f in folders:  # a folder inside another one that is listed anyway is not named twice
+        if not any(k == "" or f == k or f.startswith(k + "/") for k in kept):
+            kept.append(f)
+    configs: set[str] = set()
+    for f in folders:
+        parts = f.split("/") if f else []
+        for k in range(len(parts) + 1):
+            configs.update(posixpath.join(*parts[:k], n) if k else n for n in CONFIG_NAMES)
+    specs = ["."] if "" in kept else kept + sorted(configs)
+    dest.mkdir(parents=True, exist_ok=True)
+    listing = git(["ls-tree", "-r", "-l", "-z", "--full-tree", commit, "--", *specs], top).stdout
+    write_blobs(plan_blobs(listing, dest, notes), top)
 
 
 def diff_ref(
@@ -248,10 +289,8 @@ def diff_ref(
 
     extra = [p.new for p in pairs if p.new is not None and p.new not in listed_new]
     if extra:  # a resource's referrers that git ignores are left out, as a walk of the tree leaves them
-        proc = subprocess.run(
-            ["git", "check-ignore", "-z", "--stdin"], cwd=top, input=b"\0".join(os.fsencode(x) for x in extra),
-            capture_output=True,
-        )  # fmt: skip
+        names = b"\0".join(os.fsencode(x) for x in extra)
+        proc = git(["check-ignore", "-z", "--stdin"], top, check=False, input=names, literal=False)
         ignored = {os.fsdecode(f) for f in proc.stdout.split(b"\0") if f}
         pairs = [p for p in pairs if p.new not in ignored]
 
@@ -264,24 +303,32 @@ def diff_ref(
     with tempfile.TemporaryDirectory(prefix="rigcheck-base-") as tmp:
         old_root = Path(tmp) / "old"
         olds = sorted({p.old for p in pairs if p.old is not None})
-        if olds:  # only those that exist at REF (a resource's new referrer does not): git archive needs them
-            listed = git(["ls-tree", "-z", "--name-only", "--full-name", commit, "--", *olds], top).stdout
+        if olds:  # only those that exist at REF (a resource's new referrer does not)
+            listed = git(["ls-tree", "-z", "--name-only", "--full-tree", commit, "--", *olds], top).stdout
             olds = sorted({os.fsdecode(f) for f in listed.split(b"\0") if f} & set(olds))
         if olds:
             materialize(commit, top, olds, old_root, notes)
+        at_ref = set(olds)
         old_files = {}
         for p in list(pairs):
-            if p.old is not None and not (old_root / p.old).is_file():
-                if p.new is None:  # not materialized (a link, or skipped): nothing to compare
-                    notes.append(f"{p.old}: its version at {ref} could not be read")
-                    pairs.remove(p)
-                    continue
+            if p.old is not None and p.old not in at_ref and p.new is not None:
                 p.status, p.old = "added", None  # a resource's referrer that did not exist at REF
+            elif p.old is not None and not (old_root / p.old).is_file():
+                # at REF but not written (a symbolic link, a path skipped): not comparable, never "added"
+                notes.append(f"{p.old}: its version at {ref} could not be read; not compared")
+                pairs.remove(p)
+                continue
             if p.old is not None:
                 old_files[p.old] = old_root / p.old
         new_files = {p.new: top / p.new for p in pairs if p.new is not None}
         lint_ov = replace(ov, force_exclude=False)
-        ro, rso = _lint_side(list(old_files.values()), old_root, lint_ov, isolated)
+        # the old side's configuration is searched inside the old tree only; one above the work tree
+        # (which applies to the new side) applies to the old side too
+        above = resolver.source_for(top)
+        if above is not None and top.resolve() in (above.resolve().parent, *above.resolve().parents):
+            above = None
+        old_ov = replace(lint_ov, config_ceiling=old_root.resolve(), config_above=above)
+        ro, rso = _lint_side(list(old_files.values()), old_root, old_ov, isolated)
         rn, rsn = _lint_side(list(new_files.values()), top, lint_ov, isolated)
         label = " ".join(paths) if paths else "."
         tree = compare_tree(
@@ -292,4 +339,16 @@ def diff_ref(
     return tree
 
 
-__all__ = ["MAX_BYTES", "MAX_MEMBERS", "changes", "diff_ref", "materialize", "resolve_ref", "work_tree"]
+__all__ = [
+    "MAX_BYTES",
+    "MAX_MEMBERS",
+    "changes",
+    "diff_ref",
+    "git",
+    "git_env",
+    "materialize",
+    "plan_blobs",
+    "resolve_ref",
+    "work_tree",
+    "write_blobs",
+]

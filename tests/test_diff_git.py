@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import shutil
 import subprocess
-import tarfile
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +14,8 @@ import pytest
 from rigcheck.cli import main
 from rigcheck.testing.cases import vis
 from rigcheck.testing.gltf_builder import skinned_chain
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("git") is None, reason="needs git")]
 
@@ -154,48 +154,129 @@ def test_a_bad_ref_or_no_work_tree_is_a_usage_error(repo, capsys, tmp_path, monk
     assert "is not inside a git work tree" in capsys.readouterr().err
 
 
-def _tar(members: list[tuple[tarfile.TarInfo, bytes]]) -> tarfile.TarFile:
-    buf = io.BytesIO()
-    with tarfile.open(fileobj=buf, mode="w") as t:
-        for info, data in members:
-            info.size = len(data)
-            t.addfile(info, io.BytesIO(data) if info.isreg() else None)
-    buf.seek(0)
-    return tarfile.open(fileobj=buf, mode="r|")
-
-
-def test_archive_extraction_stays_inside_and_is_bounded(tmp_path, monkeypatch):
+def test_old_blobs_stay_inside_and_are_bounded(tmp_path, monkeypatch):
     from rigcheck import diff_git
     from rigcheck.api import UsageError
 
     dest = tmp_path / "dest"
     dest.mkdir()
+    oid = "0" * 40
 
-    def member(name: str, kind: bytes = tarfile.REGTYPE, link: str = "") -> tarfile.TarInfo:
-        info = tarfile.TarInfo(name)
-        info.type, info.linkname = kind, link
-        return info
+    def entry(name: str, mode: str = "100644", kind: str = "blob", size: str = "2") -> bytes:
+        return f"{mode} {kind} {oid} {size}\t{name}".encode()
 
-    notes: list[str] = []
-    tar = _tar(
-        [
-            (member("ok/a.gltf"), b"{}"),
-            (member("../escape.txt"), b"x"),
-            (member("/abs.txt"), b"x"),
-            (member("ok/../../up.txt"), b"x"),
-            (member("ok/link", tarfile.SYMTYPE, "/etc/passwd"), b""),
-            (member("ok/hard", tarfile.LNKTYPE, "ok/a.gltf"), b""),
-            (member("ok/link/through.txt"), b"x"),  # the link was never made: a plain folder
-        ]
+    listing = (
+        b"\0".join(
+            [
+                entry("ok/a.gltf"),
+                entry("ok/run.sh", "100755"),
+                entry("../escape.txt"),
+                entry("/abs.txt"),
+                entry("ok/../../up.txt"),
+                entry("ok/link", "120000"),
+                entry("sub", "160000", "commit", "-"),
+            ]
+        )
+        + b"\0"
     )
-    diff_git._members_safe(tar, dest, notes)
-    made = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*"))
-    assert made == ["dest", "dest/ok", "dest/ok/a.gltf", "dest/ok/link", "dest/ok/link/through.txt"]
-    assert not any(p.is_symlink() for p in dest.rglob("*"))
-    assert sum("outside the folder" in n for n in notes) == 3 and "2 links (symbolic or hard)" in notes[-1]
+    notes: list[str] = []
+    planned = diff_git.plan_blobs(listing, dest, notes)
+    assert [t.relative_to(dest).as_posix() for _, t in planned] == ["ok/a.gltf", "ok/run.sh"]
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["dest", "dest/ok"]
+    assert sum("outside the folder" in n for n in notes) == 3
+    assert notes[-1].startswith("2 symbolic links or submodules of the old version not materialized: never followed")
     monkeypatch.setattr(diff_git, "MAX_BYTES", 10)
     with pytest.raises(UsageError, match="more than 10 bytes"):
-        diff_git._members_safe(_tar([(member("big.bin"), b"x" * 11)]), tmp_path / "d2", [])
+        diff_git.plan_blobs(entry("big.bin", size="11"), tmp_path / "d2", [])
     monkeypatch.setattr(diff_git, "MAX_MEMBERS", 2)
     with pytest.raises(UsageError, match="more than 2 files"):
-        diff_git._members_safe(_tar([(member(f"{k}.txt"), b"") for k in range(3)]), tmp_path / "d3", [])
+        diff_git.plan_blobs(b"\0".join(entry(f"{k}.txt") for k in range(3)), tmp_path / "d3", [])
+
+
+def _small_repo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, folder: str = "assets") -> Path:
+    """``outer/repo`` with ``<folder>/a.gltf`` (RIG002) committed, then reformatted (not committed)."""
+    r = tmp_path / "outer" / "repo"
+    (r / folder).mkdir(parents=True)
+    shutil.copy(FIXTURES / "rig002" / "bad.gltf", r / folder / "a.gltf")
+    git(r, "init", "-q", "-b", "main")
+    git(r, "config", "user.email", "t@example.com")
+    git(r, "config", "user.name", "t")
+    monkeypatch.chdir(r)
+    monkeypatch.setenv("GIT_CONFIG_GLOBAL", os.devnull)
+    return r
+
+
+def _commit_and_touch(r: Path, *names: str) -> None:
+    git(r, "add", "-A")
+    git(r, "commit", "-q", "-m", "one")
+    for n in names:
+        (r / n).write_text(json.dumps(json.loads((r / n).read_text()), indent=1))
+
+
+def _summary(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, dict]:
+    code = main(["diff", "--base", "HEAD", "--no-pictures", "--output-format", "json", *args])
+    return code, json.loads(capsys.readouterr().out)
+
+
+def test_export_attributes_do_not_hide_or_rewrite_old_files(tmp_path, monkeypatch, capsys):
+    r = _small_repo(tmp_path, monkeypatch)
+    (r / ".gitattributes").write_text("assets/** export-ignore\n*.gltf export-subst\n")
+    _commit_and_touch(r, "assets/a.gltf")
+    code, rep = _summary(capsys)
+    got = [(a["status"], a["old"], a["new"], a["summary"]["added"], a["summary"]["fixed"]) for a in rep["assets"]]
+    assert (code, got) == (0, [("changed", "assets/a.gltf", "assets/a.gltf", 0, 0)])
+    assert rep["assets"][0]["summary"]["unchanged"] == 1  # RIG002 on both sides
+
+
+def test_an_old_file_that_cannot_be_written_is_a_note_not_an_added_asset(tmp_path, monkeypatch, capsys):
+    r = _small_repo(tmp_path, monkeypatch)
+    (r / "assets" / "l.gltf").symlink_to("a.gltf")
+    _commit_and_touch(r)
+    (r / "assets" / "l.gltf").unlink()
+    shutil.copy(r / "assets" / "a.gltf", r / "assets" / "l.gltf")  # a link at HEAD, a file now: git's T
+    code, rep = _summary(capsys)
+    assert (code, rep["assets"]) == (0, [])
+    assert "assets/l.gltf: its version at HEAD could not be read; not compared" in rep["notes"]
+
+
+def test_old_side_uses_a_configuration_above_the_work_tree(tmp_path, monkeypatch, capsys):
+    r = _small_repo(tmp_path, monkeypatch)
+    _commit_and_touch(r, "assets/a.gltf")
+    (tmp_path / "outer" / "rigcheck.toml").write_text('ignore = ["RIG002"]\n')  # above the repo: both sides
+    code, rep = _summary(capsys)
+    assert code == 0 and [(a["summary"]["fixed"], a["summary"]["unchanged"]) for a in rep["assets"]] == [(0, 0)]
+
+
+def test_old_side_configuration_search_stops_at_the_old_tree(tmp_path, monkeypatch, capsys):
+    import tempfile
+
+    r = _small_repo(tmp_path, monkeypatch)
+    _commit_and_touch(r, "assets/a.gltf")
+    hostile = tmp_path / "tmp"
+    hostile.mkdir()
+    (hostile / "pyproject.toml").write_text("not toml [[[")  # above the old tree's temporary folder
+    monkeypatch.setattr(tempfile, "tempdir", str(hostile))
+    code, rep = _summary(capsys)
+    assert code == 0 and [(a["summary"]["fixed"], a["summary"]["unchanged"]) for a in rep["assets"]] == [(0, 1)]
+    (hostile / "rigcheck.toml").write_text('select = ["IO"]\n')  # would leave RIG002 out of the old side
+    code, rep = _summary(capsys)
+    assert code == 0 and [(a["summary"]["fixed"], a["summary"]["unchanged"]) for a in rep["assets"]] == [(0, 1)]
+
+
+def test_diff_relative_from_a_subfolder(tmp_path, monkeypatch, capsys):
+    r = _small_repo(tmp_path, monkeypatch)
+    _commit_and_touch(r, "assets/a.gltf")
+    git(r, "config", "diff.relative", "true")
+    monkeypatch.chdir(r / "assets")
+    code, rep = _summary(capsys, ".")
+    assert code == 0 and [(a["status"], a["new"]) for a in rep["assets"]] == [("changed", "assets/a.gltf")]
+
+
+def test_paths_are_literal_pathspecs(tmp_path, monkeypatch, capsys):
+    r = _small_repo(tmp_path, monkeypatch, ":!x")
+    (r / "x").mkdir()
+    shutil.copy(r / ":!x" / "a.gltf", r / "x" / "a.gltf")
+    _commit_and_touch(r, ":!x/a.gltf", "x/a.gltf")
+    code, rep = _summary(capsys, ":!x")  # a folder of that name, not "everything but x"
+    got = [(a["status"], a["new"], a["summary"]["unchanged"]) for a in rep["assets"]]
+    assert code == 0 and got == [("changed", ":!x/a.gltf", 1)]
