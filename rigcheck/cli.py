@@ -596,6 +596,12 @@ def cmd_diff(args: argparse.Namespace) -> int:
         raise UsageError("--pixel-threshold and --max-changed are shares between 0 and 1")
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise UsageError(f"{args.out}: exists and is not a folder")
+    if args.out is not None:  # made and tried now: a folder that cannot be written is a usage error
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+            tempfile.TemporaryFile(dir=args.out).close()
+        except OSError as exc:
+            raise UsageError(f"--out {args.out}: {exc.strerror or exc}") from None
     if args.html is not None and args.html.is_dir():
         raise UsageError(f"--html {args.html}: is a folder (name the page, e.g. diff.html)")
     if args.base is None:
@@ -631,7 +637,10 @@ def cmd_diff(args: argparse.Namespace) -> int:
             from .reports import diff_html
 
             if args.out is not None:
-                diff_html.write(data, args.out / "index.html")
+                try:
+                    diff_html.write(data, args.out / "index.html")
+                except OSError as exc:
+                    raise UsageError(f"--out {args.out}: {exc.strerror or exc}") from None
             if args.html is not None:
                 try:
                     diff_html.write(data, args.html)

@@ -469,3 +469,14 @@ def test_two_files_as_markdown_and_html(tmp_path, monkeypatch, capsys):
     assert 'view rest: <span class="same">same</span>' in page
     assert main(["diff", "good.glb", "bad.glb", "--html", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_out_folder_that_cannot_be_written_is_a_usage_error(tmp_path, capsys):
+    from rigcheck.cli import main
+
+    good = skinned_chain()[0].write(tmp_path / "good.glb")
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "o"
+    assert main(["diff", str(good), str(good), "--isolated", "--no-pictures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out {tmp_path / 'file' / 'o'}: Not a directory" in err and "internal error" not in err
