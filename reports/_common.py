@@ -44,6 +44,22 @@ def file_fingerprints(f: dict[str, Any]) -> list[str]:
     return fingerprints(f["path"], f["diagnostics"])
 
 
+def diff_assets(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """The assets of a ``rigcheck diff`` JSON: a folder or git comparison's, or a two-file diff as one
+    changed asset."""
+    if "assets" in data:
+        return list(data["assets"])
+    return [{"status": "changed", "similarity": None, **data}]
+
+
+def diff_shown(a: dict[str, Any]) -> bool:
+    """Whether a diff report shows asset ``a``: it is not unchanged, or its diagnostics moved (or its
+    comparison fails) although its bytes did not."""
+    s = a.get("summary") or {}
+    moved = s.get("added") or s.get("fixed") or s.get("changed") or s.get("failed")
+    return a.get("status") != "unchanged" or bool(moved)
+
+
 def run_success(report: dict[str, Any]) -> bool:
     """False when a rule stopped on some file (IO010 internal-error): that file's findings are incomplete."""
     return not any(r["code"] == "IO010" for r in report["summary"].get("rules", []))

@@ -15,8 +15,9 @@ import base64
 from pathlib import Path
 from typing import Any
 
+from rigcheck.reports._common import diff_assets, diff_shown
 from rigcheck.reports.html import CSS as REPORT_CSS
-from rigcheck.reports.html import DIAG_HEAD, _csp_hash, diag_row, e, note_list
+from rigcheck.reports.html import DIAG_HEAD, _csp_hash, diag_row, e, note_list, page_head
 
 MAX_IMAGE_BYTES = 16 << 20
 """A picture larger than this is not embedded (its view says so)."""
@@ -38,18 +39,6 @@ section.asset header { display: flex; flex-wrap: wrap; gap: 6px 12px; align-item
 )
 
 CSP = f"default-src 'none'; img-src data:; style-src {_csp_hash(CSS)}; base-uri 'none'; form-action 'none'"
-
-
-def _assets(data: dict[str, Any]) -> list[dict[str, Any]]:
-    if "assets" in data:
-        return list(data["assets"])
-    return [{"status": "changed", "similarity": None, **data}]  # a two-file diff: one changed asset
-
-
-def moved(a: dict[str, Any]) -> bool:
-    """An asset whose diagnostics changed (or whose comparison fails), even when its bytes did not."""
-    s = a.get("summary") or {}
-    return bool(s.get("added") or s.get("fixed") or s.get("changed") or s.get("failed"))
 
 
 def embed(path: str | None) -> str | None:
@@ -139,7 +128,7 @@ def asset_section(i: int, a: dict[str, Any]) -> str:
 
 def render(data: dict[str, Any], title: str = "rigcheck diff") -> str:
     """The page for the diff JSON ``data`` (a two-file, folder or git comparison)."""
-    assets = _assets(data)
+    assets = diff_assets(data)
     summary = data.get("summary") or {}
     failed = bool(summary.get("failed"))
     counts: dict[str, int] = {}
@@ -150,19 +139,7 @@ def render(data: dict[str, Any], title: str = "rigcheck diff") -> str:
     cards += [("fixed", sum((a.get("summary") or {}).get("fixed", 0) for a in assets))]
     cards += [("views differ", sum((a.get("summary") or {}).get("views_differ", 0) for a in assets))]
     body = [
-        "<!DOCTYPE html>",
-        '<html lang="en">',
-        "<head>",
-        '<meta charset="utf-8">',
-        f'<meta http-equiv="Content-Security-Policy" content="{e(CSP)}">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        '<meta name="referrer" content="no-referrer">',
-        f"<title>{e(title)}</title>",
-        f"<style>{CSS}</style>",
-        "</head>",
-        "<body>",
-        "<main>",
-        f"<h1>{e(title)}</h1>",
+        *page_head(title, CSP, CSS),
         f'<p class="muted">{e(data.get("old") or "")} → {e(data.get("new") or "")} · '
         f'<span class="verdict {"fail" if failed else "pass"}">{"FAIL" if failed else "pass"}</span></p>',
         '<div class="cards" id="summary">'
@@ -171,7 +148,7 @@ def render(data: dict[str, Any], title: str = "rigcheck diff") -> str:
     ]
     if data.get("notes"):
         body.append(note_list("notes", "Notes", list(data["notes"])))
-    shown = [a for a in assets if a.get("status") != "unchanged" or moved(a)]
+    shown = [a for a in assets if diff_shown(a)]
     if not shown:
         body.append('<p class="none">Nothing changed.</p>')
     body.extend(asset_section(i, a) for i, a in enumerate(shown, 1))

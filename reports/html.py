@@ -328,6 +328,26 @@ def rule_stats(report: dict[str, Any]) -> list[dict[str, Any]]:
     return [stats[c] for c in sorted(stats)]
 
 
+def page_head(title: str, csp: str, css: str) -> list[str]:
+    """The lines of a page up to its ``<h1>``: the Content-Security-Policy ``csp``, no referrer, the
+    inline style ``css`` (which ``csp`` must pin) and the escaped ``title``."""
+    return [
+        "<!DOCTYPE html>",
+        '<html lang="en">',
+        "<head>",
+        '<meta charset="utf-8">',
+        f'<meta http-equiv="Content-Security-Policy" content="{e(csp)}">',
+        '<meta name="viewport" content="width=device-width, initial-scale=1">',
+        '<meta name="referrer" content="no-referrer">',
+        f"<title>{e(title)}</title>",
+        f"<style>{css}</style>",
+        "</head>",
+        "<body>",
+        "<main>",
+        f"<h1>{e(title)}</h1>",
+    ]
+
+
 def render(
     report: dict[str, Any], title: str = "rigcheck report", thumbnails: bool = True, notes: list[str] | None = None
 ) -> str:
@@ -344,19 +364,7 @@ def render(
     clean = sum(1 for f in files if not any((f.get("counts") or {}).values()) and not f.get("diagnostics"))
     stats = rule_stats(report)
     head = [
-        "<!DOCTYPE html>",
-        '<html lang="en">',
-        "<head>",
-        '<meta charset="utf-8">',
-        f'<meta http-equiv="Content-Security-Policy" content="{e(CSP)}">',
-        '<meta name="viewport" content="width=device-width, initial-scale=1">',
-        '<meta name="referrer" content="no-referrer">',
-        f"<title>{e(title)}</title>",
-        f"<style>{CSS}</style>",
-        "</head>",
-        "<body>",
-        "<main>",
-        f"<h1>{e(title)}</h1>",
+        *page_head(title, CSP, CSS),
         f'<p class="muted">{e(tool.get("name", "rigcheck"))} {e(tool.get("version", ""))} · '
         f"{e(plural(s.get('files', len(files)), 'file'))} checked · {e(plural(total, 'diagnostic'))}"
         + (f" · {e(listed)} listed" if listed != total else "")

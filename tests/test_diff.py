@@ -480,3 +480,35 @@ def test_out_folder_that_cannot_be_written_is_a_usage_error(tmp_path, capsys):
     assert main(["diff", str(good), str(good), "--isolated", "--no-pictures", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert f"--out {tmp_path / 'file' / 'o'}: Not a directory" in err and "internal error" not in err
+
+
+def _many_assets(n: int, message: str, path_len: int = 10) -> dict:
+    assets = [
+        {
+            "status": "changed",
+            "old": f"a/{'p' * path_len}{i}.glb",
+            "new": f"a/{'p' * path_len}{i}.glb",
+            "summary": {"added": 1, "fixed": 0, "views": 1, "views_differ": 1, "failed": True},
+            "added": [{"code": "SKN001", "severity": "error", "message": message, "site": {"pointer": "/x"}}],
+            "images": [{"view": "rest", "differs": True, "changed_share": 0.5}],
+        }
+        for i in range(n)
+    ]
+    return {"summary": {"failed": True}, "assets": assets, "notes": [message] * n}
+
+
+def test_markdown_fits_a_pull_request_comment():
+    from rigcheck.reports import diff_markdown as dm
+
+    md = dm.render(_many_assets(3000, "m" * 300))
+    assert len(md) <= dm.MAX_CHARS < 65536
+    rows = [line for line in md.splitlines() if line.startswith("| changed |")]
+    assert len(rows) == dm.MAX_ROWS and "… and 2900 more assets" in md
+    assert "- … and 2900 more diagnostics" in md and "### New diagnostics (3000)" in md
+    assert f"`{'m' * (dm.MAX_TEXT - 1)}…`" in md and "m" * dm.MAX_TEXT not in md  # messages cut
+    # long paths fill the comment: the final guard stops it, says so and closes nothing it left open
+    md = dm.render(_many_assets(3000, "m" * 300, path_len=4000))
+    assert len(md) <= dm.MAX_CHARS and md.rstrip().endswith("list everything).")
+    assert __import__("re").search(r"\n… \d+ more lines not shown: a pull-request comment holds at most", md)
+    small = dm.render(_many_assets(2, "short"))
+    assert "more" not in small and small.count("| changed |") == 2 and "`short`" in small
