@@ -28,7 +28,7 @@ from typing import Any
 
 from .config import Overrides
 from .engine import INTERNAL_ERROR, Diagnostic
-from .fingerprint import identity
+from .fingerprint import identity, numbered
 from .reports.text import site_label
 from .words import printable
 
@@ -107,16 +107,10 @@ class DiffResult:
         }
 
 
-def _numbered(diags: list[Diagnostic]) -> list[tuple[Any, ...]]:
-    """Each diagnostic's ``diagnostic_key`` and its occurrence among those with that key (as
-    ``fingerprint.fingerprints`` numbers them): a site reported twice is two diagnostics."""
-    seen: dict[tuple[Any, ...], int] = {}
-    out = []
-    for d in diags:
-        k = diagnostic_key(d)
-        seen[k] = seen.get(k, 0) + 1
-        out.append((k, seen[k] - 1))
-    return out
+def _numbered(diags: list[Diagnostic]) -> list[tuple[tuple[Any, ...], int]]:
+    """Each diagnostic's ``diagnostic_key`` and its occurrence among those with that key
+    (``fingerprint.numbered``, as ``fingerprints`` numbers them): a site reported twice is two diagnostics."""
+    return numbered(diagnostic_key(d) for d in diags)
 
 
 def compare_diagnostics(old: list[Diagnostic], new: list[Diagnostic]) -> tuple[list, list, list]:

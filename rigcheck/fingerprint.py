@@ -37,17 +37,26 @@ def digest(file: str, ident: tuple[Any, ...], occurrence: int = 0) -> str:
     return hashlib.sha256(text.encode("utf-8", "backslashreplace")).hexdigest()[:32]
 
 
-def fingerprints(file: str, diagnostics: Iterable[Mapping[str, Any]]) -> list[str]:
-    """One fingerprint per diagnostic (report dicts: ``code``, ``site``, ``data``), in order: the
-    identity within ``file`` and its occurrence number among the diagnostics with that identity."""
+def numbered(identities: Iterable[tuple[Any, ...]]) -> list[tuple[tuple[Any, ...], int]]:
+    """Each identity with its occurrence number (0, 1, ...) among the equal ones before it, in order."""
     seen: dict[tuple[Any, ...], int] = {}
-    out: list[str] = []
-    for d in diagnostics:
-        ident = identity(d["code"], d.get("site") or {}, d.get("data") or {})
+    out: list[tuple[tuple[Any, ...], int]] = []
+    for ident in identities:
         n = seen.get(ident, 0)
         seen[ident] = n + 1
-        out.append(digest(file, ident, n))
+        out.append((ident, n))
     return out
 
 
-__all__ = ["VERSION", "digest", "fingerprints", "identity"]
+def numbered_identities(diagnostics: Iterable[Mapping[str, Any]]) -> list[tuple[tuple[Any, ...], int]]:
+    """``(identity, occurrence)`` of each diagnostic (report dicts: ``code``, ``site``, ``data``), in order."""
+    return numbered(identity(d["code"], d.get("site") or {}, d.get("data") or {}) for d in diagnostics)
+
+
+def fingerprints(file: str, diagnostics: Iterable[Mapping[str, Any]]) -> list[str]:
+    """One fingerprint per diagnostic (report dicts: ``code``, ``site``, ``data``), in order: the
+    identity within ``file`` and its occurrence number among the diagnostics with that identity."""
+    return [digest(file, ident, n) for ident, n in numbered_identities(diagnostics)]
+
+
+__all__ = ["VERSION", "digest", "fingerprints", "identity", "numbered", "numbered_identities"]

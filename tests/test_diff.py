@@ -471,17 +471,6 @@ def test_two_files_as_markdown_and_html(tmp_path, monkeypatch, capsys):
     assert "is a folder" in capsys.readouterr().err
 
 
-def test_out_folder_that_cannot_be_written_is_a_usage_error(tmp_path, capsys):
-    from rigcheck.cli import main
-
-    good = skinned_chain()[0].write(tmp_path / "good.glb")
-    (tmp_path / "file").write_text("")
-    out = tmp_path / "file" / "o"
-    assert main(["diff", str(good), str(good), "--isolated", "--no-pictures", "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert f"--out {tmp_path / 'file' / 'o'}: Not a directory" in err and "internal error" not in err
-
-
 def _many_assets(n: int, message: str, path_len: int = 10) -> dict:
     assets = [
         {
@@ -512,3 +501,24 @@ def test_markdown_fits_a_pull_request_comment():
     assert __import__("re").search(r"\n… \d+ more lines not shown: a pull-request comment holds at most", md)
     small = dm.render(_many_assets(2, "short"))
     assert "more" not in small and small.count("| changed |") == 2 and "`short`" in small
+
+
+def test_out_folder_that_cannot_be_written_is_a_usage_error(tmp_path, capsys):
+    from rigcheck.cli import main
+
+    good = skinned_chain()[0].write(tmp_path / "good.glb")
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "file" / "o"
+    assert main(["diff", str(good), str(good), "--isolated", "--no-pictures", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out {tmp_path / 'file' / 'o'}: Not a directory" in err and "internal error" not in err
+
+
+def test_diff_and_fingerprints_number_occurrences_alike():
+    from rigcheck.diff import _numbered
+    from rigcheck.fingerprint import digest, fingerprints, numbered_identities
+
+    ds = [diag("RIG004", "/skins/0"), diag("RIG004", "/skins/1"), diag("RIG004", "/skins/0")]
+    dicts = [d.to_dict() for d in ds]
+    assert [n for _, n in _numbered(ds)] == [n for _, n in numbered_identities(dicts)] == [0, 0, 1]
+    assert fingerprints("f", dicts) == [digest("f", k, n) for k, n in _numbered(ds)]
