@@ -11,7 +11,7 @@ from __future__ import annotations
 import fnmatch
 import os
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path, PurePosixPath
 from types import SimpleNamespace
 from typing import Any
@@ -315,10 +315,6 @@ class Overrides:
     config: Path | None = None
     respect_gitignore: bool | None = None
     force_exclude: bool | None = None
-    # not options: the search of a tree materialized elsewhere (``diff --base``'s old side) stops at
-    # ``config_ceiling`` (resolved) and, finding nothing inside it, uses ``config_above``
-    config_ceiling: Path | None = None
-    config_above: Path | None = None
 
     def apply(self, s: Settings) -> Settings:
         s = replace(s, extend_select=list(s.extend_select), ignore=list(s.ignore))
@@ -338,6 +334,22 @@ class Overrides:
         if self.force_exclude is not None:
             s.force_exclude = self.force_exclude
         return s
+
+
+@dataclass
+class TreeOverrides(Overrides):
+    """``Overrides`` for a tree materialized elsewhere (``diff --base``'s old side, in a temporary
+    folder): the configuration search stops at ``config_ceiling`` (resolved; never ``$TMPDIR``, ``/tmp``
+    or ``/`` above it) and, finding nothing inside it, uses ``config_above`` (None: the defaults)."""
+
+    config_ceiling: Path | None = None
+    config_above: Path | None = None
+
+    @classmethod
+    def of(cls, ov: Overrides, ceiling: Path, above: Path | None) -> TreeOverrides:
+        """``ov``'s options with that ceiling and fallback."""
+        options = {f.name: getattr(ov, f.name) for f in fields(Overrides)}
+        return cls(**options, config_ceiling=ceiling, config_above=above)
 
 
 class ConfigResolver:
@@ -362,7 +374,7 @@ class ConfigResolver:
             # reads each folder's configuration once, not once per folder below it
             walked: list[Path] = []
             found = None
-            ceiling = self.overrides.config_ceiling
+            ceiling = getattr(self.overrides, "config_ceiling", None)
             chain = search_folders(d, ceiling)
             for folder in chain:
                 if folder in self._by_dir:
@@ -374,7 +386,7 @@ class ConfigResolver:
                     break
             else:
                 if ceiling is not None and chain[-1] == ceiling:
-                    found = self.overrides.config_above
+                    found = getattr(self.overrides, "config_above", None)
             for folder in walked:
                 self._by_dir[folder] = found
         return self._by_dir[d]

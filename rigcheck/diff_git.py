@@ -43,7 +43,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from .config import Overrides
+from .config import Overrides, TreeOverrides
 from .diff import DEFAULT_MAX_CHANGED, DEFAULT_PIXEL_THRESHOLD, Pair, TreeDiff, compare_tree
 from .words import plural
 
@@ -327,7 +327,7 @@ def diff_ref(
         above = resolver.source_for(top)
         if above is not None and top.resolve() in (above.resolve().parent, *above.resolve().parents):
             above = None
-        old_ov = replace(lint_ov, config_ceiling=old_root.resolve(), config_above=above)
+        old_ov = TreeOverrides.of(lint_ov, old_root.resolve(), above)
         ro, rso = _lint_side(list(old_files.values()), old_root, old_ov, isolated)
         rn, rsn = _lint_side(list(new_files.values()), top, lint_ov, isolated)
         label = " ".join(paths) if paths else "."

@@ -190,7 +190,7 @@ def test_loop_setting_decides_which_clips_clp006_judges(tmp_path, loop, name, fi
 
 
 def test_the_search_stops_at_a_ceiling_and_falls_back_to_config_above(tmp_path):
-    from rigcheck.config import ConfigResolver, find_config
+    from rigcheck.config import ConfigResolver, TreeOverrides, find_config
 
     (tmp_path / "rigcheck.toml").write_text('ignore = ["RIG002"]\n')
     tree = tmp_path / "old"
@@ -198,11 +198,11 @@ def test_the_search_stops_at_a_ceiling_and_falls_back_to_config_above(tmp_path):
     asset = tree / "a" / "b" / "x.gltf"
     assert find_config(asset) == tmp_path / "rigcheck.toml"
     assert find_config(asset, ceiling=tree.resolve()) is None
-    assert ConfigResolver(Overrides(config_ceiling=tree.resolve())).source_for(asset) is None
+    assert ConfigResolver(TreeOverrides.of(Overrides(), tree.resolve(), None)).source_for(asset) is None
     above = tmp_path / "elsewhere.toml"
     above.write_text('ignore = ["SKN"]\n')
-    r = ConfigResolver(Overrides(config_ceiling=tree.resolve(), config_above=above))
-    assert r.source_for(asset) == above and r.settings_for(asset).ignore == ["SKN"]
+    r = ConfigResolver(TreeOverrides.of(Overrides(ignore=["CLP"]), tree.resolve(), above))
+    assert r.source_for(asset) == above and r.settings_for(asset).ignore == ["SKN", "CLP"]
     (tree / "a" / "rigcheck.toml").write_text("")  # inside the tree: the nearest one wins
-    r = ConfigResolver(Overrides(config_ceiling=tree.resolve(), config_above=above))
+    r = ConfigResolver(TreeOverrides.of(Overrides(ignore=["CLP"]), tree.resolve(), above))
     assert r.source_for(asset) == tree / "a" / "rigcheck.toml"
