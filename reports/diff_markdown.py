@@ -21,7 +21,7 @@ from typing import Any
 from rigcheck.reports._common import diff_assets, diff_shown
 from rigcheck.reports.markdown import code_span
 from rigcheck.reports.text import site_label
-from rigcheck.words import printable
+from rigcheck.words import plural, printable
 
 MAX_LINES = 100
 """At most this many diagnostics (and views, crashed rules, notes) are listed; the counts stay exact."""
@@ -43,7 +43,7 @@ def md_code(value: Any, table: bool = False) -> str:
 
 def _more(lines: list[str], shown: int, total: int, what: str) -> None:
     if total > shown:
-        lines.append(f"- … and {total - shown} more {what}")
+        lines.append(f"- … and {plural(total - shown, 'more ' + what)}")
 
 
 def _fit(lines: list[str]) -> list[str]:
@@ -54,7 +54,7 @@ def _fit(lines: list[str]) -> list[str]:
         size += len(line) + 1
         if size > MAX_CHARS - 300:  # room for the closing lines
             kept = lines[:k]
-            tail = ["", f"… {len(lines) - k} more lines not shown: a pull-request comment holds at most "
+            tail = ["", f"… {plural(len(lines) - k, 'more line')} not shown: a pull-request comment holds at most "
                     "65,536 characters (the JSON and HTML reports of `rigcheck diff` list everything)."]  # fmt: skip
             if kept.count("<details><summary>Notes</summary>") > kept.count("</details>"):
                 tail = ["", "</details>", *tail]
@@ -90,7 +90,7 @@ def render(data: dict[str, Any]) -> str:
                 f"{'FAIL' if s.get('failed') else 'pass'} |"
             )
         if len(assets) > MAX_ROWS:
-            lines += ["", f"… and {len(assets) - MAX_ROWS} more assets"]
+            lines += ["", f"… and {plural(len(assets) - MAX_ROWS, 'more asset')}"]
         lines.append("")
     for heading, key in (("New diagnostics", "added"), ("Fixed diagnostics", "fixed")):
         items = [(a, d) for a in assets for d in a.get(key) or []]
@@ -104,7 +104,7 @@ def render(data: dict[str, Any]) -> str:
                 + (f" at {md_code(where)}" if where else "")
                 + f": {md_code(d.get('message', ''))}"
             )
-        _more(lines, MAX_LINES, len(items), "diagnostics")
+        _more(lines, MAX_LINES, len(items), "diagnostic")
         lines.append("")
     views = [(a, i) for a in assets for i in a.get("images") or [] if i.get("differs")]
     if views:
@@ -112,16 +112,16 @@ def render(data: dict[str, Any]) -> str:
         for a, i in views[:MAX_LINES]:
             share = float(i.get("changed_share") or 0.0)
             lines.append(f"- {_name(a)} view {md_code(i.get('view', ''))}: {share:.2%} of pixels changed")
-        _more(lines, MAX_LINES, len(views), "views")
+        _more(lines, MAX_LINES, len(views), "view")
         lines.append("")
     errors = [(a, x) for a in assets for x in a.get("internal_errors") or []]
     if errors:
         lines += ["### Rules that crashed", ""] + [f"- {md_code(x)}" for _, x in errors[:MAX_LINES]]
-        _more(lines, MAX_LINES, len(errors), "crashes")
+        _more(lines, MAX_LINES, len(errors), "crashed rule")
         lines.append("")
-    notes = list(data.get("notes") or [])
+    notes = list(data.get("note") or [])
     if notes:
         lines += ["<details><summary>Notes</summary>", ""] + [f"- {md_code(n)}" for n in notes[:MAX_LINES]]
-        _more(lines, MAX_LINES, len(notes), "notes")
+        _more(lines, MAX_LINES, len(notes), "note")
         lines += ["", "</details>", ""]
     return "\n".join(_fit(lines))
