@@ -36,12 +36,14 @@ the changed assets of its side, not the rest of the tree). Paths are relative to
 
 from __future__ import annotations
 
+import io
 import os
 import posixpath
 import subprocess
 import tempfile
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from .config import Overrides, TreeOverrides
 from .diff import DEFAULT_MAX_CHANGED, DEFAULT_PIXEL_THRESHOLD, Pair, TreeDiff, compare_tree
@@ -177,13 +179,15 @@ def plan_blobs(listing: bytes, dest: Path, notes: list[str]) -> list[tuple[str, 
             continue
         out.append((oid, target))
     if links:
-        what = f"{plural(links, 'symbolic link')} or submodules"
+        what = plural(links, "symbolic link or submodule", "symbolic links or submodules")
         notes.append(f"{what} of the old version not materialized: never followed")
     return out
 
 
-def write_blobs(blobs: list[tuple[str, Path]], top: Path) -> None:
-    """Write each blob's bytes (``git cat-file --batch``, streamed) to its target (a new file)."""
+def write_blobs(blobs: list[tuple[str, Path]], top: Path, notes: list[str]) -> None:
+    """Write each blob's bytes (``git cat-file --batch``, streamed) to its target, a new file: one that
+    is there already (a tree naming a path twice, or two names one case-insensitive file system
+    takes for one) keeps its first bytes and is noted."""
     if not blobs:
         return
     with tempfile.TemporaryFile() as ids, tempfile.TemporaryFile() as err:
@@ -199,12 +203,18 @@ def write_blobs(blobs: list[tuple[str, Path]], top: Path) -> None:
                 if len(header) != 3 or header[1] != b"blob" or not header[2].isdigit():
                     raise _usage(f"--base: git cat-file gave no blob for {oid}")
                 left = int(header[2])
-                with open(target, "xb") as fh:
+                try:
+                    fh: Any = open(target, "xb")
+                except FileExistsError:
+                    notes.append(f"old file {target.name!r} named twice: its first version kept")
+                    fh = io.BytesIO()  # its bytes are read and dropped
+                with fh:
                     while left:
                         chunk = proc.stdout.read(min(left, 1 << 20))
                         if not chunk:
                             raise _usage(f"--base: git cat-file stopped inside {oid}")
-                        fh.write(chunk)
+                        if not isinstance(fh, io.BytesIO):
+                            fh.write(chunk)
                         left -= len(chunk)
                 proc.stdout.read(1)  # the newline after the contents
         except BaseException:
@@ -235,7 +245,7 @@ def materialize(commit: str, top: Path, files: list[str], dest: Path, notes: lis
     specs = ["."] if "" in kept else kept + sorted(configs)
     dest.mkdir(parents=True, exist_ok=True)
     listing = git(["ls-tree", "-r", "-l", "-z", "--full-tree", commit, "--", *specs], top).stdout
-    write_blobs(plan_blobs(listing, dest, notes), top)
+    write_blobs(plan_blobs(listing, dest, notes), top, notes)
 
 
 def diff_ref(

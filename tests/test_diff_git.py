@@ -20,10 +20,10 @@ FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(shutil.which("git") is None, reason="needs git")]
 
 
-def git(repo: Path, *args: str) -> str:
+def git(repo: Path, *args: str, input: str | None = None) -> str:
     env = dict(os.environ, GIT_CONFIG_GLOBAL=os.devnull, GIT_CONFIG_SYSTEM=os.devnull)
-    out = subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True, env=env)
-    return out.stdout.decode()
+    out = subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True, env=env, input=input, text=True)
+    return out.stdout
 
 
 def _bad_weights(path: Path) -> Path:
@@ -185,6 +185,13 @@ def test_old_blobs_stay_inside_and_are_bounded(tmp_path, monkeypatch):
     assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["dest", "dest/ok"]
     assert sum("outside the folder" in n for n in notes) == 3
     assert notes[-1].startswith("2 symbolic links or submodules of the old version not materialized: never followed")
+    store = tmp_path / "store"  # a repository to read the blob from
+    store.mkdir()
+    git(store, "init", "-q")
+    blob = git(store, "hash-object", "-w", "--stdin", input="{}").strip()
+    notes = []
+    diff_git.write_blobs([(blob, planned[0][1]), (blob, planned[0][1])], store, notes)
+    assert planned[0][1].read_text() == "{}" and notes == ["old file 'a.gltf' named twice: its first version kept"]
     monkeypatch.setattr(diff_git, "MAX_BYTES", 10)
     with pytest.raises(UsageError, match="more than 10 bytes"):
         diff_git.plan_blobs(entry("big.bin", size="11"), tmp_path / "d2", [])
