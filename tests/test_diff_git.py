@@ -287,3 +287,18 @@ def test_paths_are_literal_pathspecs(tmp_path, monkeypatch, capsys):
     code, rep = _summary(capsys, ":!x")  # a folder of that name, not "everything but x"
     got = [(a["status"], a["new"], a["summary"]["unchanged"]) for a in rep["assets"]]
     assert code == 0 and got == [("changed", ":!x/a.gltf", 1)]
+
+
+def test_an_lfs_pointer_at_ref_is_read_as_committed(tmp_path, monkeypatch, capsys):
+    """No smudge filter runs for the old side: a Git LFS file's old version is its pointer (IO001)."""
+    r = _small_repo(tmp_path, monkeypatch)
+    real = (r / "assets" / "a.gltf").read_bytes()
+    (r / "assets" / "a.gltf").write_text(
+        "version https://git-lfs.github.com/spec/v1\noid sha256:" + "0" * 64 + "\nsize 1\n"
+    )
+    _commit_and_touch(r)
+    (r / "assets" / "a.gltf").write_bytes(real)
+    code, rep = _summary(capsys)
+    (a,) = rep["assets"]
+    assert code == 1 and a["status"] == "changed" and [d["code"] for d in a["fixed"]] == ["IO001"]
+    assert "LFS" in a["fixed"][0]["message"] and [d["code"] for d in a["added"]] == ["RIG002"]
