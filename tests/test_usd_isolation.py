@@ -423,3 +423,23 @@ def _started_with(tmp: Path) -> list[int]:
         if want in env and state != "Z":
             out.append(int(proc_dir.name))
     return out
+
+
+@pytest.mark.parametrize("kind", ["usd", "fbx"])
+def test_a_relative_path_means_the_callers_folder_after_a_chdir(tmp_path: Path, monkeypatch, kind: str) -> None:
+    """A worker started in one folder serves a caller that has changed folder since (a long-lived
+    process calling ``rigcheck.lint``): relative paths are the caller's, as in process."""
+    if kind == "fbx":
+        pytest.importorskip("ufbx")
+    name = "good-fbx.fbx" if kind == "fbx" else "chain.usda"
+    data = (ROOT / "fixtures/io001/good-fbx.fbx").read_bytes() if kind == "fbx" else usd_chain().encode()
+    first, second = tmp_path / "one", tmp_path / "two"
+    for d in (first, second):
+        d.mkdir()
+        (d / name).write_bytes(data)
+    monkeypatch.chdir(first)
+    assert [i.code for i in load(Path(name), name).issues] == []  # starts the worker here
+    (first / name).unlink()
+    monkeypatch.chdir(second)
+    asset = load(Path(name), name)
+    assert [i.message for i in asset.issues] == [] and asset.rigs

@@ -319,7 +319,8 @@ def _serve(
             return
         if request is None:
             return
-        path, display, limits, head, memory = request
+        path, display, limits, head, memory, cwd = request
+        _follow_cwd(cwd)
         usd.budget = _budget(memory, int(getattr(limits, "usd_memory_per_byte", MEMORY_PER_BYTE)), hard)
         try:
             usd.budget(os.stat(path).st_size)
@@ -345,6 +346,23 @@ def _serve(
             conn.send(("done", data))
 
 
+def _cwd() -> str:
+    try:
+        return os.getcwd()
+    except OSError:  # the folder was removed: the worker keeps its own
+        return ""
+
+
+def _follow_cwd(cwd: str) -> None:
+    """Work in the parent's folder for this file (a folder that is gone leaves the worker where it is:
+    the load then says what it cannot find)."""
+    try:
+        if os.getcwd() != cwd:
+            os.chdir(cwd)
+    except OSError:
+        pass
+
+
 def _serve_once(sock_fd: int, err_fd: int, board_fd: int | None, kind: str) -> None:
     """A one-file worker (FBX): read one file, send its Asset, and end the process without freeing
     anything (``os._exit`` in the caller: the native scene is never garbage-collected)."""
@@ -367,7 +385,8 @@ def _serve_once(sock_fd: int, err_fd: int, board_fd: int | None, kind: str) -> N
         return
     if request is None:
         return
-    path, display, limits, head, memory = request
+    path, display, limits, head, memory, cwd = request
+    _follow_cwd(cwd)
     spend = _budget(memory, int(getattr(limits, "usd_memory_per_byte", MEMORY_PER_BYTE)), hard)
     try:
         spend(os.stat(path).st_size)
@@ -736,7 +755,10 @@ class _Worker:
             if self.board is not None:
                 self.board.write("starting")
             try:
-                self.conn.send((str(path), display, limits, head, memory))
+                # the parent's working folder goes with each file: a relative path (and every folder the
+                # loader bounds by the cwd) means what it means in the parent, which may have changed
+                # folder since the worker started (a long-lived process calling rigcheck.lint)
+                self.conn.send((str(path), display, limits, head, memory, _cwd()))
             except OSError:  # BrokenPipeError: it died between two files
                 raise _Died(self._now(stage), self._drain_tail()) from None
             while True:
