@@ -7,7 +7,6 @@ import json
 import os
 import stat
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -475,23 +474,9 @@ def test_links_fifos_and_huge_files_in_the_cache_are_misses(tmp_path, monkeypatc
     assert report([f], tmp_path / "c", tmp_path) == first and loads.take() == ["a.glb"]
 
 
-@pytest.mark.skipif(sys.platform == "win32" or os.geteuid() == 0, reason="root writes a read-only folder")
 def test_an_unwritable_cache_folder_is_one_warning(tmp_path, monkeypatch, capsys):
-    files = [chain(tmp_path / "a.glb"), chain(tmp_path / "b.glb", bad=True)]
-    folder = tmp_path / "ro"
-    folder.mkdir()
-    folder.chmod(0o500)
-    try:
-        monkeypatch.chdir(tmp_path)
-        assert main(["lint", "--isolated", "--cache-dir", str(folder), *map(str, files)]) == 1
-    finally:
-        folder.chmod(0o700)
-    err = capsys.readouterr().err
-    assert err.count("rigcheck: warning: cache folder") == 1 and "results are not cached there" in err
-
-
-def test_an_unwritable_cache_folder_as_root_is_one_warning(tmp_path, monkeypatch, capsys):
-    """The same when the folder is a file (root can write any folder)."""
+    """A cache folder that cannot be made (here: below a file, which stops root too; a read-only folder
+    fails the same way, an OSError at the first write) is one warning, and the run's result stands."""
     files = [chain(tmp_path / "a.glb"), chain(tmp_path / "b.glb", bad=True)]
     (tmp_path / "file").write_text("")
     monkeypatch.chdir(tmp_path)
