@@ -105,6 +105,12 @@ class Rule:
     doc: str
     summary: str
     kind_severities: dict[str, str] = field(default_factory=dict)
+    fix: Any = None  # a rigcheck.fixes.Fix, or None: the rule has no automatic repair
+
+    @property
+    def fix_text(self) -> str:
+        """``safe: sorts ...`` / ``unsafe: ...`` / ``none`` (``rigcheck rules`` and ``rigcheck rule CODE``)."""
+        return "none" if self.fix is None else f"{self.fix.kind}: {self.fix.summary}"
 
     @property
     def family(self) -> str:
@@ -116,6 +122,11 @@ class Rule:
         ``docs/rules/CODE.md`` are this text."""
         head = f"# {self.name} ({self.code})\n\nFamily: {self.family} · default severity: {self.severity}"
         head += f" · runs on: {self.target.__name__ if self.target else 'the loader'}\n\n{self.summary}.\n"
+        if self.fix is None:
+            head += "\nFix: none.\n"
+        else:
+            when = "`rigcheck fix`" if self.fix.safe else "`rigcheck fix --unsafe-fixes`"
+            head += f"\nFix: {self.fix.kind} ({when}): {self.fix.summary}.\n"
         opts = "".join(f"- {k} = {json.dumps(v)}\n" for k, v in self.options.items())
         return head + "\n" + self.doc.strip() + "\n" + (f"\nDefaults:\n{opts}" if opts else "")
 
@@ -145,12 +156,16 @@ def rule(
     options: dict[str, Any] | None = None,
     messages: dict[str, str] | None = None,
     kind_severities: dict[str, str] | None = None,
+    fix: Any = None,
 ) -> Callable[[Callable[..., None]], Callable[..., None]]:
     """Register a rule. ``options`` maps kebab-case option names to defaults; ``kind_severities`` maps
-    message kinds to the highest severity they are reported at (below the rule's own)."""
+    message kinds to the highest severity they are reported at (below the rule's own); ``fix`` is the
+    rule's repair (a ``rigcheck.fixes.Fix``), None when it has none."""
 
     def deco(func: Callable[..., None]) -> Callable[..., None]:
-        register(code, name, target, severity, summary, options, messages, func, func.__doc__ or "", kind_severities)
+        doc = func.__doc__ or ""
+        r = register(code, name, target, severity, summary, options, messages, func, doc, kind_severities)
+        r.fix = fix
         return func
 
     return deco
