@@ -279,6 +279,10 @@ class Channel:
     ``values`` float32 ``(n,3|4)``, or ``(3n,3|4)`` for CUBICSPLINE (in-tangent, value,
     out-tangent per key). Both are read-only, possibly views of the file, and shared by
     channels that share an accessor.
+
+    ``times_shared``: the format stores one list of key times for several channels (a USD SkelAnimation
+    attribute: every joint's ``rotations`` share the attribute's time samples; those channels have the
+    same ``site.path``). A fix that changes the times of one of them must change all of them alike.
     """
 
     target: str
@@ -289,6 +293,7 @@ class Channel:
     node: int = -1
     joint: int = -1
     site: Site = field(default_factory=Site)
+    times_shared: bool = False
 
 
 @dataclass

@@ -24,12 +24,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
 
-from ..model import Channel, Clip, InfluenceSet, SkinnedMesh
+from ..model import Asset, Channel, Clip, InfluenceSet, SkinnedMesh
 
 SAFE = "safe"
 UNSAFE = "unsafe"
@@ -126,13 +127,32 @@ class FixPlan:
 
 
 class Writer(Protocol):
-    """A format's writer of fixes (one per file being fixed)."""
+    """A format's writer of fixes, made for one file by ``writer_for``.
 
-    def refuse(self, edit: Edit) -> str | None:
-        """Why this edit cannot be written to the file (then the fix is "not fixable here"), or None."""
+    ``refuse(edits)``: why the edits one fix returned for one object cannot be written to this file
+    (then the fix is recorded as "not fixable here: <reason>" and the model is left as it was), or None.
+    ``write(plan)``: the new full content of every file that changes (the asset file, a ``.bin`` buffer, a
+    USD layer), keyed by its absolute path as the loader resolved it; files that do not change are not in
+    it. A writer never writes to disk: ``rigcheck.fixes.run`` does (atomically, or into ``--out DIR``, or
+    not at all for ``--diff``)."""
 
-    def write(self, plan: FixPlan, out: Any) -> list[Any]:
-        """Write the fixed file (and the resources that changed) under ``out``; the paths written."""
+    def refuse(self, edits: list[Edit]) -> str | None: ...
+
+    def write(self, plan: FixPlan) -> dict[Path, bytes]: ...
+
+
+def writer_for(path: Path, asset: Asset, edit_references: bool = False) -> tuple[Writer | None, str | None]:
+    """The writer for a loaded asset, or ``(None, reason)`` for formats rigcheck does not write."""
+    if asset.format == "gltf":
+        from .gltf import GltfWriter
+
+        return GltfWriter(path, asset), None
+    if asset.format == "usd":
+        from .usd import UsdWriter
+
+        return UsdWriter(path, asset, edit_references=edit_references), None
+    name = {"fbx": "FBX", "bvh": "BVH", "smd": "SMD"}.get(asset.format, asset.format)
+    return None, f"rigcheck writes no {name} files (fixes are made in glTF and USD only)"
 
 
 def apply_edit(edit: Edit) -> tuple[int, float]:
@@ -218,4 +238,5 @@ __all__ = [
     "KeyEdit",
     "Writer",
     "apply_edit",
+    "writer_for",
 ]

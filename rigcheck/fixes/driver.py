@@ -118,7 +118,7 @@ def fix_asset(
                     continue
                 if not edits:
                     continue
-                refusal = no_writer if writer is None else next(filter(None, map(writer.refuse, edits)), None)
+                refusal = no_writer if writer is None else writer.refuse(edits)
                 if refusal is not None:
                     if key not in records:
                         records[key] = _record(r, obj, refusal)
