@@ -503,6 +503,16 @@ EXPECTED_CASES = {
         ("RIG013", "/Character/Skeleton", "Hips/Spine/Chest.001"),
         ("RIG004", "/Character/Skeleton", None),  # the ill-formed token is a root
     ],
+    # issue 13: USD cases of the rules that have fixes
+    ("SKN001", "bad-usd"): [("SKN001", "/Character/Body", None)],
+    ("SKN008", "bad-usd"): [("SKN008", "/Character/Body", None)],
+    ("SKN009", "bad-usd"): [("SKN009", "/Character/Body", None)],
+    ("CLP002", "bad-usd"): [("CLP002", "/Character/Skeleton/bend.rotations", "Hips/Spine")],
+    ("CLP006", "bad-usd"): [
+        ("CLP006", "/Character/Skeleton/walk.rotations", "Hips/Spine/Chest"),
+        ("CLP009", "/Character/Skeleton/walk.rotations", "Hips/Spine"),
+    ],
+    ("CLP009", "bad-usd"): [("CLP009", "/Character/Skeleton/bend.rotations", "Hips/Spine")],
 }
 
 

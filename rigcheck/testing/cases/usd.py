@@ -363,6 +363,94 @@ def clp004_bad_usd_shared() -> str:
 
 USDA = ("usda",)
 
+# -- USD cases of the rules that have fixes (issue 13: `rigcheck fix` round trips on USD) ---------------
+
+
+def _influences(text: str, indices: np.ndarray, weights: np.ndarray) -> str:
+    """``text`` (a ``usd_chain`` layer) with the mesh's influences replaced: ``(V, K)`` arrays, elementSize K."""
+    k = indices.shape[1]
+    head = text[: text.index("        int[] primvars:skel:jointIndices")]
+    tail = text[text.index("    }\n}\n", len(head)) :]
+    return (
+        head
+        + f"""        int[] primvars:skel:jointIndices = [{_ints(indices)}] (
+            elementSize = {k}
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [{_floats(weights)}] (
+            elementSize = {k}
+            interpolation = "vertex"
+        )
+"""
+        + tail
+    )
+
+
+def _chain_influences() -> tuple[np.ndarray, np.ndarray]:
+    """The chain's ``(104, 2)`` joint indices and weights as ``usd_chain`` writes them."""
+    _, parts = skinned_chain()
+    j = parts["joints"][:, :2].astype(np.int64)
+    w = parts["weights"][:, :2].astype(np.float32)
+    j[w == 0] = 0
+    return j, w
+
+
+def skn001_bad_usd() -> str:
+    """Every 4th point's weights scaled by 0.9 (sums of 0.9: UsdSkel skins them as authored)."""
+    j, w = _chain_influences()
+    w[::4] *= np.float32(0.9)
+    return _influences(usd_chain(animation=bend()), j, w)
+
+
+def skn008_bad_usd() -> str:
+    """A third slot (elementSize 3) giving every 3rd point that has two weights a weight of 0.001 on the joint it
+    does not use, taken from its first weight."""
+    j, w = _chain_influences()
+    j3 = np.concatenate([j, np.zeros((len(j), 1), np.int64)], axis=1)
+    w3 = np.concatenate([w, np.zeros((len(w), 1), np.float32)], axis=1)
+    rows = np.flatnonzero((w[:, 1] > 0) & (np.arange(len(w)) % 3 == 0))
+    j3[rows, 2] = 3 - j[rows, 0] - j[rows, 1]
+    w3[rows, 2] = np.float32(0.001)
+    w3[rows, 0] -= np.float32(0.001)
+    j3[w3 == 0] = 0
+    return _influences(usd_chain(animation=bend()), j3, w3)
+
+
+def skn009_bad_usd() -> str:
+    """The two influence slots swapped: every point with two unequal weights has the smaller first."""
+    j, w = _chain_influences()
+    return _influences(usd_chain(animation=bend()), j[:, ::-1].copy(), w[:, ::-1].copy())
+
+
+def clp002_bad_usd() -> str:
+    """``bend``'s Spine key at time code 12 scaled to length 1.02 (a near-unit quaternion)."""
+    rot = _bend_rotations()
+    rot[2] = rot[2].copy()
+    rot[2][0] *= 1.02
+    return usd_chain(animation=bend(rotations=rot))
+
+
+def _ramp(peak: float, axis: tuple[float, float, float]) -> np.ndarray:
+    """Keys turning to ``peak`` about ``axis`` at a constant speed."""
+    t = np.asarray(TIME_CODES, np.float64) / TIME_CODES[-1]
+    return _quats(axis, peak * t)
+
+
+def clp006_bad_usd() -> str:
+    """A SkelAnimation named ``walk`` (a loop by its name) turning Spine 0.6 rad and Chest 0.4 rad at a constant
+    speed and never coming back: its last pose is far from its first at the seam (its inner keys are CLP009's)."""
+    r1, r2 = _ramp(0.6, Z), _ramp(0.4, X)
+    rot = [np.stack([r1[k], r2[k]]) for k in range(len(TIME_CODES))]
+    return usd_chain(animation=bend(rotations=rot, name="walk")).replace("Skeleton/bend>", "Skeleton/walk>")
+
+
+def clp009_bad_usd() -> str:
+    """Spine and Chest turn at a constant speed (0.6 and 0.4 rad over 1 s): the three inner keys of both, at the
+    same time codes, are reproduced by the slerp of the first and last."""
+    r1, r2 = _ramp(0.6, Z), _ramp(0.4, X)
+    return usd_chain(animation=bend(rotations=[np.stack([r1[k], r2[k]]) for k in range(len(TIME_CODES))]))
+
+
 CASES = [
     FixtureCase("IO001", "good-usd", io001_good_usd, "a skinned, animated USD chain", forms=USDA),
     FixtureCase(
@@ -426,4 +514,10 @@ CASES = [
         "RIG013", "good-usd-absolute", rig013_good_usd_absolute, "absolute USD joint paths (/Root/Hips)", forms=USDA
     ),
     FixtureCase("RIG013", "bad-usd", rig013_bad_usd, "the USD joint token Hips/Spine/Chest.001", forms=USDA),
+    FixtureCase("SKN001", "bad-usd", skn001_bad_usd, "every 4th point's USD weights sum to 0.9", forms=USDA),
+    FixtureCase("SKN008", "bad-usd", skn008_bad_usd, "a third USD slot with a weight of 0.001", forms=USDA),
+    FixtureCase("SKN009", "bad-usd", skn009_bad_usd, "USD influence slots with the smaller weight first", forms=USDA),
+    FixtureCase("CLP002", "bad-usd", clp002_bad_usd, "a USD rotation key of length 1.02", forms=USDA),
+    FixtureCase("CLP006", "bad-usd", clp006_bad_usd, "a USD walk whose last pose is far from its first", forms=USDA),
+    FixtureCase("CLP009", "bad-usd", clp009_bad_usd, "USD rotations at a constant speed: 3 inner keys", forms=USDA),
 ]
