@@ -80,7 +80,8 @@ class _Src:
     glb: Any  # the GLB layout, or None
     doc: dict[str, Any]
     buffers: list[Any]  # the loader's _Buffer records (kind, uri, path, declared)
-    data: dict[int, bytes]  # buffer index -> its bytes (usable buffers only)
+    data: dict[int, bytes]  # buffer index -> its bytes (usable buffers only), up to its byteLength
+    tails: dict[int, bytes]  # buffer index -> the bytes its file or data URI holds past its byteLength
     views: list[Any]
     accs: list[Any]
     max_data_uri: int
@@ -218,6 +219,8 @@ class GltfWriter:
             id(ch): (len(ch.times), int(np.asarray(ch.values).size)) for c in asset.clips for ch in c.channels
         }
         self._loaded = {id(ch): ch.site.pointer for c in asset.clips for ch in c.channels}
+        self._counts: dict[int, int] | None = None  # accessor -> how many places name it
+        self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -255,6 +258,10 @@ class GltfWriter:
             loader.backing = len(raw)
             if len(text) > loader.max_json:
                 raise _Refused("the JSON is larger than max-json-bytes")
+            try:
+                text.decode("utf-8")
+            except UnicodeDecodeError:
+                raise _Refused("the JSON is not UTF-8") from None
             doc = loader._parse_json(text.rstrip(b"\x00"))
             if doc is None:
                 raise _Refused("the JSON does not parse")
@@ -263,15 +270,25 @@ class GltfWriter:
             loader._read_views()
             loader._read_accessors()
             data: dict[int, bytes] = {}
+            tails: dict[int, bytes] = {}
             for k, buf in enumerate(loader.buffers):
                 if buf.usable:
                     arr = loader.buffer_data(k)
                     if arr is not None:
                         data[k] = arr.tobytes()
+                        full = None
+                        if buf.kind == "file" and buf.path is not None:
+                            full = loader._map_file(buf.path, f"/buffers/{k}/uri")
+                        elif buf.kind == "data":
+                            full = loader._decode_data_uri(buf)
+                        if full is not None and len(full) > len(data[k]):
+                            tails[k] = full[len(data[k]) :].tobytes()
             buffers = [copy.copy(b) for b in loader.buffers]
             for b in buffers:
                 b.data = None
-            return _Src(text, raw, glb, doc, buffers, data, list(loader.views), list(loader.accs), loader.max_data_uri)
+            return _Src(
+                text, raw, glb, doc, buffers, data, tails, list(loader.views), list(loader.accs), loader.max_data_uri
+            )
         finally:
             loader.release()
 
@@ -432,31 +449,20 @@ class GltfWriter:
         raise _Refused(f"not an edit the glTF writer knows ({type(e).__name__})")
 
     def _shared(self, src: _Src, accs: list[Any]) -> bool:
-        """Whether any of these accessors (or their bufferViews' bytes) is named by more than one slot."""
-        counts: dict[int, int] = {}
-        for what, holder, key, _ in _refs(src.doc):
-            if what == "accessor":
+        """Whether any of these accessors is named by more than one place of the document."""
+        if self._counts is None:
+            self._counts = {}
+            for what, holder, key, _ in _refs(src.doc):
                 k = _int(holder[key])
-                if k is not None:
-                    counts[k] = counts.get(k, 0) + 1
-        return any(counts.get(a.index, 0) > 1 for a in accs)
+                if what == "accessor" and k is not None:
+                    self._counts[k] = self._counts.get(k, 0) + 1
+        return any(self._counts.get(a.index, 0) > 1 for a in accs)
 
     def _check_repack(self, src: _Src, edits: list[Edit]) -> None:
-        exts = _extensions(src.doc)
-        for x in sorted(exts):
-            if x in MESHOPTS:
-                raise _Refused(f"the file uses {x}, whose compressed buffers rigcheck does not re-pack")
-            if not _known(x):
-                raise _Refused(f"the file uses extension {x}, whose references rigcheck cannot renumber")
-        for what, holder, key, _ in _refs(src.doc):
-            coll = "accessors" if what == "accessor" else "bufferViews"
-            k = _int(holder[key])
-            n = len(src.doc.get(coll)) if isinstance(src.doc.get(coll), list) else 0
-            if k is None or not 0 <= k < n:
-                raise _Refused(f"the file has an invalid {what} reference ({holder[key]!r})")
-        paths = [b.path for b in src.buffers if b.kind == "file" and b.path is not None]
-        if len(paths) != len(set(paths)):
-            raise _Refused("two buffers name the same file")
+        if self._repack_refusal is None:
+            self._repack_refusal = self._repack_problem(src) or ""
+        if self._repack_refusal:
+            raise _Refused(self._repack_refusal)
         grow = sum(
             4 * (np.asarray(e.values).size + (0 if e.times is None else len(e.times)))
             for e in edits
@@ -465,6 +471,28 @@ class GltfWriter:
         for k, b in enumerate(src.buffers):
             if b.kind == "data" and len(src.data.get(k, b"")) + grow > src.max_data_uri:
                 raise _Refused("the re-packed data URI would be larger than max-data-uri-bytes")
+
+    def _repack_problem(self, src: _Src) -> str | None:
+        """Why no buffer of this file can be re-packed (nor any accessor removed and renumbered), or None."""
+        for x in sorted(_extensions(src.doc)):
+            if x in MESHOPTS:
+                return f"the file uses {x}, whose compressed buffers rigcheck does not re-pack"
+            if not _known(x):
+                return f"the file uses extension {x}, whose references rigcheck cannot renumber"
+        for what, holder, key, _ in _refs(src.doc):
+            coll = "accessors" if what == "accessor" else "bufferViews"
+            k = _int(holder[key])
+            n = len(src.doc.get(coll)) if isinstance(src.doc.get(coll), list) else 0
+            if k is None or not 0 <= k < n:
+                return f"the file has an invalid {what} reference ({str(holder[key])[:40]})"
+        for coll in ("accessors", "bufferViews", "buffers"):
+            items = src.doc.get(coll, [])
+            if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
+                return f"the file's {coll} are not a list of objects"
+        paths = [b.path for b in src.buffers if b.kind == "file" and b.path is not None]
+        if len(paths) != len(set(paths)):
+            return "two buffers name the same file"
+        return None
 
     # -- writing ----------------------------------------------------------------------
     def write(self, plan: FixPlan) -> dict[Path, bytes]:
@@ -535,7 +563,7 @@ class GltfWriter:
                     new_samplers.append(smp)
                 anim["samplers"] = new_samplers
                 for ch in keep:
-                    s = _int(ch.get("sampler"))
+                    s = _int(ch.get("sampler")) if isinstance(ch, dict) else None
                     if s in remap:
                         ch["sampler"] = remap[s]
                 state.structural = True
@@ -830,6 +858,8 @@ class _State:
         for b in sorted(self.changed_buffers):
             buf = src.buffers[b]
             data = bytes(self.data[b])
+            if b not in self.repack:  # in place: what the file holds past byteLength stays
+                data += src.tails.get(b, b"")
             if buf.kind == "file":
                 res = next(
                     (r for r in writer.asset.resources if r.site.pointer == f"/buffers/{b}/uri" and r.found), None
