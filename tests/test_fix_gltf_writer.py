@@ -537,3 +537,172 @@ def test_the_khronos_validator_reports_nothing_new_on_written_files(tmp_path):
     msgs = validator_messages(before + written)
     for orig, path in zip(before, written, strict=True):
         assert msgs[str(path)] - msgs[str(orig)] == set(), path
+
+
+# -- through the driver, and other storages ------------------------------------------------------
+
+
+def sort_rule():
+    """A tiny fixable rule: unsorted influences (slot order by weight, descending), fixed by sorting."""
+    from types import SimpleNamespace
+
+    from rigcheck.config import Compiled, Settings
+    from rigcheck.engine import Rule
+    from rigcheck.fixes import Fix
+    from rigcheck.model import SkinnedMesh
+
+    def check(mesh, opts, report):
+        w = np.asarray(mesh.weights)
+        if np.any(np.diff(w, axis=1) > 0):
+            report("unsorted", mesh.site)
+
+    def sort(mesh, opts):
+        w = np.asarray(mesh.weights)
+        order = np.argsort(-w, axis=1, kind="stable")
+        j = np.take_along_axis(np.asarray(mesh.joints), order, axis=1)
+        raw = None if mesh.weights_raw is None else np.take_along_axis(np.asarray(mesh.weights_raw), order, axis=1)
+        return [InfluenceEdit(mesh, j, np.take_along_axis(w, order, axis=1), raw)]
+
+    r = Rule(
+        code="TST901",
+        name="test-unsorted",
+        target=SkinnedMesh,
+        severity="warning",
+        options={},
+        messages={"unsorted": "unsorted"},
+        func=check,
+        doc="",
+        summary="unsorted",
+        fix=Fix(safe=True, summary="sort", apply=sort),
+    )
+    return Compiled([r], {"TST901": SimpleNamespace()}, {}, Settings())
+
+
+@pytest.mark.parametrize("storage", ["unorm8", "unorm16"])
+def test_unorm_weights_are_written_from_the_raw_integers_through_fix_asset(tmp_path, storage):
+    from rigcheck.fixes.driver import fix_asset
+
+    b, parts = skinned_chain(joints=3, influences=2)
+    dtype = np.uint8 if storage == "unorm8" else np.uint16
+    top = np.iinfo(dtype).max
+    raw = np.rint(parts["weights"] * top).astype(dtype)
+    raw[:, 0] = top - raw[:, 1]  # sums exactly to the maximum
+    raw[:, [0, 1]] = raw[:, [1, 0]]  # unsorted
+    j = parts["joints"].copy()
+    j[:, [0, 1]] = j[:, [1, 0]]
+    new_w = b.add_accessor(raw, normalized=True, target=34962)
+    new_j = b.add_accessor(j, target=34962)
+    b.doc["meshes"][0]["primitives"][0]["attributes"].update({"WEIGHTS_0": new_w, "JOINTS_0": new_j})
+    path = b.write(tmp_path / "u.glb")
+    asset = load(path, str(path))
+    assert asset.meshes[0].weight_storage == storage
+    writer, _ = writer_for(path, asset)
+    plan = fix_asset(asset, sort_rule(), writer)
+    assert [(f.code, f.refused, f.elements) for f in plan.fixes] == [("TST901", None, asset.meshes[0].vertex_count)]
+    put(writer.write(plan))
+    after = load(path, str(path))
+    m = after.meshes[0]
+    assert m.weight_storage == storage
+    np.testing.assert_array_equal(m.weights_raw[:, :2], np.sort(raw[:, :2], axis=1)[:, ::-1])
+    assert np.all(m.weights_raw.astype(np.int64).sum(axis=1) == top)
+    assert fix_asset(after, sort_rule(), writer_for(path, after)[0]).changed is False  # twice: nothing
+
+
+def test_normalized_short_rotation_keys_round_to_nearest(tmp_path):
+    b = build()
+    q = quats(N_KEYS, 1)
+    out = b.add_accessor(np.rint(q * 32767).astype(np.int16), normalized=True)
+    b.doc["animations"][0]["samplers"][1]["output"] = out
+    path = write_variant(b, tmp_path, "glb")
+    before_bin = binary_of(path)
+
+    def steps(asset):
+        clip = asset.clips[0]
+        ch = clip.channels[1]
+        v = np.array(ch.values)
+        v[2:4] *= -1
+        yield [KeyEdit(clip, ch, None, v)]
+
+    fix(path, steps)
+    after = load(path, str(path))
+    stored = np.rint(q * 32767).astype(np.int16)
+    stored[2:4] *= -1
+    np.testing.assert_array_equal(
+        after.clips[0].channels[1].values, np.maximum(stored.astype(np.float32) / 32767, -1.0)
+    )
+    a, z = ranges(json_of(path), out)
+    old, new = np.frombuffer(before_bin, np.uint8), np.frombuffer(binary_of(path), np.uint8)
+    assert np.all(old[:a] == new[:a]) and np.all(old[z:] == new[z:]) and np.any(old[a:z] != new[a:z])
+
+
+def test_interleaved_influences_change_only_their_own_bytes(tmp_path):
+    """JOINTS_0 and WEIGHTS_0 in one bufferView with byteStride 28 (u16 joints, float weights, 4 bytes of
+    padding): only their elements' bytes change."""
+    b, parts = skinned_chain(joints=3, influences=2)
+    v = len(parts["positions"])
+    j = parts["joints"].astype(np.uint16)
+    w = parts["weights"].astype(np.float32)
+    rows = np.zeros((v, 28), np.uint8)
+    rows[:, :8] = j.view(np.uint8).reshape(v, 8)
+    rows[:, 8:24] = w.view(np.uint8).reshape(v, 16)
+    rows[:, 24:] = 0xAB  # padding of the stride that nobody reads: must stay
+    view = b.add_buffer_view(rows.tobytes(), byte_stride=28, target=34962)
+    b.doc["accessors"].append({"bufferView": view, "componentType": 5123, "count": v, "type": "VEC4"})
+    b.doc["accessors"].append({"bufferView": view, "byteOffset": 8, "componentType": 5126, "count": v, "type": "VEC4"})
+    n = len(b.doc["accessors"])
+    b.doc["meshes"][0]["primitives"][0]["attributes"].update({"JOINTS_0": n - 2, "WEIGHTS_0": n - 1})
+    path = write_variant(b, tmp_path, "gltf-bin")
+    before_bin = binary_of(path)
+    new = {}
+
+    def steps(asset):
+        m = asset.meshes[0]
+        jj, ww = np.array(m.joints), np.array(m.weights)
+        jj[:, [0, 1]], ww[:, [0, 1]] = jj[:, [1, 0]], ww[:, [1, 0]]
+        new["w"] = ww
+        yield [InfluenceEdit(m, jj, ww)]
+
+    fix(path, steps)
+    after = load(path, str(path))
+    np.testing.assert_array_equal(after.meshes[0].weights, new["w"])
+    start = json_of(path)["bufferViews"][view]["byteOffset"]
+    old, now = np.frombuffer(before_bin, np.uint8), np.frombuffer(binary_of(path), np.uint8)
+    diff = np.flatnonzero(old != now)
+    assert diff.size and np.all((diff - start) % 28 < 24) and diff.min() >= start
+
+
+def test_a_sampler_shared_by_two_channels_is_split_for_the_edited_one(tmp_path):
+    b = build()
+    anim = b.doc["animations"][0]
+    anim["channels"].append({"sampler": 2, "target": {"node": 2, "path": "translation"}})
+    path = write_variant(b, tmp_path, "glb")
+    loaded = load(path, str(path))
+    tr_before = np.array(loaded.clips[0].channels[3].values)
+
+    def steps(asset):
+        clip = asset.clips[0]
+        ch = clip.channels[2]
+        yield [KeyEdit(clip, ch, None, np.asarray(ch.values) * 2)]
+
+    fix(path, steps)
+    after = load(path, str(path))
+    np.testing.assert_array_equal(after.clips[0].channels[2].values, tr_before * 2)
+    np.testing.assert_array_equal(after.clips[0].channels[3].values, tr_before)
+    doc = json_of(path)
+    assert [c["sampler"] for c in doc["animations"][0]["channels"]] == [0, 1, 3, 2]
+    assert doc["animations"][0]["samplers"][3]["input"] == doc["animations"][0]["samplers"][2]["input"]
+
+
+def test_a_data_uri_that_would_outgrow_its_limit_is_refused(tmp_path):
+    from rigcheck.loaders import default_limits
+
+    path = write_variant(build(), tmp_path, "gltf-data")
+    asset = load(path, str(path))
+    writer = GltfWriter(path, asset)
+    writer._source().max_data_uri  # noqa: B018 (read once)
+    writer._src.max_data_uri = len(writer._src.data[0]) + 8
+    assert default_limits().max_data_uri_bytes > len(writer._src.data[0])
+    clip = asset.clips[0]
+    ch = clip.channels[2]
+    longer = KeyEdit(clip, ch, np.append(ch.times, np.float32(0.9)), np.concatenate([ch.values, ch.values[:1]]))
+    assert writer.refuse([longer]) == "the re-packed data URI would be larger than max-data-uri-bytes"
