@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import re
 import struct
 from pathlib import Path
 
@@ -706,3 +707,87 @@ def test_a_data_uri_that_would_outgrow_its_limit_is_refused(tmp_path):
     ch = clip.channels[2]
     longer = KeyEdit(clip, ch, np.append(ch.times, np.float32(0.9)), np.concatenate([ch.values, ch.values[:1]]))
     assert writer.refuse([longer]) == "the re-packed data URI would be larger than max-data-uri-bytes"
+
+
+def test_renumbering_reaches_images_instancing_sparse_and_skins(tmp_path):
+    """Dropping JOINTS_1/WEIGHTS_1 removes two accessors and two views in the middle of the file: every
+    later reference moves (an image in a bufferView, EXT_mesh_gpu_instancing, a sparse accessor, the
+    skin's inverse bind matrices, samplers), and their bytes stay what they were."""
+    b = build(sets=2)
+    png = b"\x89PNG\r\n\x1a\n" + bytes(range(37))
+    b.doc["images"] = [{"bufferView": b.add_buffer_view(png), "mimeType": "image/png"}]
+    b.doc["textures"] = [{"source": 0}]
+    b.doc["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
+    b.doc["meshes"][0]["primitives"][0]["material"] = 0
+    offsets = b.add_accessor(np.array([[0, 0, 0], [2, 0, 0]], np.float32))
+    sparse_base = b.add_accessor(np.zeros((3, 3), np.float32))
+    b.doc["accessors"][sparse_base]["sparse"] = {
+        "count": 1,
+        "indices": {"bufferView": b.add_buffer_view(np.array([2], np.uint8).tobytes()), "componentType": 5121},
+        "values": {"bufferView": b.add_buffer_view(np.array([1, 2, 3], np.float32).tobytes())},
+    }
+    plain = b.add_mesh([{"attributes": {"POSITION": sparse_base}}])
+    b.add_node("crowd", mesh=plain, extensions={"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": offsets}}})
+    b.doc["scenes"][0]["nodes"].append(len(b.doc["nodes"]) - 1)
+    b.doc["extensionsUsed"] = ["EXT_mesh_gpu_instancing"]
+    path = write_variant(b, tmp_path, "glb")
+    before = json_of(path)
+    before_bin = binary_of(path)
+    validate_before = validator_messages([path])[str(path)] if _node() else None
+
+    def steps(asset):
+        mesh = asset.meshes[0]
+        yield [InfluenceEdit(mesh, np.array(mesh.joints)[:, :4], np.array(mesh.weights)[:, :4])]
+
+    fix(path, steps)
+    doc = json_of(path)
+    data = binary_of(path)
+    attrs = before["meshes"][0]["primitives"][0]["attributes"]
+    gone = {attrs["JOINTS_1"], attrs["WEIGHTS_1"]}
+    gone_views = {before["accessors"][k]["bufferView"] for k in gone}
+
+    def acc_index(k):
+        return k - sum(g < k for g in gone)
+
+    def view_index(v):
+        return v - sum(g < v for g in gone_views)
+
+    def view_bytes(d, blob, v):
+        bv = d["bufferViews"][v]
+        return blob[bv.get("byteOffset", 0) : bv.get("byteOffset", 0) + bv["byteLength"]]
+
+    assert doc["images"][0]["bufferView"] == view_index(before["images"][0]["bufferView"])
+    assert view_bytes(doc, data, doc["images"][0]["bufferView"]) == png
+    inst = doc["nodes"][-1]["extensions"]["EXT_mesh_gpu_instancing"]["attributes"]["TRANSLATION"]
+    assert inst == acc_index(offsets)
+    sp = doc["accessors"][acc_index(sparse_base)]["sparse"]
+    old_sp = before["accessors"][sparse_base]["sparse"]
+    for part in ("indices", "values"):
+        assert sp[part]["bufferView"] == view_index(old_sp[part]["bufferView"])
+        assert view_bytes(doc, data, sp[part]["bufferView"]) == view_bytes(
+            before, before_bin, old_sp[part]["bufferView"]
+        )
+    assert doc["skins"][0]["inverseBindMatrices"] == acc_index(before["skins"][0]["inverseBindMatrices"])
+    for k, acc in enumerate(before["accessors"]):  # every kept accessor's bytes are what they were
+        if k not in gone and "bufferView" in acc:
+            assert view_bytes(doc, data, doc["accessors"][acc_index(k)]["bufferView"]) == view_bytes(
+                before, before_bin, acc["bufferView"]
+            )
+    after = load(path, str(path))
+    assert after.issues == []
+    if validate_before is not None:  # the same messages, at the renumbered objects
+
+        def moved(ptr: str) -> str:
+            m = re.match(r"^/(accessors|bufferViews)/(\d+)(.*)$", ptr)
+            if not m:
+                return ptr
+            k = (acc_index if m.group(1) == "accessors" else view_index)(int(m.group(2)))
+            return f"/{m.group(1)}/{k}{m.group(3)}"
+
+        assert validator_messages([path])[str(path)] == {(c, moved(p)) for c, p in validate_before}
+
+
+def _node() -> bool:
+    import shutil
+
+    return shutil.which("node") is not None
