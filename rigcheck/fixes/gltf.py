@@ -310,10 +310,20 @@ class GltfWriter:
             raise _Refused(f"the {what} accessor {k}'s bufferView is compressed or cannot be read")
         if bv.buffer not in src.data:
             raise _Refused(f"the {what} accessor {k}'s buffer cannot be read")
+        if src.buffers[bv.buffer].kind == "file" and self._buffer_file(bv.buffer) is None:
+            raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
         extent = acc.stride * (acc.count - 1) + acc.last if acc.count else 0
         if bv.offset + acc.offset + extent > len(src.data[bv.buffer]):
             raise _Refused(f"the {what} accessor {k}'s bytes are past the end of its buffer")
         return acc
+
+    def _buffer_file(self, b: int) -> Path | None:
+        """The absolute path of buffer ``b``'s file as the loader listed it, when inside the asset's folder."""
+        res = next((r for r in self.asset.resources if r.site.pointer == f"/buffers/{b}/uri" and r.found), None)
+        if res is None:
+            return None
+        target = Path(os.path.abspath(res.path))
+        return target if _inside(target, self.path) else None
 
     def _prim(self, src: _Src, mesh: SkinnedMesh) -> tuple[int, int, dict[str, Any], list[tuple[Any, Any]]]:
         """``(m, p, attributes, [(JOINTS_n accessor, WEIGHTS_n accessor)...])`` of a mesh, checked."""
@@ -861,14 +871,9 @@ class _State:
             if b not in self.repack:  # in place: what the file holds past byteLength stays
                 data += src.tails.get(b, b"")
             if buf.kind == "file":
-                res = next(
-                    (r for r in writer.asset.resources if r.site.pointer == f"/buffers/{b}/uri" and r.found), None
-                )
-                if res is None:
-                    raise ValueError(f"buffer {b}'s file is not among the asset's resources")
-                target = Path(os.path.abspath(res.path))
-                if not _inside(target, writer.path):
-                    raise ValueError(f"buffer {b}'s file is outside the asset's folder")
+                target = writer._buffer_file(b)
+                if target is None:  # refuse checked it for every accessor written
+                    raise ValueError(f"buffer {b}'s file is not one the asset was read with")
                 out[target] = data
             elif buf.kind == "data":
                 old = doc["buffers"][b]["uri"]
@@ -921,7 +926,12 @@ class _State:
         rest_start = j1
         if src.glb.bin_range is not None:
             b0, b1 = src.glb.bin_range
-            body = bytes(raw[b0:b1]) if bin_data is None else bin_data
+            if bin_data is None:
+                body = bytes(raw[b0:b1])
+            elif 0 not in self.repack:  # in place: the chunk's bytes past byteLength stay
+                body = bin_data + bytes(raw[b0 + len(bin_data) : b1])
+            else:
+                body = bin_data
             body += b"\0" * (-len(body) % 4)
             chunks += struct.pack("<II", len(body), 0x004E4942) + body
             rest_start = b1
