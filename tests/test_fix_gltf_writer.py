@@ -791,3 +791,54 @@ def _node() -> bool:
     import shutil
 
     return shutil.which("node") is not None
+
+
+def test_primitives_sharing_influences_split_when_one_is_fixed(tmp_path):
+    """Two primitives (two index lists) share POSITION/JOINTS_0/WEIGHTS_0: fixing one gives it its own
+    accessors, the other keeps the old ones; in a file with an unknown extension that is refused."""
+    b = build()
+    prim = b.doc["meshes"][0]["primitives"][0]
+    b.doc["meshes"][0]["primitives"].append(copy.deepcopy(prim))
+    path = write_variant(b, tmp_path / "ok", "glb")
+    loaded = load(path, str(path))
+    first, second = loaded.meshes
+    assert first.site.pointer.endswith("/0") and second.site.pointer.endswith("/1")
+    old_w = np.array(second.weights)
+    new = {}
+
+    def steps(asset):
+        m = asset.meshes[1]
+        j, w = np.array(m.joints), np.array(m.weights)
+        j[:, [0, 1]], w[:, [0, 1]] = j[:, [1, 0]], w[:, [1, 0]]
+        new["w"] = w
+        yield [InfluenceEdit(m, j, w)]
+
+    fix(path, steps)
+    after = load(path, str(path))
+    np.testing.assert_array_equal(after.meshes[0].weights, old_w)
+    np.testing.assert_array_equal(after.meshes[1].weights, new["w"])
+    doc = json_of(path)
+    a0, a1 = (p["attributes"] for p in doc["meshes"][0]["primitives"])
+    assert a0["POSITION"] == a1["POSITION"]
+    assert a0["WEIGHTS_0"] != a1["WEIGHTS_0"] and a0["JOINTS_0"] != a1["JOINTS_0"]
+
+    b.doc["extensionsUsed"] = ["EXT_rigcheck_unknown"]
+    path = write_variant(b, tmp_path / "unknown", "glb")
+    asset = load(path, str(path))
+    m = asset.meshes[1]
+    assert GltfWriter(path, asset).refuse([InfluenceEdit(m, m.joints, m.weights[:, ::-1])]) == (
+        "the file uses extension EXT_rigcheck_unknown, whose references rigcheck cannot renumber"
+    )
+
+
+def test_a_buffer_that_cannot_be_read_is_refused(tmp_path):
+    path = write_variant(build(), tmp_path, "gltf-bin")
+    asset = load(path, str(path))
+    (tmp_path / "a.bin").unlink()
+    writer = GltfWriter(path, asset)
+    clip = asset.clips[0]
+    ch = clip.channels[2]
+    times = json_of(path)["animations"][0]["samplers"][2]["input"]
+    assert writer.refuse([KeyEdit(clip, ch, None, np.asarray(ch.values) * 2)]) == (
+        f"the key times accessor {times}'s buffer cannot be read"
+    )
