@@ -650,6 +650,8 @@ class _State:
         self.json_changed = False
         self._new_minmax: list[tuple[dict[str, Any], np.ndarray]] = []
         self.dropped_views: set[int] = set()
+        self._view_users: dict[int | None, list[Any]] | None = None
+        self._overlapping: set[int] = set()
 
     def _current(self, k: int) -> np.ndarray:
         """Accessor ``k``'s current stored elements ``(count, ncomp)`` (a writable view of the buffer copy)."""
@@ -749,15 +751,30 @@ class _State:
             self._place_new(k, obj, content)
 
     def _exclusive(self, v: int, k: int) -> bool:
-        users = [holder for what, holder, key, _ in _refs(self.doc) if what == "bufferView" and _int(holder[key]) == v]
+        """Whether bufferView ``v`` holds accessor ``k`` alone (no other place names it, no other view
+        overlaps its bytes): then it takes ``k``'s new bytes itself."""
+        if self._view_users is None:
+            self._view_users = {}
+            for what, holder, key, _ in _refs(self.doc):
+                if what == "bufferView":
+                    self._view_users.setdefault(_int(holder[key]), []).append(holder)
+            spans = sorted(
+                (bv.buffer, bv.offset, bv.offset + bv.length, j)
+                for j, bv in enumerate(self.src.views)
+                if bv is not None and bv.buffer is not None
+            )
+            self._overlapping = set()
+            reach: dict[int, tuple[int, int]] = {}  # buffer -> (furthest end so far, its view)
+            for buf, start, end, j in spans:
+                far = reach.get(buf)
+                if far is not None and start < far[0]:
+                    self._overlapping.update((j, far[1]))
+                if far is None or end > far[0]:
+                    reach[buf] = (end, j)
+        users = self._view_users.get(v, [])
         if len(users) != 1 or users[0] is not self.doc["accessors"][k]:
             return False
-        bv = self.src.views[v]
-        for j, other in enumerate(self.src.views):
-            if j != v and other is not None and other.buffer == bv.buffer:
-                if other.offset < bv.offset + bv.length and bv.offset < other.offset + other.length:
-                    return False
-        return True
+        return v not in self._overlapping
 
     def _place_new(self, k: int, obj: dict[str, Any], content: np.ndarray) -> None:
         """A new bufferView (at the end of accessor ``k``'s buffer) holding ``content`` for ``obj``."""
