@@ -842,3 +842,22 @@ def test_a_buffer_that_cannot_be_read_is_refused(tmp_path):
     assert writer.refuse([KeyEdit(clip, ch, None, np.asarray(ch.values) * 2)]) == (
         f"the key times accessor {times}'s buffer cannot be read"
     )
+
+
+def test_a_compact_glb_json_stays_compact(tmp_path):
+    path = write_variant(build(sets=2), tmp_path, "glb")
+    before = path.read_bytes()
+    (n,) = struct.unpack("<I", before[12:16])
+    assert b"\n" not in before[20 : 20 + n] and b'": ' not in before[20 : 20 + n]
+
+    def steps(asset):
+        mesh = asset.meshes[0]
+        yield [InfluenceEdit(mesh, np.array(mesh.joints)[:, :4], np.array(mesh.weights)[:, :4])]
+
+    fix(path, steps)
+    data = path.read_bytes()
+    (n,) = struct.unpack("<I", data[12:16])
+    chunk = data[20 : 20 + n]
+    assert n % 4 == 0 and struct.unpack("<I", data[8:12])[0] == len(data)
+    assert chunk.rstrip(b" ") == json.dumps(json.loads(chunk), separators=(",", ":")).encode()
+    assert "\\u00e9" in chunk.decode()  # escaped as it was
