@@ -861,3 +861,66 @@ def test_a_compact_glb_json_stays_compact(tmp_path):
     assert n % 4 == 0 and struct.unpack("<I", data[8:12])[0] == len(data)
     assert chunk.rstrip(b" ") == json.dumps(json.loads(chunk), separators=(",", ":")).encode()
     assert "\\u00e9" in chunk.decode()  # escaped as it was
+
+
+def _hostile(b: GltfBuilder, how: str) -> None:
+    anim = b.doc["animations"][0]
+    if how == "extensions-used-not-a-list":
+        b.doc["extensionsUsed"] = 5
+    elif how == "a-channel-that-is-a-string":
+        anim["channels"].append("not a channel")
+    elif how == "min-is-a-string":
+        b.doc["accessors"][anim["samplers"][2]["input"]]["min"] = "zero"
+    elif how == "float-indices":
+        anim["channels"][2]["sampler"] = 2.0
+        anim["samplers"][2]["input"] = float(anim["samplers"][2]["input"])
+    elif how == "an-index-out-of-range":
+        b.doc["skins"][0]["inverseBindMatrices"] = 999
+    elif how == "bufferviews-not-objects":
+        b.doc["bufferViews"].append(7)
+
+
+@pytest.mark.parametrize(
+    "how",
+    [
+        "extensions-used-not-a-list",
+        "a-channel-that-is-a-string",
+        "min-is-a-string",
+        "float-indices",
+        "an-index-out-of-range",
+        "bufferviews-not-objects",
+    ],
+)
+def test_hostile_documents_are_refused_or_written_never_raised(tmp_path, how):
+    b = build(sets=2)
+    _hostile(b, how)
+    path = write_variant(b, tmp_path, "glb")
+    asset = load(path, str(path))
+    writer = GltfWriter(path, asset)
+    plan = FixPlan()
+    clip = asset.clips[0]
+    ch = clip.channels[-1]
+    mesh = asset.meshes[0]
+    wanted = {
+        "keys": [KeyEdit(clip, ch, np.asarray(ch.times)[:2], np.asarray(ch.values)[:2])],
+        "drop": [DropChannel(clip, clip.channels[0])],
+        "sets": [InfluenceEdit(mesh, np.array(mesh.joints)[:, :4], np.array(mesh.weights)[:, :4])],
+    }
+    accepted = []
+    for name, edits in wanted.items():
+        why = writer.refuse(edits)
+        assert why is None or isinstance(why, str)
+        if why is None:
+            for e in edits:
+                apply_edit(e)
+            _track(plan, edits)
+            accepted.append(name)
+    refused_structural = how in ("an-index-out-of-range", "bufferviews-not-objects")
+    assert (accepted == []) == refused_structural, accepted
+    put(writer.write(plan))
+    after = load(path, str(path))
+    if "keys" in accepted:
+        assert len(after.clips[0].channels[-1].times) == 2
+    if "sets" in accepted:
+        assert after.meshes[0].influence_slots == 4
+    assert {i.code for i in after.issues} <= {i.code for i in asset.issues}

@@ -160,9 +160,8 @@ def _refs(doc: dict[str, Any]) -> list[tuple[str, Any, Any, tuple]]:
 
 def _extensions(doc: Any) -> set[str]:
     """Every extension the document uses: declared in ``extensionsUsed`` or present in an ``extensions``."""
-    out = {e for e in doc.get("extensionsUsed", []) if isinstance(e, str)} if isinstance(doc, dict) else set()
-    if isinstance(doc, dict) and not isinstance(doc.get("extensionsUsed", []), list):
-        out = set()
+    used = doc.get("extensionsUsed") if isinstance(doc, dict) else None
+    out = {e for e in used if isinstance(e, str)} if isinstance(used, list) else set()
     stack = [doc]
     while stack:
         x = stack.pop()
