@@ -695,18 +695,21 @@ def test_a_sampler_shared_by_two_channels_is_split_for_the_edited_one(tmp_path):
 
 
 def test_a_data_uri_that_would_outgrow_its_limit_is_refused(tmp_path):
-    from rigcheck.loaders import default_limits
+    from types import SimpleNamespace
 
     path = write_variant(build(), tmp_path, "gltf-data")
     asset = load(path, str(path))
-    writer = GltfWriter(path, asset)
-    writer._source().max_data_uri  # noqa: B018 (read once)
-    writer._src.max_data_uri = len(writer._src.data[0]) + 8
-    assert default_limits().max_data_uri_bytes > len(writer._src.data[0])
+    size = json_of(path)["buffers"][0]["byteLength"]
+    writer = GltfWriter(path, asset, limits=SimpleNamespace(max_data_uri_bytes=size + 8))
     clip = asset.clips[0]
     ch = clip.channels[2]
+    same = KeyEdit(clip, ch, None, -np.asarray(ch.values))
+    assert writer.refuse([same]) is None  # read with the limits the asset was loaded with
     longer = KeyEdit(clip, ch, np.append(ch.times, np.float32(0.9)), np.concatenate([ch.values, ch.values[:1]]))
     assert writer.refuse([longer]) == "the re-packed data URI would be larger than max-data-uri-bytes"
+    tight = GltfWriter(path, asset, limits=SimpleNamespace(max_data_uri_bytes=size // 2))
+    times = json_of(path)["animations"][0]["samplers"][2]["input"]
+    assert tight.refuse([same]) == f"the key times accessor {times}'s buffer cannot be read"
 
 
 def test_renumbering_reaches_images_instancing_sparse_and_skins(tmp_path):

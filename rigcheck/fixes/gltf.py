@@ -206,9 +206,12 @@ def _align(n: int) -> int:
 class GltfWriter:
     """Writes a ``FixPlan`` back into the ``.gltf``/``.glb`` file ``path`` (and its ``.bin`` buffers)."""
 
-    def __init__(self, path: Path, asset: Asset) -> None:
+    def __init__(self, path: Path, asset: Asset, limits: Any = None) -> None:
+        """``limits``: the IO005 options the asset was loaded with (None: the defaults), so that the file
+        is re-read as it was read."""
         self.path = Path(path)
         self.asset = asset
+        self.limits = limits
         self._src: _Src | None = None
         self._src_error: str | None = None
         # the loaded state of every object (before any fix): what the file holds, to map and compare
@@ -239,7 +242,7 @@ class GltfWriter:
         from ..loaders.gltf import _Loader
 
         raw = self.path.read_bytes()
-        loader = _Loader(self.path, str(self.path), None)
+        loader = _Loader(self.path, str(self.path), self.limits)
         glb = None
         try:
             if raw[:4] == GLB_MAGIC:
