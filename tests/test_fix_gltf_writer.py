@@ -927,3 +927,50 @@ def test_hostile_documents_are_refused_or_written_never_raised(tmp_path, how):
     if "sets" in accepted:
         assert after.meshes[0].influence_slots == 4
     assert {i.code for i in after.issues} <= {i.code for i in asset.issues}
+
+
+@pytest.mark.parametrize(
+    "rel", ["khronos-sample-assets/Fox/glTF/Fox.gltf", "khronos-sample-assets/CesiumMan/glTF-Binary/CesiumMan.glb"]
+)
+def test_corpus_files_take_every_kind_of_edit(corpus, tmp_path, rel):
+    """Real files: flipped rotation keys and reversed influence slots in place, every other key dropped,
+    the first channel of each clip dropped; the model reloads with exactly the new keys and influences,
+    and the Khronos validator reports no message it did not report before (counted per code: dropped
+    objects renumber the pointers of the file's own unused ones)."""
+    import shutil
+    from collections import Counter
+
+    src = corpus / "gltf" / rel
+    shutil.copytree(src.parent, tmp_path / "copy", copy_function=shutil.copyfile)
+    path = tmp_path / "copy" / src.name
+    expect = {}
+
+    def steps(asset):
+        for m in asset.meshes:
+            j, w = np.array(m.joints), np.array(m.weights)
+            j[:, :4], w[:, :4] = j[:, 3::-1], w[:, 3::-1]
+            yield [InfluenceEdit(m, j, w)]
+        for c in asset.clips:
+            for ch in c.channels:
+                idx = np.arange(0, len(ch.times), 2)
+                yield [KeyEdit(c, ch, np.asarray(ch.times)[idx], -np.asarray(ch.values)[idx])]
+            yield [DropChannel(c, c.channels[0])]
+        expect["meshes"] = [np.array(m.weights) for m in asset.meshes]
+        expect["clips"] = [[(np.array(ch.times), np.array(ch.values)) for ch in c.channels] for c in asset.clips]
+
+    fix(path, steps)
+    after = load(path, str(path))
+    assert after.issues == []
+    for m, w in zip(after.meshes, expect["meshes"], strict=True):
+        np.testing.assert_array_equal(m.weights, w)
+    for c, keys in zip(after.clips, expect["clips"], strict=True):
+        assert len(c.channels) == len(keys)
+        for ch, (t, v) in zip(c.channels, keys, strict=True):
+            np.testing.assert_array_equal(ch.times, t)
+            np.testing.assert_array_equal(ch.values, v)
+    if _node():
+        from tests.test_khronos_oracle import validate
+
+        got = validate([src, path])
+        before, now = (Counter(m["code"] for m in got[str(p)]["messages"]) for p in (src, path))
+        assert now - before == Counter()
