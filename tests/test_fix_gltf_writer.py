@@ -974,3 +974,26 @@ def test_corpus_files_take_every_kind_of_edit(corpus, tmp_path, rel):
         got = validate([src, path])
         before, now = (Counter(m["code"] for m in got[str(p)]["messages"]) for p in (src, path))
         assert now - before == Counter()
+
+
+def test_an_accessor_whose_bytes_another_accessor_reads_is_refused(tmp_path):
+    b = build()
+    samplers = b.doc["animations"][0]["samplers"]
+    alias = dict(b.doc["accessors"][samplers[0]["output"]])  # another accessor over the same bytes
+    b.doc["accessors"].append(alias)
+    samplers[1]["output"] = len(b.doc["accessors"]) - 1
+    path = write_variant(b, tmp_path, "glb")
+    asset = load(path, str(path))
+    clip = asset.clips[0]
+    ch = clip.channels[0]
+    writer = GltfWriter(path, asset)
+    k = samplers[0]["output"]
+    assert writer.refuse([KeyEdit(clip, ch, None, -np.asarray(ch.values))]) == (
+        f"the key values accessor {k}'s bytes are also another accessor's"
+    )
+    assert writer.refuse([DropChannel(clip, ch)]) is None  # dropped, not written: the bytes stay for the other
+    apply_edit(DropChannel(clip, ch))
+    plan = FixPlan(dropped=[(clip, ch)])
+    put(writer.write(plan))
+    after = load(path, str(path))
+    np.testing.assert_array_equal(after.clips[0].channels[0].values, asset.clips[0].channels[0].values)

@@ -223,6 +223,7 @@ class GltfWriter:
         self._loaded = {id(ch): ch.site.pointer for c in asset.clips for ch in c.channels}
         self._counts: dict[int, int] | None = None  # accessor -> how many places name it
         self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
+        self._alias: set[int] | None = None
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -295,8 +296,9 @@ class GltfWriter:
             loader.release()
 
     # -- mapping and checks -----------------------------------------------------------
-    def _acc(self, src: _Src, k: Any, what: str) -> Any:
-        """Accessor ``k``'s record when its bytes can be rewritten (else refused with why)."""
+    def _acc(self, src: _Src, k: Any, what: str, write: bool = True) -> Any:
+        """Accessor ``k``'s record when its bytes can be rewritten (else refused with why); ``write``
+        False: when they are only dropped (then other accessors may share its bytes)."""
         k = _int(k)
         acc = src.accs[k] if k is not None and 0 <= k < len(src.accs) else None
         if acc is None or not acc.ok:
@@ -317,7 +319,37 @@ class GltfWriter:
         extent = acc.stride * (acc.count - 1) + acc.last if acc.count else 0
         if bv.offset + acc.offset + extent > len(src.data[bv.buffer]):
             raise _Refused(f"the {what} accessor {k}'s bytes are past the end of its buffer")
+        if write and acc.index in self._aliased(src):
+            raise _Refused(f"the {what} accessor {k}'s bytes are also another accessor's")
         return acc
+
+    def _aliased(self, src: _Src) -> set[int]:
+        """The accessors whose bytes overlap another accessor's (interleaved attributes of one view,
+        element by element disjoint, do not): writing one would change the other."""
+        if self._alias is not None:
+            return self._alias
+        spans: dict[int, list[tuple[int, int, Any]]] = {}
+        for acc in src.accs:
+            bv = src.views[acc.view] if acc is not None and acc.ok and acc.view is not None else None
+            if bv is None or bv.buffer is None or not acc.count:
+                continue
+            start = bv.offset + acc.offset
+            spans.setdefault(bv.buffer, []).append((start, start + acc.stride * (acc.count - 1) + acc.last, acc))
+        out: set[int] = set()
+        for items in spans.values():
+            items.sort(key=lambda x: (x[0], x[1]))
+            active: list[tuple[int, int, Any]] = []
+            for start, end, acc in items:
+                active = [a for a in active if a[1] > start]
+                if len(active) > 64:  # a pile of overlapping accessors: none is written
+                    out.update(a[2].index for a in active)
+                    out.add(acc.index)
+                for a in active if len(active) <= 64 else []:
+                    if not _interleaved(a[2], acc):
+                        out.update((a[2].index, acc.index))
+                active.append((start, end, acc))
+        self._alias = out
+        return out
 
     def _buffer_file(self, b: int) -> Path | None:
         """The absolute path of buffer ``b``'s file as the loader listed it, when inside the asset's folder."""
@@ -372,7 +404,7 @@ class GltfWriter:
         mt = CHANNEL_RE.match(ch.site.pointer or "")
         return ("animations", int(mt.group(1)), "channels", int(mt.group(2))) if mt else ("?",)
 
-    def _sampler(self, src: _Src, ch: Channel) -> tuple[int, int, Any, Any, Any]:
+    def _sampler(self, src: _Src, ch: Channel, write: bool = True) -> tuple[int, int, Any, Any, Any]:
         """``(a, c, sampler object, input accessor, output accessor)`` of a channel, checked."""
         mt = CHANNEL_RE.match(ch.site.pointer or "")
         if not mt:
@@ -382,8 +414,8 @@ class GltfWriter:
         smp = _get(src.doc, "animations", a, "samplers", s) if s is not None else None
         if not isinstance(smp, dict):
             raise _Refused("the channel's sampler is not in the file")
-        ia = self._acc(src, smp.get("input"), "key times")
-        oa = self._acc(src, smp.get("output"), "key values")
+        ia = self._acc(src, smp.get("input"), "key times", write)
+        oa = self._acc(src, smp.get("output"), "key values", write)
         if ia.ctype != 5126 or ia.type != "SCALAR":
             raise _Refused("the key times are not FLOAT scalars")
         if not (oa.ctype == 5126 or oa.normalized):
@@ -449,7 +481,7 @@ class GltfWriter:
             size = len(times) != ia.count or values.size != oa.count * oa.ncomp
             return size or len(users) > 1 or self._shared(src, [ia, oa])
         if isinstance(e, DropChannel):
-            a, c, _, _, _ = self._sampler(src, e.channel)
+            a, c, _, _, _ = self._sampler(src, e.channel, write=False)
             chans = _get(src.doc, "animations", a, "channels")
             gone = {p for ch_id, p in self._loaded.items() if p is not None and p.startswith(f"/animations/{a}/")} - {
                 ch.site.pointer for ch in e.clip.channels
@@ -611,6 +643,16 @@ class GltfWriter:
                     if np.array_equal((rr / DIVISOR[wa.ctype]).astype(np.float32), ww):
                         enc = np.ascontiguousarray(rr, wa.dtype)
                 state.slot_want[("attr", m, p, f"WEIGHTS_{i}")] = enc if enc is not None else _encode(ww, wa)
+
+
+def _interleaved(a: Any, b: Any) -> bool:
+    """Two accessors of one bufferView with one stride whose elements' bytes are disjoint."""
+    if a.view != b.view or a.stride != b.stride or a.stride < a.elem + b.elem:
+        return False
+    lo, hi = sorted((a, b), key=lambda x: x.offset)
+    if hi.offset - lo.offset >= lo.stride:
+        return False
+    return lo.offset + lo.elem <= hi.offset and hi.offset + hi.elem <= lo.offset + lo.stride
 
 
 def _same(a: Channel | None, b: Channel | None) -> bool:
