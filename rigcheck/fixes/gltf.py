@@ -19,10 +19,12 @@ removed and every reference renumbered. The JSON is re-serialized only when it c
 original layout (indent, separators, ASCII escaping), every other property in its order.
 
 ``refuse`` says why an object's edits cannot be written ("not fixable here: <reason>"): compressed
-data, sparse accessors, accessors without readable bytes, values a component type cannot hold,
-instances of one primitive whose fixes differ, the last channel of an animation, and size-changing
-edits in a file that uses an extension whose references rigcheck cannot renumber (or meshopt).
-Whatever ``refuse`` accepts, ``write`` writes.
+data, sparse accessors, accessors without readable bytes (re-read with the ``limits`` the asset was
+loaded with), accessors whose bytes another accessor also reads, values a component type cannot
+hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
+animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
+uses an extension whose references rigcheck cannot renumber (or meshopt). Whatever ``refuse``
+accepts, ``write`` writes; it never raises on a file (what it cannot judge it refuses).
 """
 
 from __future__ import annotations
