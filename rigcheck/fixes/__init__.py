@@ -147,7 +147,7 @@ def writer_for(path: Path, asset: Asset, edit_references: bool = False) -> tuple
         from .gltf import GltfWriter
 
         return GltfWriter(path, asset), None
-    if asset.format == "usd":
+    if asset.format in ("usd", "usda", "usdc", "usdz"):  # the USD loader names the file's own format
         from .usd import UsdWriter
 
         return UsdWriter(path, asset, edit_references=edit_references), None

@@ -1,0 +1,552 @@
+"""The USD fix writer (``rigcheck.fixes.usd.UsdWriter``): edits written into the layer that authors
+the value, every other spec and field of every layer unchanged, refusals with their reasons."""
+
+from __future__ import annotations
+
+import shutil
+import struct
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pxr = pytest.importorskip("pxr")
+from pxr import Sdf  # noqa: E402
+
+from rigcheck.fixes import DropChannel, FixPlan, InfluenceEdit, KeyEdit, apply_edit, writer_for  # noqa: E402
+from rigcheck.fixes.usd import UsdWriter  # noqa: E402
+from rigcheck.loaders import load  # noqa: E402
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+
+SKEL = """\
+def SkelRoot "Char" (
+    prepend apiSchemas = ["SkelBindingAPI"]
+)
+{
+    def Skeleton "Skel" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {
+        uniform token[] joints = ["A", "A/B", "A/B/C"]
+        uniform matrix4d[] bindTransforms = [((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,0,0,1)),
+            ((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,1,0,1)), ((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,2,0,1))]
+        uniform matrix4d[] restTransforms = [((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,0,0,1)),
+            ((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,1,0,1)), ((1,0,0,0),(0,1,0,0),(0,0,1,0),(0,1,0,1))]
+        rel skel:animationSource = </Char/Skel/Anim>
+%(anim)s
+    }
+
+    def Mesh "Body" (
+        prepend apiSchemas = ["SkelBindingAPI"]
+    )
+    {
+        rel skel:skeleton = </Char/Skel>
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+        int[] faceVertexCounts = [3]
+        int[] faceVertexIndices = [0, 1, 2]
+%(influences)s
+    }
+}
+"""
+
+ANIM = """\
+        def SkelAnimation "Anim"
+        {
+            uniform token[] joints = ["A", "A/B", "A/B/C"]
+            float3[] translations = [(0, 0, 0), (0, 1, 0), (0, 1, 0)]
+            quatf[] rotations.timeSamples = {
+                0: [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0)],
+                12: [(0.8, 0.6, 0, 0), (1, 0, 0, 0), (0.8, 0, 0.6, 0)],
+                24: [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0)],
+            }
+            half3[] scales = [(1, 1, 1), (1, 1, 1), (1, 1, 1)]
+        }"""
+
+# skel:joints in another order than the skeleton's: local 0 = A/B/C (rig 2), 1 = A (rig 0), 2 = A/B (rig 1)
+INFLUENCES = """\
+        uniform token[] skel:joints = ["A/B/C", "A", "A/B"]
+        int[] primvars:skel:jointIndices = [1, 2, 0, 1, 2, 0, 1, 2, 0] (
+            elementSize = 3
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [0.25, 0.5, 0.25, 0.5, 0.25, 0.25, 0.6, 0.3, 0.1] (
+            elementSize = 3
+            interpolation = "vertex"
+        )"""
+
+HEADER = '#usda 1.0\n(\n    defaultPrim = "Char"\n    timeCodesPerSecond = 24\n)\n\n'
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def _stage_text(anim: str = ANIM, influences: str = INFLUENCES, header: str = HEADER) -> str:
+    return header + SKEL % {"anim": anim, "influences": influences}
+
+
+def _specs(layer) -> dict[str, dict[str, str]]:
+    """Every spec of a layer: its fields (metadata, default, time samples, prim children order), as text."""
+    out: dict[str, dict[str, str]] = {}
+
+    def visit(path) -> None:
+        spec = layer.GetObjectAtPath(path)
+        if spec is None:
+            return
+        fields = {k: repr(spec.GetInfo(k)) for k in spec.ListInfoKeys()}
+        if isinstance(spec, Sdf.PrimSpec):
+            fields["<children>"] = repr([c.name for c in spec.nameChildren])
+            # sorted: USD's text writer lists properties alphabetically (without propertyOrder metadata,
+            # which is kept as a field), and their order in a prim spec has no meaning in composition
+            fields["<properties>"] = repr(sorted(p.name for p in spec.properties))
+        out[str(path)] = fields
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return out
+
+
+def _open_bytes(data: bytes, tmp: Path, name: str):
+    f = tmp / name
+    f.write_bytes(data)
+    return Sdf.Layer.OpenAsAnonymous(str(f))
+
+
+def _changed(before, after) -> dict[str, set[str]]:
+    """Per spec path, the fields that differ (a spec added or removed: the field ``<spec>``)."""
+    a, b = _specs(before), _specs(after)
+    out: dict[str, set[str]] = {}
+    for p in set(a) | set(b):
+        if p not in a or p not in b:
+            out[p] = {"<spec>"}
+            continue
+        diff = {k for k in set(a[p]) | set(b[p]) if a[p].get(k) != b[p].get(k)}
+        if diff:
+            out[p] = diff
+    return out
+
+
+def _channel(clip, attr: str, joint: str):
+    return next(c for c in clip.channels if c.site.path.endswith("." + attr) and c.site.joint == joint)
+
+
+def _fix(path: Path, edits_of, edit_references: bool = False):
+    """Load, make the edits (``edits_of(asset)``), ask the writer, apply, write: ``(writer, reason, out)``."""
+    asset = load(path)
+    writer, why = writer_for(path, asset, edit_references=edit_references)
+    assert why is None and isinstance(writer, UsdWriter)
+    edits = edits_of(asset)
+    reason = writer.refuse(edits)
+    if reason is not None:
+        return asset, reason, {}
+    plan = FixPlan()
+    for e in edits:
+        apply_edit(e)
+        if isinstance(e, InfluenceEdit):
+            plan.meshes.append(e.mesh)
+        elif isinstance(e, KeyEdit):
+            plan.channels.append((e.clip, e.channel))
+        else:
+            plan.dropped.append((e.clip, e.channel))
+    return asset, None, writer.write(plan)
+
+
+def _save(out: dict[Path, bytes], dest: Path) -> None:
+    for p, data in out.items():
+        assert p.is_absolute() and dest in p.parents or p.parent == dest
+        p.write_bytes(data)
+
+
+# -- KeyEdit ---------------------------------------------------------------------------------------------
+
+
+def test_key_edit_fixture_writes_only_the_edited_attribute(tmp_path):
+    path = tmp_path / "bad-usd.usda"
+    shutil.copy(FIXTURES / "clp007" / "bad-usd.usda", path)
+    before = Sdf.Layer.OpenAsAnonymous(str(path))
+    new = None
+
+    def edits(asset):
+        nonlocal new
+        clip = asset.clips[0]
+        ch = _channel(clip, "rotations", "Hips/Spine/Chest")
+        new = np.array(ch.values)
+        new[2] = [0.0, 0.0, 0.6, 0.8]  # (x, y, z, w)
+        return [KeyEdit(clip, ch, None, new)]
+
+    _, reason, out = _fix(path, edits)
+    assert reason is None and list(out) == [path]
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    assert _changed(before, after) == {"/Character/Skeleton/bend.rotations": {"timeSamples"}}
+    q = after.QueryTimeSample("/Character/Skeleton/bend.rotations", 12.0)
+    assert tuple(q[1].GetImaginary()) == (0.0, 0.0, pytest.approx(0.6)) and q[1].GetReal() == pytest.approx(0.8)
+    # the other joints' samples are the same values, bit for bit
+    old = before.QueryTimeSample("/Character/Skeleton/bend.rotations", 12.0)
+    assert q[0] == old[0] and q[2] == old[2]
+    path.write_bytes(out[path])
+    clip = load(path).clips[0]
+    assert np.array_equal(_channel(clip, "rotations", "Hips/Spine/Chest").values, new.astype(np.float32))
+
+
+def test_times_shared_set_by_the_loader(tmp_path):
+    path = _write(tmp_path / "a.usda", _stage_text())
+    clip = load(path).clips[0]
+    assert len(clip.channels) == 9 and all(c.times_shared for c in clip.channels)
+
+
+def test_new_times_need_every_joint_of_the_attribute(tmp_path):
+    path = _write(tmp_path / "a.usda", _stage_text())
+
+    def one(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "rotations", "A")
+        return [KeyEdit(clip, ch, np.asarray(ch.times[[0, 2]]), np.asarray(ch.values[[0, 2]]))]
+
+    _, reason, out = _fix(path, one)
+    assert reason == "USD keys are shared by all joints of rotations: every joint's keys must change alike"
+    assert out == {}
+    before = Sdf.Layer.OpenAsAnonymous(str(path))
+
+    def every(asset):
+        clip = asset.clips[0]
+        chans = [c for c in clip.channels if c.site.path.endswith(".rotations")]
+        return [KeyEdit(clip, c, np.asarray(c.times[[0, 2]]), np.asarray(c.values[[0, 2]])) for c in chans]
+
+    _, reason, out = _fix(path, every)
+    assert reason is None
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    assert _changed(before, after) == {"/Char/Skel/Anim.rotations": {"timeSamples"}}
+    assert after.ListTimeSamplesForPath("/Char/Skel/Anim.rotations") == [0.0, 24.0]
+    path.write_bytes(out[path])
+    clip = load(path).clips[0]
+    assert np.array_equal(_channel(clip, "rotations", "A/B/C").times, np.asarray([0.0, 1.0], np.float32))
+
+
+def test_sublayer_offset_value_needs_edit_references(tmp_path):
+    sub = _write(tmp_path / "anim.usda", HEADER + 'over "Char" {\n over "Skel" {\n' + ANIM + "\n }\n}\n")
+    root_text = _stage_text(
+        anim="", header=HEADER.replace(")\n", "    subLayers = [@anim.usda@ (offset = 10)]\n)\n", 1)
+    )
+    path = _write(tmp_path / "root.usda", root_text)
+    root_before = path.read_bytes()
+    sub_before = Sdf.Layer.OpenAsAnonymous(str(sub))
+
+    def edits(asset):
+        clip = asset.clips[0]
+        chans = [c for c in clip.channels if c.site.path.endswith(".rotations")]
+        times = np.asarray(chans[0].times)
+        assert times.tolist() == [10 / 24, 22 / 24, 34 / 24] or np.allclose(times, [10 / 24, 22 / 24, 34 / 24])
+        new_t = np.concatenate([times, [np.float32(46 / 24)]])
+        return [KeyEdit(clip, c, new_t, np.concatenate([c.values, c.values[:1]])) for c in chans]
+
+    _, reason, out = _fix(path, edits)
+    assert reason == "the value is authored in anim.usda; use --edit-references"
+    _, reason, out = _fix(path, edits, edit_references=True)
+    assert reason is None and list(out) == [sub]
+    after = _open_bytes(out[sub], tmp_path, "after.usda")
+    assert _changed(sub_before, after) == {"/Char/Skel/Anim.rotations": {"timeSamples"}}
+    # the kept keys keep their layer times; the new one is mapped back through the offset (stage 46 -> 36)
+    assert after.ListTimeSamplesForPath("/Char/Skel/Anim.rotations") == [0.0, 12.0, 24.0, pytest.approx(36.0)]
+    sub.write_bytes(out[sub])
+    assert path.read_bytes() == root_before
+    clip = load(path).clips[0]
+    assert len(_channel(clip, "rotations", "A").times) == 4
+
+
+def test_referenced_layer(tmp_path):
+    _write(tmp_path / "char.usda", _stage_text())
+    path = _write(
+        tmp_path / "shot.usda",
+        '#usda 1.0\n(\n    defaultPrim = "Shot"\n)\n\ndef "Shot" (\n    prepend references = @char.usda@\n)\n{\n}\n',
+    )
+
+    def edits(asset):
+        mesh = asset.meshes[0]
+        j, w = np.array(mesh.joints), np.array(mesh.weights)
+        order = np.argsort(-w, axis=1, kind="stable")
+        return [InfluenceEdit(mesh, np.take_along_axis(j, order, 1), np.take_along_axis(w, order, 1))]
+
+    _, reason, _ = _fix(path, edits)
+    assert reason == "the value is authored in char.usda; use --edit-references"
+    before = Sdf.Layer.OpenAsAnonymous(str(tmp_path / "char.usda"))
+    _, reason, out = _fix(path, edits, edit_references=True)
+    assert reason is None and list(out) == [tmp_path / "char.usda"]
+    after = _open_bytes(out[tmp_path / "char.usda"], tmp_path, "after.usda")
+    assert _changed(before, after) == {
+        "/Char/Body.primvars:skel:jointIndices": {"default"},
+        "/Char/Body.primvars:skel:jointWeights": {"default"},
+    }
+    # sorted by weight, in the prim's skel:joints order (A/B/C, A, A/B): vertex 0 had A(.25) A/B(.5) A/B/C(.25)
+    assert list(after.GetAttributeAtPath("/Char/Body.primvars:skel:jointIndices").default) == [
+        2,
+        1,
+        0,
+        1,
+        2,
+        0,
+        1,
+        2,
+        0,
+    ]
+    assert list(after.GetAttributeAtPath("/Char/Body.primvars:skel:jointWeights").default) == pytest.approx(
+        [0.5, 0.25, 0.25, 0.5, 0.25, 0.25, 0.6, 0.3, 0.1]
+    )
+    (tmp_path / "char.usda").write_bytes(out[tmp_path / "char.usda"])
+    mesh = load(path).meshes[0]
+    assert mesh.joints.tolist() == [[1, 0, 2], [0, 1, 2], [0, 1, 2]]
+    assert np.array_equal(mesh.weights[0], np.asarray([0.5, 0.25, 0.25], np.float32))
+
+
+# -- InfluenceEdit ---------------------------------------------------------------------------------------
+
+
+def test_influence_limit_updates_element_size(tmp_path):
+    path = _write(tmp_path / "a.usda", _stage_text())
+    before = Sdf.Layer.OpenAsAnonymous(str(path))
+
+    def edits(asset):
+        mesh = asset.meshes[0]
+        j = np.asarray(mesh.joints)[:, :2]
+        w = np.asarray(mesh.weights)[:, :2]
+        return [InfluenceEdit(mesh, j, w / w.sum(axis=1, keepdims=True))]
+
+    asset, reason, out = _fix(path, edits)
+    assert reason is None
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    assert _changed(before, after) == {
+        "/Char/Body.primvars:skel:jointIndices": {"default", "elementSize"},
+        "/Char/Body.primvars:skel:jointWeights": {"default", "elementSize"},
+    }
+    assert after.GetAttributeAtPath("/Char/Body.primvars:skel:jointIndices").GetInfo("elementSize") == 2
+    path.write_bytes(out[path])
+    mesh = load(path).meshes[0]
+    assert mesh.joints.shape == (3, 2) and np.array_equal(mesh.weights, asset.meshes[0].weights)
+    assert mesh.joints.tolist() == [[0, 1], [0, 1], [0, 1]]
+
+
+def test_rigid_binding_stays_constant(tmp_path):
+    rigid = """\
+        uniform token[] skel:joints = ["A/B", "A"]
+        int[] primvars:skel:jointIndices = [1, 0] (
+            elementSize = 2
+            interpolation = "constant"
+        )
+        float[] primvars:skel:jointWeights = [0.25, 0.75] (
+            elementSize = 2
+            interpolation = "constant"
+        )"""
+    path = _write(tmp_path / "a.usda", _stage_text(influences=rigid))
+
+    def edits(asset):
+        mesh = asset.meshes[0]
+        assert mesh.rigid and mesh.joints.tolist()[0] == [0, 1]
+        j, w = np.array(mesh.joints)[:, ::-1], np.array(mesh.weights)[:, ::-1]
+        return [InfluenceEdit(mesh, j, w)]
+
+    _, reason, out = _fix(path, edits)
+    assert reason is None
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    ji = after.GetAttributeAtPath("/Char/Body.primvars:skel:jointIndices")
+    assert list(ji.default) == [0, 1] and ji.GetInfo("interpolation") == "constant"
+    assert list(after.GetAttributeAtPath("/Char/Body.primvars:skel:jointWeights").default) == [0.75, 0.25]
+
+
+def test_joint_outside_skel_joints_refused(tmp_path):
+    partial = INFLUENCES.replace('["A/B/C", "A", "A/B"]', '["A/B/C", "A/B"]').replace(
+        "[1, 2, 0, 1, 2, 0, 1, 2, 0]", "[1, 0, 1, 1, 0, 1, 1, 0, 1]"
+    )
+    path = _write(tmp_path / "a.usda", _stage_text(influences=partial))
+
+    def edits(asset):
+        mesh = asset.meshes[0]
+        j = np.zeros_like(mesh.joints)  # rig joint 0 ("A") is not in skel:joints
+        return [InfluenceEdit(mesh, j, np.array(mesh.weights))]
+
+    _, reason, out = _fix(path, edits)
+    assert reason == "joint 'A' is not in the prim's skel:joints: the index cannot be written" and out == {}
+
+
+# -- DropChannel -----------------------------------------------------------------------------------------
+
+
+def test_drop_joint_only_with_all_its_channels(tmp_path):
+    path = _write(tmp_path / "a.usda", _stage_text())
+    before = Sdf.Layer.OpenAsAnonymous(str(path))
+
+    def partial(asset):
+        clip = asset.clips[0]
+        return [DropChannel(clip, _channel(clip, "translations", "A/B"))]
+
+    _, reason, _ = _fix(path, partial)
+    assert reason == (
+        "joint 'A/B' keeps its rotations, scales: a joint leaves a USD SkelAnimation only with all its channels"
+    )
+
+    def whole(asset):
+        clip = asset.clips[0]
+        return [DropChannel(clip, _channel(clip, a, "A/B")) for a in ("translations", "rotations", "scales")]
+
+    _, reason, out = _fix(path, whole)
+    assert reason is None
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    anim = "/Char/Skel/Anim"
+    assert _changed(before, after) == {
+        f"{anim}.joints": {"default"},
+        f"{anim}.translations": {"default"},
+        f"{anim}.rotations": {"timeSamples"},
+        f"{anim}.scales": {"default"},
+    }
+    assert list(after.GetAttributeAtPath(f"{anim}.joints").default) == ["A", "A/B/C"]
+    path.write_bytes(out[path])
+    clip = load(path).clips[0]
+    assert sorted({c.site.joint for c in clip.channels}) == ["A", "A/B/C"]
+    assert np.array_equal(_channel(clip, "rotations", "A/B/C").values[1], np.asarray([0, 0.6, 0, 0.8], np.float32))
+
+
+# -- usdz ------------------------------------------------------------------------------------------------
+
+
+def test_usdz_round_trip_keeps_other_entries(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    layer_text = _stage_text()
+    Sdf.Layer.FindOrOpen(str(_write(src / "char.usda", layer_text))).Export(str(src / "char.usdc"))
+    (src / "tex.png").write_bytes(bytes(range(256)) * 3)
+    path = tmp_path / "char.usdz"
+    w = Sdf.ZipFileWriter.CreateNew(str(path))
+    w.AddFile(str(src / "char.usdc"), "char.usdc")
+    w.AddFile(str(src / "tex.png"), "textures/tex.png")
+    w.Save()
+    new = None
+
+    def edits(asset):
+        nonlocal new
+        clip = asset.clips[0]
+        ch = _channel(clip, "translations", "A")
+        new = np.asarray([[0.0, 0.5, 0.0]], np.float32)
+        return [KeyEdit(clip, ch, None, new)]
+
+    _, reason, out = _fix(path, edits)
+    assert reason is None and list(out) == [path]
+    old_zip = zipfile.ZipFile(path)
+    new_zip = zipfile.ZipFile(__import__("io").BytesIO(out[path]))
+    assert [i.filename for i in new_zip.infolist()] == ["char.usdc", "textures/tex.png"]
+    assert new_zip.read("textures/tex.png") == old_zip.read("textures/tex.png")
+    for info in new_zip.infolist():
+        assert info.compress_type == zipfile.ZIP_STORED
+        nlen, xlen = struct.unpack("<HH", out[path][info.header_offset + 26 : info.header_offset + 30])
+        assert (info.header_offset + 30 + nlen + xlen) % 64 == 0
+    before = _open_bytes(old_zip.read("char.usdc"), tmp_path, "before.usdc")
+    after = _open_bytes(new_zip.read("char.usdc"), tmp_path, "after.usdc")
+    assert new_zip.read("char.usdc").startswith(b"PXR-USDC")
+    assert _changed(before, after) == {"/Char/Skel/Anim.translations": {"default"}}
+    path.write_bytes(out[path])
+    clip = load(path).clips[0]
+    assert np.array_equal(_channel(clip, "translations", "A").values, new)
+    assert not [i for i in load(path).issues if i.code != "IO009"]
+
+
+# -- refusals --------------------------------------------------------------------------------------------
+
+
+def test_variant_value_refused(tmp_path):
+    variant = """\
+        def SkelAnimation "Anim" (
+            variants = { string take = "one" }
+            prepend variantSets = "take"
+        )
+        {
+            uniform token[] joints = ["A", "A/B", "A/B/C"]
+            float3[] translations = [(0, 0, 0), (0, 1, 0), (0, 1, 0)]
+            half3[] scales = [(1, 1, 1), (1, 1, 1), (1, 1, 1)]
+            variantSet "take" = {
+                "one" {
+                    quatf[] rotations = [(1, 0, 0, 0), (1, 0, 0, 0), (0.8, 0.6, 0, 0)]
+                }
+            }
+        }"""
+    path = _write(tmp_path / "a.usda", _stage_text(anim=variant))
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "rotations", "A/B/C")
+        return [KeyEdit(clip, ch, None, np.asarray([[0, 0, 0, 1]], np.float32))]
+
+    _, reason, out = _fix(path, edits)
+    assert reason == "rotations is authored in a variant (/Char/Skel/Anim{take=one}), which rigcheck does not edit"
+    assert out == {}
+
+
+def test_layer_outside_the_folder_is_never_read_or_written(tmp_path):
+    inside = tmp_path / "asset"
+    inside.mkdir()
+    outside = _write(tmp_path / "evil.usda", HEADER + 'over "Char" {\n over "Skel" {\n' + ANIM + "\n }\n}\n")
+    evil_before = outside.read_bytes()
+    header = HEADER.replace(")\n", "    subLayers = [@../evil.usda@, @linked.usda@]\n)\n", 1)
+    path = _write(inside / "root.usda", _stage_text(header=header))
+    (inside / "linked.usda").symlink_to(outside)
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "rotations", "A")
+        v = np.array(ch.values)
+        v[1] = [0, 0, 0, 1]
+        return [KeyEdit(clip, ch, None, v)]
+
+    asset, reason, out = _fix(path, edits, edit_references=True)
+    assert {i.code for i in asset.issues} == {"IO004"}
+    assert reason is None and list(out) == [path]  # the value read is the root layer's own
+    assert outside.read_bytes() == evil_before
+
+
+def test_symlinked_layer_in_folder_refused(tmp_path):
+    real = _write(tmp_path / "real_anim.usda", HEADER + 'over "Char" {\n over "Skel" {\n' + ANIM + "\n }\n}\n")
+    (tmp_path / "anim.usda").symlink_to(real)
+    header = HEADER.replace(")\n", "    subLayers = [@anim.usda@]\n)\n", 1)
+    path = _write(tmp_path / "root.usda", _stage_text(anim="", header=header))
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "translations", "A")
+        return [KeyEdit(clip, ch, None, np.asarray([[1, 0, 0]], np.float32))]
+
+    _, reason, _ = _fix(path, edits, edit_references=True)
+    assert reason == "the value is authored in anim.usda, which is no layer file the loader read in the folder"
+
+
+@pytest.mark.parametrize(
+    "bad, why",
+    [
+        ("shape", "the new keys of rotations are not one 4-vector per key time"),
+        ("nan", "the new keys are not finite"),
+        ("order", "USD time samples are strictly increasing"),
+    ],
+)
+def test_hostile_edits_refused(tmp_path, bad, why):
+    path = _write(tmp_path / "a.usda", _stage_text())
+
+    def edits(asset):
+        clip = asset.clips[0]
+        chans = [c for c in clip.channels if c.site.path.endswith(".rotations")]
+        v = np.array(chans[0].values)
+        if bad == "shape":
+            return [KeyEdit(clip, chans[0], None, v[:, :3])]
+        if bad == "nan":
+            v[0, 0] = np.nan
+            return [KeyEdit(clip, chans[0], None, v)]
+        t = np.asarray(chans[0].times)[::-1]
+        return [KeyEdit(clip, c, t, np.array(c.values)) for c in chans]
+
+    _, reason, out = _fix(path, edits)
+    assert reason == why and out == {}
+
+
+def test_writer_for_names_usd_formats(tmp_path):
+    path = _write(tmp_path / "a.usda", _stage_text())
+    asset = load(path)
+    assert asset.format == "usda"
+    writer, why = writer_for(path, asset)
+    assert isinstance(writer, UsdWriter) and why is None
+    assert writer.write(FixPlan()) == {}
