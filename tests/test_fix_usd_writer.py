@@ -88,6 +88,12 @@ def _stage_text(anim: str = ANIM, influences: str = INFLUENCES, header: str = HE
     return header + SKEL % {"anim": anim, "influences": influences}
 
 
+def _text(value) -> str:
+    """A field's value as text that is equal when the values are (list ops print their items with str)."""
+    text = repr(value)
+    return str(value) if " object at 0x" in text else text
+
+
 def _specs(layer) -> dict[str, dict[str, str]]:
     """Every spec of a layer: its fields (metadata, default, time samples, prim children order), as text."""
     out: dict[str, dict[str, str]] = {}
@@ -96,7 +102,7 @@ def _specs(layer) -> dict[str, dict[str, str]]:
         spec = layer.GetObjectAtPath(path)
         if spec is None:
             return
-        fields = {k: repr(spec.GetInfo(k)) for k in spec.ListInfoKeys()}
+        fields = {k: _text(spec.GetInfo(k)) for k in spec.ListInfoKeys()}
         if isinstance(spec, Sdf.PrimSpec):
             fields["<children>"] = repr([c.name for c in spec.nameChildren])
             # sorted: USD's text writer lists properties alphabetically (without propertyOrder metadata,
@@ -108,8 +114,12 @@ def _specs(layer) -> dict[str, dict[str, str]]:
     return out
 
 
+_OPENED = iter(range(1 << 30))
+
+
 def _open_bytes(data: bytes, tmp: Path, name: str):
-    f = tmp / name
+    """A layer of ``data``, in a file of its own: a crate layer maps its file and reads it lazily."""
+    f = tmp / f"{next(_OPENED)}-{name}"
     f.write_bytes(data)
     return Sdf.Layer.OpenAsAnonymous(str(f))
 
@@ -550,3 +560,70 @@ def test_writer_for_names_usd_formats(tmp_path):
     writer, why = writer_for(path, asset)
     assert isinstance(writer, UsdWriter) and why is None
     assert writer.write(FixPlan()) == {}
+
+
+# -- the corpus ------------------------------------------------------------------------------------------
+
+
+def _layers_of(path: Path, files: dict[Path, bytes], tmp: Path) -> dict[str, object]:
+    """Every USD layer of a file's written bytes (a usdz: each layer entry), opened anonymously."""
+    out = {}
+    for p, data in files.items():
+        if p.suffix.lower() == ".usdz":
+            z = zipfile.ZipFile(__import__("io").BytesIO(data))
+            for n in z.namelist():
+                if n.rsplit(".", 1)[-1] in ("usda", "usdc", "usd"):
+                    raw = z.read(n)
+                    out[f"{p}[{n}]"] = _open_bytes(
+                        raw, tmp, f"{len(out)}.{'usdc' if raw[:8] == b'PXR-USDC' else 'usda'}"
+                    )
+        else:
+            out[str(p)] = _open_bytes(data, tmp, f"{len(out)}.{'usdc' if data[:8] == b'PXR-USDC' else 'usda'}")
+    return out
+
+
+def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
+    """Every mesh's influences and every channel's keys of every corpus USD file written back as they are
+    (through the whole writer: the stage composed, the authoring layer found, the copy edited and
+    re-exported, a usdz re-packed): every spec and field of every written layer is what it was. Nothing
+    is refused (every corpus value is authored in its own file: no variant, clip or other package)."""
+    files = sorted(p for p in (corpus / "usd").rglob("*") if p.suffix.lower() in (".usda", ".usdc", ".usdz"))
+    assert files
+    written = refused = 0
+    reasons: set[str] = set()
+    for path in files:
+        asset = load(path)
+        if not asset.meshes and not asset.clips:
+            continue
+        writer, _ = writer_for(path, asset, edit_references=True)
+        plan = FixPlan()
+        for m in asset.meshes:
+            if m.usdskel_unbound is None and m.joints.size:
+                e = InfluenceEdit(m, np.array(m.joints), np.array(m.weights))
+                why = writer.refuse([e])
+                if why is None:
+                    plan.meshes.append(m)
+                else:
+                    refused += 1
+                    reasons.add(why)
+        for clip in asset.clips:
+            for ch in clip.channels:
+                why = writer.refuse([KeyEdit(clip, ch, None, np.array(ch.values))])
+                if why is None:
+                    plan.channels.append((clip, ch))
+                else:
+                    refused += 1
+                    reasons.add(why)
+        if not plan.changed:
+            continue
+        out = writer.write(plan)
+        assert out and all(p == path or path.parent in p.parents for p in out)
+        originals = {p: p.read_bytes() for p in out}
+        before = _layers_of(path, originals, tmp_path)
+        after = _layers_of(path, out, tmp_path)
+        assert set(before) == set(after)
+        for key in before:
+            assert _changed(before[key], after[key]) == {}, key
+        written += 1
+    assert written == 23, (written, refused, reasons)  # the corpus files with skinned meshes or clips
+    assert refused == 0, reasons
