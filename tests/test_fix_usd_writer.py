@@ -627,3 +627,131 @@ def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
         written += 1
     assert written == 23, (written, refused, reasons)  # the corpus files with skinned meshes or clips
     assert refused == 0, reasons
+
+
+def test_layer_of_another_package_refused(tmp_path):
+    src = _write(tmp_path / "anim.usda", HEADER + 'over "Char" {\n over "Skel" {\n' + ANIM + "\n }\n}\n")
+    w = Sdf.ZipFileWriter.CreateNew(str(tmp_path / "anim.usdz"))
+    w.AddFile(str(src), "anim.usda")
+    w.Save()
+    src.unlink()
+    header = HEADER.replace(")\n", "    subLayers = [@anim.usdz@]\n)\n", 1)
+    path = _write(tmp_path / "root.usda", _stage_text(anim="", header=header))
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "translations", "A")
+        return [KeyEdit(clip, ch, None, np.asarray([[1, 0, 0]], np.float32))]
+
+    _, reason, _ = _fix(path, edits, edit_references=True)
+    assert reason == "the value is authored in anim.usdz, a layer inside another package"
+
+
+def test_usdz_sublayer_entry_needs_edit_references(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    _write(src / "anim.usda", HEADER + 'over "Char" {\n over "Skel" {\n' + ANIM + "\n }\n}\n")
+    header = HEADER.replace(")\n", "    subLayers = [@anim.usda@]\n)\n", 1)
+    _write(src / "root.usda", _stage_text(anim="", header=header))
+    path = tmp_path / "char.usdz"
+    w = Sdf.ZipFileWriter.CreateNew(str(path))
+    w.AddFile(str(src / "root.usda"), "root.usda")
+    w.AddFile(str(src / "anim.usda"), "anim.usda")
+    w.Save()
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "scales", "A/B")
+        return [KeyEdit(clip, ch, None, np.asarray([[2, 2, 2]], np.float32))]
+
+    _, reason, _ = _fix(path, edits)
+    assert reason == "the value is authored in char.usdz[anim.usda]; use --edit-references"
+    _, reason, out = _fix(path, edits, edit_references=True)
+    assert reason is None and list(out) == [path]
+    old_zip, new_zip = zipfile.ZipFile(path), zipfile.ZipFile(__import__("io").BytesIO(out[path]))
+    assert new_zip.namelist() == ["root.usda", "anim.usda"]
+    assert new_zip.read("root.usda") == old_zip.read("root.usda")
+    before = _open_bytes(old_zip.read("anim.usda"), tmp_path, "before.usda")
+    after = _open_bytes(new_zip.read("anim.usda"), tmp_path, "after.usda")
+    assert _changed(before, after) == {"/Char/Skel/Anim.scales": {"default"}}
+    path.write_bytes(out[path])
+    clip = load(path).clips[0]
+    assert _channel(clip, "scales", "A/B").values.tolist() == [[2.0, 2.0, 2.0]]
+
+
+def test_value_clip_refused(tmp_path):
+    clip_layer = HEADER + (
+        'over "Char" {\n over "Skel" {\n  over "Anim" {\n'
+        "   quatf[] rotations.timeSamples = { 0: [(1, 0, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0)],"
+        " 24: [(0.8, 0.6, 0, 0), (1, 0, 0, 0), (1, 0, 0, 0)] }\n  }\n }\n}\n"
+    )
+    _write(tmp_path / "clip.usda", clip_layer)
+    anim = """\
+        def SkelAnimation "Anim" (
+            clips = {
+                dictionary default = {
+                    asset[] assetPaths = [@clip.usda@]
+                    double2[] active = [(0, 0)]
+                    double2[] times = [(0, 0), (24, 24)]
+                    asset manifestAssetPath = @clip.usda@
+                    string primPath = "/Char/Skel/Anim"
+                }
+            }
+        )
+        {
+            uniform token[] joints = ["A", "A/B", "A/B/C"]
+            float3[] translations = [(0, 0, 0), (0, 1, 0), (0, 1, 0)]
+            half3[] scales = [(1, 1, 1), (1, 1, 1), (1, 1, 1)]
+        }"""
+    path = _write(tmp_path / "a.usda", _stage_text(anim=anim))
+
+    def edits(asset):
+        clip = asset.clips[0]
+        ch = _channel(clip, "rotations", "A")
+        return [KeyEdit(clip, ch, None, np.array(ch.values[::-1]))]
+
+    _, reason, out = _fix(path, edits, edit_references=True)
+    assert reason == "rotations is authored in value clips, which rigcheck does not write" and out == {}
+
+
+def test_fix_asset_driver_writes_and_records_refusals(tmp_path):
+    """The driver with a tiny rule whose fix reverses a clip's rotation keys: written where the root layer
+    authors them, recorded as refused ("not fixable here") where a referenced layer does."""
+    from types import SimpleNamespace
+
+    from rigcheck.config import Compiled, Settings
+    from rigcheck.engine import Rule
+    from rigcheck.fixes import Fix
+    from rigcheck.fixes.driver import fix_asset
+    from rigcheck.model import Clip
+
+    def check(clip, opts, report):
+        ch = next(c for c in clip.channels if c.site.path.endswith(".rotations") and c.site.joint == "A")
+        if ch.values[1][0] > 0.5:  # x of the middle key
+            report("m", clip.site)
+
+    def fix(clip, opts):
+        ch = next(c for c in clip.channels if c.site.path.endswith(".rotations") and c.site.joint == "A")
+        v = np.array(ch.values)
+        v[1] = [0, 0, 0, 1]
+        return [KeyEdit(clip, ch, None, v)]
+
+    r = Rule("TST001", "test", Clip, "error", {}, {"m": "m"}, check, "", "t", fix=Fix(True, "reset", fix))
+    compiled = Compiled([r], {"TST001": SimpleNamespace()}, {}, Settings())
+    path = _write(tmp_path / "a.usda", _stage_text())
+    asset = load(path)
+    writer, _ = writer_for(path, asset)
+    plan = fix_asset(asset, compiled, writer)
+    assert [(f.code, f.elements, f.refused) for f in plan.fixes] == [("TST001", 1, None)]
+    path.write_bytes(writer.write(plan)[path])
+    assert _channel(load(path).clips[0], "rotations", "A").values[1].tolist() == [0, 0, 0, 1]
+
+    _write(tmp_path / "char.usda", _stage_text())
+    shot = _write(tmp_path / "shot.usda", '#usda 1.0\n\ndef "Shot" (\n    prepend references = @char.usda@\n)\n{\n}\n')
+    asset = load(shot)
+    writer, _ = writer_for(shot, asset)
+    plan = fix_asset(asset, compiled, writer)
+    assert [(f.code, f.refused) for f in plan.fixes] == [
+        ("TST001", "the value is authored in char.usda; use --edit-references")
+    ]
+    assert not plan.changed and writer.write(plan) == {}

@@ -171,11 +171,8 @@ class UsdWriter:
         if layer.anonymous:
             raise _Refuse("the value is authored in an anonymous (in-memory) layer, which has no file")
         fmt = str(layer.GetFileFormat().formatId)
-        real = (
-            os.path.normpath(str(layer.realPath or ""))
-            if not str(layer.realPath).endswith("]")
-            else str(layer.realPath)
-        )
+        rp = str(layer.realPath or "")
+        real = rp if rp.endswith("]") else os.path.normpath(rp)  # "pkg.usdz[inner.usda]" kept as it is
         outer, inner = real, ""
         if real.endswith("]") and "[" in real:
             cut = real.index("[")
@@ -187,6 +184,8 @@ class UsdWriter:
             inner = entries[0][1].decode("utf-8", "replace")
             real, fmt = f"{outer}[{inner}]", "usdc" if entries[0][2].startswith(b"PXR-USDC") else "usda"
         name = self._rel(outer) + (f"[{inner}]" if inner else "")
+        if not self.package and (inner or fmt == "usdz"):
+            raise _Refuse(f"the value is authored in {name}, a layer inside another package")
         if fmt not in ("usda", "usdc", "usd"):
             raise _Refuse(f"the value is authored in {name}, a {fmt} layer rigcheck does not write")
         is_root = layer.identifier == stage.GetRootLayer().identifier
@@ -196,9 +195,9 @@ class UsdWriter:
             if not inner or "[" in inner or ".." in inner.replace("\\", "/").split("/"):
                 raise _Refuse(f"the value is authored in {name}, a package nested in the package")
         else:
-            if inner:
-                raise _Refuse(f"the value is authored in {name}, a layer inside another package")
-            if not is_root:
+            if is_root:
+                real = str(self.path)  # the file as named (the fixed copy replaces it), not a link's target
+            else:
                 found = {
                     os.path.normpath(os.path.abspath(str(r.path)))
                     for r in self.asset.resources
