@@ -755,3 +755,32 @@ def test_fix_asset_driver_writes_and_records_refusals(tmp_path):
         ("TST001", "the value is authored in char.usda; use --edit-references")
     ]
     assert not plan.changed and writer.write(plan) == {}
+
+
+def test_unchanged_slots_keep_their_stored_index(tmp_path):
+    """A slot the fix leaves as it was keeps its stored index, even one the skeleton cannot name (a
+    ``skel:joints`` token it lacks, read as -1): only the changed slots are mapped back."""
+    ghost = """\
+        uniform token[] skel:joints = ["A/B/C", "A", "A/B", "Ghost"]
+        int[] primvars:skel:jointIndices = [1, 3, 2, 3, 0, 3] (
+            elementSize = 2
+            interpolation = "vertex"
+        )
+        float[] primvars:skel:jointWeights = [0.25, 0.75, 1, 0, 1, 0] (
+            elementSize = 2
+            interpolation = "vertex"
+        )"""
+    path = _write(tmp_path / "a.usda", _stage_text(influences=ghost))
+
+    def edits(asset):
+        mesh = asset.meshes[0]
+        assert mesh.joints.tolist() == [[0, -1], [1, -1], [2, -1]]
+        j, w = np.array(mesh.joints), np.array(mesh.weights)
+        j[0], w[0] = [2, -1], [1.0, 0.0]  # vertex 0 now on A/B/C alone
+        return [InfluenceEdit(mesh, j, w)]
+
+    _, reason, out = _fix(path, edits)
+    assert reason is None
+    after = _open_bytes(out[path], tmp_path, "after.usda")
+    # vertex 0's first slot mapped back (A/B/C is local 0); its second slot and the others kept their 3
+    assert list(after.GetAttributeAtPath("/Char/Body.primvars:skel:jointIndices").default) == [0, 3, 2, 3, 0, 3]

@@ -139,6 +139,12 @@ class UsdWriter:
         loader = _UsdLoader(self.path, self.path.name, None)
         loader.capture.open()
         try:
+            known = Sdf.Layer.Find(loader.abs_path)
+            if known is not None:  # open in this process before: never edited (the loader's rule)
+                if known.dirty:
+                    raise _Refuse("the file is open in this process with unsaved changes")
+                loader.foreign.add(loader.abs_path)
+                known.Reload()  # the composition follows the file as it is on disk
             root = Sdf.Layer.FindOrOpen(loader.abs_path)
             if root is None:
                 raise _Refuse("USD cannot open the file as a layer")
@@ -310,41 +316,42 @@ class UsdWriter:
         return None, 0
 
     def _local_joints(self, mesh: SkinnedMesh, joints: np.ndarray) -> np.ndarray:
-        """The model's joint indices (the skeleton's order) in the prim's ``skel:joints`` order."""
+        """The model's joint indices (the skeleton's order) in the prim's ``skel:joints`` order: a slot
+        that holds the joint it held when loaded keeps its stored index (bit for bit, even one the loader
+        could not map: a token the skeleton lacks); another is mapped back to the first ``skel:joints``
+        entry naming that joint (the loader's remap reads it back as that joint)."""
         j = np.asarray(joints, np.int64)
         lut, n = self._joint_order(mesh)
-        if lut is None:
-            return j
         rig_count = mesh.rig.joint_count if mesh.rig is not None else 0
-        inverse = np.full(max(rig_count, int(lut.max(initial=-1)) + 1, 1), -2, np.int64)
-        valid = lut >= 0
-        # the first skel:joints entry naming a rig joint, as the loader's remap reads it back
-        idx = np.flatnonzero(valid)[::-1]
-        inverse[lut[idx]] = idx
-        out = np.full(j.shape, -2, np.int64)
-        neg = j < 0
-        out[neg] = j[neg]
-        past = j >= rig_count
-        out[past] = n + j[past] - rig_count
-        inside = ~neg & ~past
-        out[inside] = inverse[np.clip(j[inside], 0, len(inverse) - 1)]
+        if lut is None:
+            out = j.copy()
+        else:
+            inverse = np.full(max(rig_count, int(lut.max(initial=-1)) + 1, 1), -2, np.int64)
+            valid = np.flatnonzero(lut >= 0)
+            named, first = np.unique(lut[valid], return_index=True)
+            inverse[named] = valid[first]
+            out = np.full(j.shape, -2, np.int64)
+            neg = j < 0
+            out[neg] = j[neg]
+            past = j >= rig_count
+            out[past] = n + j[past] - rig_count
+            inside = ~neg & ~past
+            out[inside] = inverse[np.clip(j[inside], 0, len(inverse) - 1)]
+        old = self._mesh_joints.get(id(mesh))
+        stored = self._stored_joints(mesh)
+        if old is not None and stored is not None and old.shape == stored.shape and len(old) == len(j):
+            k = min(old.shape[1], j.shape[1])
+            same = old[:, :k] == j[:, :k]
+            out[:, :k] = np.where(same, stored[:, :k], out[:, :k])
         bad = out == -2
-        if bad.any():
-            old = self._mesh_joints.get(id(mesh))
-            if old is not None and old.shape[0] == j.shape[0]:
-                # a slot left as it was keeps its stored index (an index the loader could not map back)
-                original = self._stored_joints(mesh)
-                k = min(old.shape[1], j.shape[1])
-                if original is not None and original.shape[1] >= k:
-                    same = np.zeros(j.shape, bool)
-                    same[:, :k] = old[:, :k] == j[:, :k]
-                    keep = bad & same
-                    out[keep] = original[:, :k][keep[:, :k]] if k else out[keep]
-                    bad &= ~keep
-            if bad.any():
-                first = int(j[bad][0])
-                name = mesh.rig.joint_names[first] if mesh.rig is not None and 0 <= first < rig_count else str(first)
-                raise _Refuse(f"joint '{name}' is not in the prim's skel:joints: the index cannot be written")
+        if lut is not None and bad.any():
+            first_bad = int(j[bad][0])
+            name = (
+                mesh.rig.joint_names[first_bad]
+                if mesh.rig is not None and 0 <= first_bad < rig_count
+                else str(first_bad)
+            )
+            raise _Refuse(f"joint '{name}' is not in the prim's skel:joints: the index cannot be written")
         return out
 
     def _stored_joints(self, mesh: SkinnedMesh) -> np.ndarray | None:
@@ -442,7 +449,8 @@ class UsdWriter:
                 f"joint '{e.channel.site.joint}' keeps its {', '.join(keeps)}: a joint leaves a USD SkelAnimation "
                 "only with all its channels"
             )
-        self._source(self._anim_attr(anim, "joints"))
+        if self._source(self._anim_attr(anim, "joints")).samples:
+            raise _Refuse("joints is time-sampled, which rigcheck does not write")
         for a in _JOINT_ATTRS:
             self._source(self._anim_attr(anim, a))
 
