@@ -582,14 +582,12 @@ def _layers_of(path: Path, files: dict[Path, bytes], tmp: Path) -> dict[str, obj
     return out
 
 
-def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
-    """Every mesh's influences and every channel's keys of every corpus USD file written back as they are
-    (through the whole writer: the stage composed, the authoring layer found, the copy edited and
-    re-exported, a usdz re-packed): every spec and field of every written layer is what it was. Nothing
-    is refused (every corpus value is authored in its own file: no variant, clip or other package)."""
-    files = sorted(p for p in (corpus / "usd").rglob("*") if p.suffix.lower() in (".usda", ".usdc", ".usdz"))
-    assert files
-    written = refused = 0
+def _identity_round_trip(files: list[Path], tmp: Path) -> tuple[int, set[str]]:
+    """Every mesh's influences and every channel's keys of each file written back as they are (through
+    the whole writer: the stage composed, the authoring layer found, the copy edited and re-exported, a
+    usdz re-packed); asserts every spec and field of every written layer is what it was. Returns how
+    many files were written and the reasons of what was refused."""
+    written = 0
     reasons: set[str] = set()
     for path in files:
         asset = load(path)
@@ -599,12 +597,10 @@ def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
         plan = FixPlan()
         for m in asset.meshes:
             if m.usdskel_unbound is None and m.joints.size:
-                e = InfluenceEdit(m, np.array(m.joints), np.array(m.weights))
-                why = writer.refuse([e])
+                why = writer.refuse([InfluenceEdit(m, np.array(m.joints), np.array(m.weights))])
                 if why is None:
                     plan.meshes.append(m)
                 else:
-                    refused += 1
                     reasons.add(why)
         for clip in asset.clips:
             for ch in clip.channels:
@@ -612,21 +608,32 @@ def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
                 if why is None:
                     plan.channels.append((clip, ch))
                 else:
-                    refused += 1
                     reasons.add(why)
         if not plan.changed:
             continue
         out = writer.write(plan)
         assert out and all(p == path or path.parent in p.parents for p in out)
-        originals = {p: p.read_bytes() for p in out}
-        before = _layers_of(path, originals, tmp_path)
-        after = _layers_of(path, out, tmp_path)
+        before = _layers_of(path, {p: p.read_bytes() for p in out}, tmp)
+        after = _layers_of(path, out, tmp)
         assert set(before) == set(after)
         for key in before:
             assert _changed(before[key], after[key]) == {}, key
         written += 1
-    assert written == 23, (written, refused, reasons)  # the corpus files with skinned meshes or clips
-    assert refused == 0, reasons
+    return written, reasons
+
+
+def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
+    """The corpus: nothing is refused (every value is authored in its own file: no variant, clip or
+    other package), every spec of every written layer unchanged."""
+    files = sorted(p for p in (corpus / "usd").rglob("*") if p.suffix.lower() in (".usda", ".usdc", ".usdz"))
+    written, reasons = _identity_round_trip(files, tmp_path)
+    assert (written, reasons) == (23, set())  # the corpus files with skinned meshes or clips
+
+
+def test_fixtures_identity_edits_change_no_spec(tmp_path):
+    files = sorted(p for p in FIXTURES.rglob("*") if p.suffix.lower() in (".usda", ".usdc", ".usdz"))
+    written, reasons = _identity_round_trip(files, tmp_path)
+    assert (written, reasons) == (18, set())  # the USD fixtures with skinned meshes or clips
 
 
 def test_layer_of_another_package_refused(tmp_path):
