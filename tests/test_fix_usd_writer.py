@@ -791,3 +791,26 @@ def test_unchanged_slots_keep_their_stored_index(tmp_path):
     after = _open_bytes(out[path], tmp_path, "after.usda")
     # vertex 0's first slot mapped back (A/B/C is local 0); its second slot and the others kept their 3
     assert list(after.GetAttributeAtPath("/Char/Body.primvars:skel:jointIndices").default) == [0, 3, 2, 3, 0, 3]
+
+
+def test_objects_not_of_the_file_refused(tmp_path):
+    from rigcheck.model import Channel, Site
+
+    path = _write(tmp_path / "a.usda", _stage_text())
+    asset = load(path)
+    writer, _ = writer_for(path, asset)
+    mesh, clip = asset.meshes[0], asset.clips[0]
+    mesh.site = Site(path="no//path", object="mesh")
+    assert writer.refuse([InfluenceEdit(mesh, np.array(mesh.joints), np.array(mesh.weights))]) == (
+        "<no//path> is no prim path of the stage"
+    )
+    mesh.site = Site(path="/Char/Missing", object="mesh")
+    assert writer.refuse([InfluenceEdit(mesh, np.array(mesh.joints), np.array(mesh.weights))]) == (
+        "</Char/Missing> is no prim of the stage"
+    )
+    stray = Channel("A", "rotation", np.zeros(1, np.float32), np.zeros((1, 4), np.float32))
+    assert writer.refuse([KeyEdit(clip, stray, None, np.zeros((1, 4), np.float32))]) == (
+        "the channel is not one rigcheck read from this file"
+    )
+    assert writer.refuse([DropChannel(clip, stray)]) == "the channel is not one rigcheck read from this file"
+    assert writer.refuse(["not an edit"]) == "rigcheck's USD writer cannot write str"
