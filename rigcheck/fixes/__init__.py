@@ -42,16 +42,27 @@ class Fix:
     """A rule's repair: ``safe`` (applied by ``rigcheck fix``) or not (only with ``--unsafe-fixes``);
     ``summary`` says what it does, in the words ``rigcheck rule CODE`` prints after "Fix: safe —";
     ``apply(obj, opts) -> list[Edit]``; ``tolerance``: for a safe fix, the most it may move a skinned
-    vertex at the rest pose and at sampled clip poses, as a fraction of the model's size (0: not at all)."""
+    vertex at the rest pose and at sampled clip poses, as a fraction of the model's size (0: not at all).
+    ``unsafe_on(obj) -> bool``: for a safe fix that is unsafe on some objects (SKN001: exact integer sums
+    of unorm weights are safe, dividing float weights is not), the objects it is unsafe on; those are
+    fixed only with ``unsafe=True`` and recorded as unsafe (``kind_on``)."""
 
     safe: bool
     summary: str
     apply: Callable[[Any, SimpleNamespace], list[Any]]
     tolerance: float = 0.0
+    unsafe_on: Callable[[Any], bool] | None = None
 
     @property
     def kind(self) -> str:
         return SAFE if self.safe else UNSAFE
+
+    def safe_on(self, obj: Any) -> bool:
+        """Whether the fix is safe on ``obj`` (applied without ``--unsafe-fixes``)."""
+        return self.safe and (self.unsafe_on is None or not self.unsafe_on(obj))
+
+    def kind_on(self, obj: Any) -> str:
+        return SAFE if self.safe_on(obj) else UNSAFE
 
 
 @dataclass

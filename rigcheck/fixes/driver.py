@@ -106,6 +106,8 @@ def fix_asset(
                 key = (r.code, id(obj))
                 if key in records and records[key].refused is not None:
                     continue
+                if not unsafe and not r.fix.safe_on(obj):
+                    continue
                 if not _rule_reports(r, obj, asset, compiled):
                     continue
                 try:
@@ -157,7 +159,7 @@ def _record(r: Any, obj: Any, refused: str | None) -> AppliedFix:
     return AppliedFix(
         code=r.code,
         name=r.name,
-        kind=r.fix.kind,
+        kind=r.fix.kind_on(obj),
         object=target_label(obj),
         site=obj.site.to_dict(),
         summary=r.fix.summary,
