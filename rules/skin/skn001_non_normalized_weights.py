@@ -7,10 +7,10 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import ERROR, SkinnedMesh
+from rigcheck.rules.skin._fix import UNORM_TOTAL, clean_rows, largest_remainder, rebuild, renormalize, unorm_total
 from rigcheck.rules.skin._stats import row_counts, row_sums, rows_all
-
-UNORM_TOTAL = {"unorm8": 255, "unorm16": 65535}
 
 
 def _int_sums(raw: np.ndarray) -> np.ndarray:
@@ -44,6 +44,15 @@ def _band(tolerance: float) -> tuple[np.float32, np.float32]:
     target=SkinnedMesh,
     severity=ERROR,
     summary="per-vertex weight sum is not 1",
+    fix=Fix(
+        safe=True,
+        summary="unorm weights: makes each reported vertex's integers add up to exactly 255 / 65535 by "
+        "largest remainder (safe); float weights: divides each reported vertex's weights by their sum "
+        "(unsafe)",
+        apply=lambda mesh, opts: _normalize(mesh, opts),
+        tolerance=2.0 / 255.0,
+        unsafe_on=lambda mesh: _float_storage(mesh),
+    ),
     options={"tolerance": 2e-7},
     messages={
         "sum": "{count:~vertex|vertices} with a weight sum off 1 (worst: vertex {worst}, sum {value:.7g})",
@@ -99,21 +108,83 @@ def non_normalized_weights(mesh: SkinnedMesh, opts: SimpleNamespace, report: Rep
                 total=total,
             )
         return
+    sums, bad, off = _float_rows(w, opts.tolerance)
+    if bad.size:
+        worst = bad[np.argmax(off)]
+        report("sum", site=mesh.site, vertices=bad, worst=int(worst), value=float(sums[worst]))
+
+
+def _float_rows(w: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(sums, bad, off)``: every vertex's float32 weight sum, the vertices reported and their ``|sum - 1|``."""
     sums = row_sums(w)
+    none = np.zeros(0, np.intp)
     # A sum within tolerance of 1 is fine whatever the vertex's count of non-zero weights
     # (at least 1 when anything is reported): only the other vertices are looked at further.
-    lo, hi = _band(opts.tolerance)
+    lo, hi = _band(tolerance)
     if sums.min() >= lo and sums.max() <= hi:  # False when a sum is NaN
-        return
+        return sums, none, np.zeros(0)
     cand = np.flatnonzero((sums < lo) | (sums > hi))  # NaN sums come from non-finite weights: skipped
     if not cand.size:
-        return
+        return sums, none, np.zeros(0)
     wc = w[cand]
     finite = rows_all(np.isfinite(wc))
     nnz = row_counts(wc != 0).astype(np.intp)
     off = np.abs(sums[cand].astype(np.float64) - 1.0)
-    sel = finite & (nnz > 0) & (off > opts.tolerance * np.maximum(nnz, 1))
-    bad = cand[sel]
-    if bad.size:
-        worst = bad[np.argmax(off[sel])]
-        report("sum", site=mesh.site, vertices=bad, worst=int(worst), value=float(sums[worst]))
+    sel = finite & (nnz > 0) & (off > tolerance * np.maximum(nnz, 1))
+    return sums, cand[sel], off[sel]
+
+
+def _applies(mesh: SkinnedMesh) -> bool:
+    w = mesh.weights
+    return not (mesh.compressed or w.ndim != 2 or w.shape[1] == 0 or w.shape[0] == 0)
+
+
+def _float_storage(mesh: SkinnedMesh) -> bool:
+    """The fix divides float weights (unsafe: the mesh moves where the player skins weights as stored)."""
+    return unorm_total(mesh) is None
+
+
+def _normalize(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
+    """unorm data: each reported vertex's stored integers made to add up to exactly 255 / 65535 by the
+    largest-remainder method over its integers (``_fix.largest_remainder``: proportional, ties to the
+    earlier slot; a sorted vertex stays sorted, a weight that becomes 0 gets joint index 0).
+
+    Float data: each reported vertex's weights divided by their sum, for vertices without negative
+    weights (SKN003's) whose sum is finite and positive (all-zero and non-finite ones are SKN006's and
+    SKN007's).
+
+    Tolerance of the unorm fix. glTF players skin ``w_i / S`` (they normalize); the fix stores
+    ``r_i / T`` with ``|r_i / T - w_i / S| < 1 / T`` and both summing to 1. The change ``d_i`` then
+    moves the vertex by ``|sum d_i q_i|`` (``q_i`` where joint i carries it), at most
+    ``(sum of positive d_i) * D`` with ``D`` the largest distance between two ``q_i``, and the
+    positive ``d_i`` add up to at most ``K / (4 T)`` (K slots; the units go to the largest
+    remainders). So: at most ``K / 1020 * D`` for unorm8 (``K / 262140 * D`` for unorm16); 0 where
+    the joints agree (at the bind pose). ``tolerance`` = 2/255 covers up to 8 slots with ``D`` up
+    to the model's size."""
+    if not _applies(mesh):
+        return []
+    total = unorm_total(mesh)
+    if total is not None:
+        raw = np.asarray(mesh.weights_raw)
+        sums = _int_sums(raw)
+        rows = np.flatnonzero((sums != total) & (sums != 0))
+        if not rows.size:
+            return []
+        old = raw[rows]
+        new = largest_remainder(old, total)
+        j = np.asarray(mesh.joints)[rows]
+        j = np.where((new == 0) & (old != 0), 0, j)  # a weight rounded away names no joint (SKN010)
+        w = (new.astype(np.float32) / np.float32(total)).astype(np.float32)
+        return [rebuild(mesh, rows, j, w, new)]
+    if mesh.weight_storage in UNORM_TOTAL:  # unorm data without its integers: nothing exact to write
+        return []
+    _, rows, _ = _float_rows(mesh.weights, opts.tolerance)
+    if not rows.size:
+        return []
+    w = np.asarray(mesh.weights)[rows]
+    s = w.astype(np.float64).sum(axis=1)
+    ok = clean_rows(w) & np.isfinite(s) & (s > 0)
+    rows, w = rows[ok], w[ok]
+    if not rows.size:
+        return []
+    return [rebuild(mesh, rows, np.asarray(mesh.joints)[rows], renormalize(w))]

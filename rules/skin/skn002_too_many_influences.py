@@ -7,8 +7,67 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import ERROR, SkinnedMesh
+from rigcheck.rules.skin._fix import clean_rows, descending, prune, rebuild
 from rigcheck.rules.skin._stats import row_counts
+
+
+def _counts(mesh: SkinnedMesh, opts: SimpleNamespace) -> np.ndarray | None:
+    """``(V,)``: each vertex's count of non-zero finite weights, or None when none can exceed the limit."""
+    w = mesh.weights
+    if mesh.compressed or w.ndim != 2 or w.shape[0] == 0 or w.shape[1] <= opts.max_influences:
+        return None
+    used = w != 0
+    used &= np.isfinite(w)
+    return row_counts(used)
+
+
+def _set_width(mesh: SkinnedMesh) -> int | None:
+    """Slots per stored set: 4 for glTF (``JOINTS_n``/``WEIGHTS_n``), None for one set of any width (a
+    USD primvar's ``elementSize``), 0 when the mesh declares no sets (nothing to shrink)."""
+    sets = mesh.joint_sets + mesh.weight_sets
+    if not sets:
+        return 0
+    if all(s.semantic.startswith(("JOINTS_", "WEIGHTS_")) for s in sets):
+        return 4
+    if len(mesh.joint_sets) == 1 and len(mesh.weight_sets) == 1:
+        return None
+    return 0
+
+
+def _limit(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
+    """The seed's preprocessing ("as Unity does during skinned mesh import"): each reported vertex keeps
+    its ``max-influences`` largest weights (ties: the earlier slot), renormalized (unorm data: exact
+    integer sums by largest remainder) and sorted by descending weight; dropped slots get weight 0 and
+    joint index 0. When afterwards no vertex has a weight beyond the first ``K'`` slots, the mesh stores
+    ``K'`` slots: ``4 * ceil(N / 4)`` in glTF (whole ``JOINTS_n``/``WEIGHTS_n`` sets fewer), ``N`` in
+    USD (the primvars' ``elementSize``). Vertices with negative or non-finite weights are left to
+    SKN003/SKN007."""
+    n = opts.max_influences
+    nnz = _counts(mesh, opts)
+    if nnz is None or n < 1:
+        return []
+    rows = np.flatnonzero(nnz > n)
+    w = np.asarray(mesh.weights)
+    rows = rows[clean_rows(w[rows])]
+    if not rows.size:
+        return []
+    wr = w[rows]
+    order = descending(wr)
+    keep = np.zeros(wr.shape, bool)
+    np.put_along_axis(keep, order[:, :n], True, axis=1)
+    j, nw, raw = prune(mesh, rows, keep, "descending")
+    width = _set_width(mesh)
+    slots = None
+    if width != 0:
+        k2 = n if width is None else width * -(-n // width)
+        if k2 < w.shape[1]:
+            rest = np.ones(len(w), bool)
+            rest[rows] = False
+            if not np.any(w[rest, k2:]) and not np.any(nw[:, k2:]):
+                slots = k2
+    return [rebuild(mesh, rows, j, nw, raw, slots)]
 
 
 @rule(
@@ -17,6 +76,12 @@ from rigcheck.rules.skin._stats import row_counts
     target=SkinnedMesh,
     severity=ERROR,
     summary="more non-zero influences per vertex than the profile allows",
+    fix=Fix(
+        safe=False,
+        summary="keeps each reported vertex's max-influences largest weights, renormalized and sorted, and "
+        "drops the slots (glTF: JOINTS_n/WEIGHTS_n sets) no vertex uses any more",
+        apply=_limit,
+    ),
     options={"max-influences": 4},
     messages={
         "count": "{count:~vertex|vertices} with more than {max:~non-zero influence} "
@@ -48,12 +113,9 @@ def too_many_influences(mesh: SkinnedMesh, opts: SimpleNamespace, report: Report
     ## Options
     - ``max-influences`` (int, 4): the largest allowed number of non-zero weights per vertex.
     """
-    w = mesh.weights
-    if mesh.compressed or w.ndim != 2 or w.shape[0] == 0 or w.shape[1] <= opts.max_influences:
+    nnz = _counts(mesh, opts)
+    if nnz is None:
         return
-    used = w != 0
-    used &= np.isfinite(w)
-    nnz = row_counts(used)
     bad = np.flatnonzero(nnz > opts.max_influences)
     if bad.size:
         worst = bad[np.argmax(nnz[bad])]

@@ -7,8 +7,51 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import INFO, SkinnedMesh
+from rigcheck.rules.skin._fix import descending, rebuild, take
 from rigcheck.rules.skin._stats import rows_all, rows_any
+
+
+def _unsorted_rows(mesh: SkinnedMesh) -> np.ndarray:
+    """The vertices the rule reports: a slot outweighs the one before it, every weight finite and >= 0."""
+    w = mesh.weights
+    if mesh.compressed or w.ndim != 2 or w.shape[0] == 0 or w.shape[1] < 2:
+        return np.zeros(0, np.intp)
+    # where a slot outweighs the one before it: compared along the flat array, the last
+    # slot of a row against the first of the next (meaningless) is left out
+    n, k = w.shape
+    flat = w.reshape(-1)
+    up = np.empty(n * k, bool)
+    np.greater(flat[1:], flat[:-1], out=up[:-1])
+    up.reshape(n, k)[:, k - 1] = False
+    if not up.any():
+        return np.zeros(0, np.intp)
+    bad = np.flatnonzero(rows_any(up.reshape(n, k)))
+    if bad.size:
+        wb = w[bad]
+        bad = bad[rows_all(np.isfinite(wb) & (wb >= 0))]  # NaN and negatives are other rules'
+    return bad
+
+
+def _sort_influences(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
+    """Each reported vertex's slots sorted by descending weight, stable (equal weights keep their order),
+    the joint index (and a unorm weight's stored integer) moving with its weight; nothing else changes.
+    Skinning sums the same (joint, weight) pairs: the mesh does not move (tolerance 0)."""
+    rows = _unsorted_rows(mesh)
+    if not rows.size:
+        return []
+    order = descending(np.asarray(mesh.weights)[rows])
+    raw = None if mesh.weights_raw is None else take(np.asarray(mesh.weights_raw)[rows], order)
+    return [
+        rebuild(
+            mesh,
+            rows,
+            take(np.asarray(mesh.joints)[rows], order),
+            take(np.asarray(mesh.weights)[rows], order),
+            raw,
+        )
+    ]
 
 
 @rule(
@@ -17,6 +60,12 @@ from rigcheck.rules.skin._stats import rows_all, rows_any
     target=SkinnedMesh,
     severity=INFO,
     summary="influences not in descending weight order",
+    fix=Fix(
+        safe=True,
+        summary="sorts each reported vertex's influences by descending weight (stable; joints move with their weights)",
+        apply=_sort_influences,
+        tolerance=0.0,
+    ),
     messages={
         "order": "{count:~vertex|vertices} with influences not sorted by descending weight "
         "(worst: vertex {worst}, slot {slot} weight {value:.4g} after {previous:.4g})",
@@ -46,21 +95,7 @@ def unsorted_influences(mesh: SkinnedMesh, opts: SimpleNamespace, report: Report
     None.
     """
     w = mesh.weights
-    if mesh.compressed or w.ndim != 2 or w.shape[0] == 0 or w.shape[1] < 2:
-        return
-    # where a slot outweighs the one before it: compared along the flat array, the last
-    # slot of a row against the first of the next (meaningless) is left out
-    n, k = w.shape
-    flat = w.reshape(-1)
-    up = np.empty(n * k, bool)
-    np.greater(flat[1:], flat[:-1], out=up[:-1])
-    up.reshape(n, k)[:, k - 1] = False
-    if not up.any():
-        return
-    bad = np.flatnonzero(rows_any(up.reshape(n, k)))
-    if bad.size:
-        wb = w[bad]
-        bad = bad[rows_all(np.isfinite(wb) & (wb >= 0))]  # NaN and negatives are other rules'
+    bad = _unsorted_rows(mesh)
     if bad.size:
         rise = w[bad, 1:] - w[bad, :-1]
         r = np.where(rise > 0, rise, 0.0)

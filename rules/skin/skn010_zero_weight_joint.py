@@ -7,8 +7,40 @@ from types import SimpleNamespace
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import WARNING, SkinnedMesh
+from rigcheck.rules.skin._fix import rebuild
 from rigcheck.rules.skin._stats import in_range, no_zero_weight, rows_any
+
+
+def _zero_slots(mesh: SkinnedMesh) -> np.ndarray | None:
+    """``(V, K)`` bool: the slots the rule reports (weight 0, an in-range joint index other than 0), or
+    None when there can be none."""
+    j = mesh.joints
+    w = mesh.weights
+    if mesh.compressed or j.ndim != 2 or j.shape != w.shape or j.shape[0] == 0 or j.shape[1] == 0:
+        return None
+    if no_zero_weight(mesh):
+        return None
+    mask = w == 0
+    mask &= j != 0
+    if mesh.rig is not None and not in_range(mesh, mesh.rig.joint_count):
+        mask &= j < mesh.rig.joint_count
+        if j.dtype.kind == "i":
+            mask &= j > 0
+    return mask
+
+
+def _zero_joints(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
+    """Joint index 0 in every reported slot (weight 0, an in-range joint other than 0); weights and every
+    other slot unchanged. A zero-weight slot adds nothing to the blend: the mesh does not move.
+    Out-of-range indices (SKN004's) are left as they are."""
+    mask = _zero_slots(mesh)
+    if mask is None or not mask.any():
+        return []
+    rows = np.flatnonzero(rows_any(mask))
+    j = np.asarray(mesh.joints)[rows]
+    return [rebuild(mesh, rows, np.where(mask[rows], 0, j), np.asarray(mesh.weights)[rows])]
 
 
 @rule(
@@ -17,6 +49,12 @@ from rigcheck.rules.skin._stats import in_range, no_zero_weight, rows_any
     target=SkinnedMesh,
     severity=WARNING,
     summary="a slot with weight 0 names a joint other than 0",
+    fix=Fix(
+        safe=True,
+        summary="sets the joint index of each reported zero-weight slot to 0",
+        apply=_zero_joints,
+        tolerance=0.0,
+    ),
     messages={
         "slot": "{count:~vertex|vertices} with zero-weight slots naming a joint other than 0, in {slots:~slot} "
         "(first: vertex {worst}, joint {value})",
@@ -48,17 +86,9 @@ def zero_weight_joint(mesh: SkinnedMesh, opts: SimpleNamespace, report: Reporter
     if report.asset is not None and report.asset.format.startswith("usd"):
         return
     j = mesh.joints
-    w = mesh.weights
-    if mesh.compressed or j.ndim != 2 or j.shape != w.shape or j.shape[0] == 0 or j.shape[1] == 0:
+    mask = _zero_slots(mesh)
+    if mask is None:
         return
-    if no_zero_weight(mesh):
-        return
-    mask = w == 0
-    mask &= j != 0
-    if mesh.rig is not None and not in_range(mesh, mesh.rig.joint_count):
-        mask &= j < mesh.rig.joint_count
-        if j.dtype.kind == "i":
-            mask &= j > 0
     bad = np.flatnonzero(rows_any(mask))
     if bad.size:
         first = int(bad[0])
