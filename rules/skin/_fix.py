@@ -54,11 +54,14 @@ def take(a: np.ndarray, order: np.ndarray) -> np.ndarray:
 def largest_remainder(values: np.ndarray, total: int) -> np.ndarray:
     """``(n, K)`` int64 integers proportional to each row of ``values`` (non-negative, positive row sum)
     that add up to exactly ``total``: each share's floor, plus one unit to the shares with the largest
-    remainders (ties: the earlier slot), as many as the floors leave short. Zero values stay zero, and
-    a row sorted by descending value stays sorted.
+    remainders (ties: the earlier slot), as many as the floors leave short. Zero values stay zero and
+    positive ones stay positive: a share that would round to 0 gets 1, taken from the row's largest
+    result (the last of equal ones, one unit at a time), so that no joint loses its influence (RIG010)
+    and a row sorted by descending value stays sorted.
 
     Integer ``values`` are divided exactly (integer arithmetic); float ones in float64.
-    Each result differs from the exact share ``total * v / sum`` by less than 1.
+    Each result differs from the exact share ``total * v / sum`` by less than 1, but for the largest
+    one of a row where shares below 1 were raised to 1 (less than 1 + their count).
     """
     v = np.asarray(values)
     n, k = v.shape
@@ -77,9 +80,26 @@ def largest_remainder(values: np.ndarray, total: int) -> np.ndarray:
     order = np.argsort(-rem, axis=1, kind="stable")
     rank = np.empty_like(order)
     np.put_along_axis(rank, order, np.broadcast_to(np.arange(k), (n, k)), axis=1)
-    positive = (v > 0).sum(axis=1)
-    short = np.clip(short, 0, positive)
-    return floor + (rank < short[:, None])
+    positive = v > 0
+    short = np.clip(short, 0, positive.sum(axis=1))
+    out = floor + (rank < short[:, None])
+    lost = positive & (out == 0)
+    if lost.any():
+        rows = np.flatnonzero(lost.any(axis=1))
+        sub = out[rows]
+        debt = lost[rows].sum(axis=1)
+        sub[lost[rows]] = 1
+        back = sub[:, ::-1]
+        for _ in range(k):  # one unit per pass from the last of the largest: at most K passes, not per vertex
+            owe = debt > 0
+            if not owe.any():
+                break
+            last = k - 1 - np.argmax(back, axis=1)
+            idx = np.flatnonzero(owe)
+            sub[idx, last[idx]] -= 1
+            debt -= owe
+        out[rows] = sub
+    return out
 
 
 def renormalize(w: np.ndarray) -> np.ndarray:

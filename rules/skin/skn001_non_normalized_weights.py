@@ -50,7 +50,7 @@ def _band(tolerance: float) -> tuple[np.float32, np.float32]:
         "largest remainder (safe); float weights: divides each reported vertex's weights by their sum "
         "(unsafe)",
         apply=lambda mesh, opts: _normalize(mesh, opts),
-        tolerance=2.0 / 255.0,
+        tolerance=3.0 / 255.0,
         unsafe_on=lambda mesh: _float_storage(mesh),
     ),
     options={"tolerance": 2e-7},
@@ -147,20 +147,21 @@ def _float_storage(mesh: SkinnedMesh) -> bool:
 def _normalize(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
     """unorm data: each reported vertex's stored integers made to add up to exactly 255 / 65535 by the
     largest-remainder method over its integers (``_fix.largest_remainder``: proportional, ties to the
-    earlier slot; a sorted vertex stays sorted, a weight that becomes 0 gets joint index 0).
+    earlier slot, positive weights stay positive; a sorted vertex stays sorted).
 
     Float data: each reported vertex's weights divided by their sum, for vertices without negative
     weights (SKN003's) whose sum is finite and positive (all-zero and non-finite ones are SKN006's and
     SKN007's).
 
     Tolerance of the unorm fix. glTF players skin ``w_i / S`` (they normalize); the fix stores
-    ``r_i / T`` with ``|r_i / T - w_i / S| < 1 / T`` and both summing to 1. The change ``d_i`` then
-    moves the vertex by ``|sum d_i q_i|`` (``q_i`` where joint i carries it), at most
-    ``(sum of positive d_i) * D`` with ``D`` the largest distance between two ``q_i``, and the
-    positive ``d_i`` add up to at most ``K / (4 T)`` (K slots; the units go to the largest
-    remainders). So: at most ``K / 1020 * D`` for unorm8 (``K / 262140 * D`` for unorm16); 0 where
-    the joints agree (at the bind pose). ``tolerance`` = 2/255 covers up to 8 slots with ``D`` up
-    to the model's size."""
+    ``r_i / T`` (``T`` = 255 or 65535), both summing to 1. The change ``d_i = r_i / T - w_i / S``
+    moves the vertex by ``|sum d_i q_i|`` (``q_i``: where joint i alone carries it), which is at most
+    ``(sum of the positive d_i) * D`` with ``D`` the largest distance between two ``q_i``. A positive
+    ``d_i`` is a unit the largest remainder gave or a share below 1 raised to 1 (positive weights
+    stay positive: no joint loses its influence), each less than ``1 / T``, in at most ``K - 1``
+    slots of the ``K``: the vertex moves by less than ``(K - 1) / T * D`` (``3 / 255 * D`` for 4
+    unorm8 slots, ``3 / 65535 * D`` for unorm16), and not at all where its joints agree (the bind
+    pose). ``tolerance`` = 3/255: 4 slots, ``D`` up to the model's size."""
     if not _applies(mesh):
         return []
     total = unorm_total(mesh)
@@ -171,11 +172,9 @@ def _normalize(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
         if not rows.size:
             return []
         old = raw[rows]
-        new = largest_remainder(old, total)
-        j = np.asarray(mesh.joints)[rows]
-        j = np.where((new == 0) & (old != 0), 0, j)  # a weight rounded away names no joint (SKN010)
+        new = largest_remainder(old, total)  # positive weights stay positive: the same joints
         w = (new.astype(np.float32) / np.float32(total)).astype(np.float32)
-        return [rebuild(mesh, rows, j, w, new)]
+        return [rebuild(mesh, rows, np.asarray(mesh.joints)[rows], w, new)]
     if mesh.weight_storage in UNORM_TOTAL:  # unorm data without its integers: nothing exact to write
         return []
     _, rows, _ = _float_rows(mesh.weights, opts.tolerance)
