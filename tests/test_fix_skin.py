@@ -478,3 +478,17 @@ def test_measure_is_fast_on_100k_vertices() -> None:
     apply_edit(key)
     assert measure(a, [key], kb) > 0
     assert time.perf_counter() - start < 3.0  # well under a second on an idle machine; shared cores here
+
+
+def test_measure_dual_quaternion_meshes() -> None:
+    """DQS is not linear: the mesh is skinned before and after (the same canonical slot order)."""
+    a = model([[1, 0, 0, 0], [0, 1, 0, 0]], [[0.25, 0.75, 0, 0], [1, 0, 0, 0]])
+    a.meshes[0].skinning_method = "dqs"
+    assert record(check_fix(a, "SKN009", unsafe=False), "SKN009").displacement == 0.0
+    b = one_vertex_bend()
+    b.meshes[0].skinning_method = "dqs"
+    clip = b.clips[0]
+    edit = KeyEdit(clip, clip.channels[0], None, np.array([[0, 0, 0, 1], [0, 0, 0, 1]], np.float32))
+    before = snapshot([edit])
+    apply_edit(edit)
+    assert measure(b, [edit], before) == pytest.approx(math.sqrt(2) / math.sqrt(5), rel=1e-6)

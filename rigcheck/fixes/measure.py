@@ -9,21 +9,27 @@ pose (the rig's size, ``Rig.size``, when that box is flat).
 - ``InfluenceEdit``: the mesh's changed vertices only (an unchanged vertex skins to the same point),
   at the bind pose (identity skinning transforms), the rest pose, and ``POSES_PER_CLIP`` evenly spaced
   times of each of the first ``MAX_CLIPS`` clips that animate the mesh's rig (``pose.animates``).
+  LBS is linear in the weights: the move is one skinning of the weight differences per pose (new minus
+  old weight where a vertex keeps its joints slot by slot, else its new pairs and its old pairs negated).
 - ``KeyEdit`` / ``DropChannel``: the clip is posed before and after (``driver.swap`` puts the old
   channels back and then the new ones) at the key times of the edited channels (before and after;
   at most ``MAX_KEY_TIMES``, evenly chosen); the times are ranked by an upper bound of the vertex
-  motion from the joints' change (``|dA| * R + |dt|`` with ``R`` the meshes' largest point distance
-  from the origin) and every mesh of the clip's rig is skinned at the ``CLIP_POSES`` highest, stopping
-  early once no remaining bound can beat the largest motion found (LBS; DQS just takes the highest).
+  motion from the joints' change (``|dA| * R + |dt|``, ``R`` the meshes' largest point distance from
+  the origin, times the largest weight sum) and every mesh the clip animates is skinned with the
+  transform differences (LBS is linear in them too) at the ``CLIP_POSES`` highest, stopping early once
+  no remaining bound can beat the largest motion found (DQS: skinned before and after at the highest).
 
 Skinning sums the same (joint, weight) pairs whatever their slot order, but float sums do not: each
-vertex's slots are put in one canonical order (stable, by descending weight) before skinning, so that
-a fix that only reorders slots (SKN009) or renames zero-weight joints (SKN010) measures exactly 0.
+vertex's slots are put in one canonical order (stable, by descending weight: the SKN009 fix's order)
+before weights are normalized and compared, so that a fix that only reorders slots (SKN009) or renames
+zero-weight joints (SKN010) changes no pair and measures exactly 0.
 
-Cost bound: per influence edit, ``2 + MAX_CLIPS * POSES_PER_CLIP`` (34) poses of the changed vertices,
-twice, plus one rest-pose skinning of the whole mesh; per clip, ``2 * MAX_KEY_TIMES`` joint poses of the
-rig and at most ``2 * CLIP_POSES`` (16) skinnings of each of its meshes plus one at rest: a 100k-vertex
-file measures in a fraction of a second. ``None`` when there is nothing to skin (no rig, no points).
+Cost bound: per influence edit, ``2 + MAX_CLIPS * POSES_PER_CLIP`` (20) skinnings of the changed
+vertices with at most ``2K`` slots, plus one rest-pose skinning of the whole mesh for its size; per
+edited clip, ``2 * MAX_KEY_TIMES`` joint poses of the rig and at most ``CLIP_POSES`` (8) skinnings of
+each mesh it animates, plus one at rest. A 100k-vertex mesh whose every vertex changed measures in about
+0.3 s (a clip edit in about 0.1 s) on a shared 2-core machine. ``None`` when there is nothing to skin
+(no rig, no points).
 """
 
 from __future__ import annotations
@@ -35,13 +41,13 @@ import numpy as np
 
 from ..model import Asset, Clip, Rig, SkinnedMesh
 from ..pose import animates, final_pose, sample_times
-from ..skinning import METHODS, bind_space, dqs, lbs, normalize_weights
+from ..skinning import METHODS, bind_space, dqs, lbs, normalize_weights, skin_mesh
 from . import DropChannel, Edit, InfluenceEdit, KeyEdit
 from .driver import swap
 
-MAX_CLIPS = 4
+MAX_CLIPS = 3
 """Clips sampled for an influence edit (the first ones that animate the mesh's rig)."""
-POSES_PER_CLIP = 8
+POSES_PER_CLIP = 6
 """Evenly spaced times of each of those clips."""
 MAX_KEY_TIMES = 512
 """Candidate times of a clip edit (its edited channels' key times, evenly thinned beyond this)."""
@@ -96,41 +102,83 @@ def _influences(mesh: SkinnedMesh, joints: Any, weights: Any, v: int) -> tuple[n
 
 
 def _canonical(j: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each row's slots in descending weight order, stable (LBS/DQS of the same pairs, bit for bit)."""
-    if w.shape[1] < 2:
+    """Each row's slots in descending weight order, stable: what ``argsort(-w, kind="stable")`` gives (the
+    SKN009 fix's order), by odd-even transposition over the K slot columns (K passes of column
+    compare-and-swaps, never a per-row sort), so that LBS/DQS of the same pairs sum bit for bit alike."""
+    k = w.shape[1]
+    if k < 2:
         return j, w
-    order = np.argsort(-w.astype(np.float64), axis=1, kind="stable")
-    return np.take_along_axis(j, order, axis=1), np.take_along_axis(w, order, axis=1)
+    jc = [np.ascontiguousarray(j[:, c]) for c in range(k)]
+    wc = [np.ascontiguousarray(w[:, c]) for c in range(k)]
+    for p in range(k):
+        for c in range(p % 2, k - 1, 2):
+            up = wc[c + 1] > wc[c]  # strict: equal weights keep their order (NaN never moves)
+            if up.any():
+                wc[c], wc[c + 1] = np.where(up, wc[c + 1], wc[c]), np.where(up, wc[c], wc[c + 1])
+                jc[c], jc[c + 1] = np.where(up, jc[c + 1], jc[c]), np.where(up, jc[c], jc[c + 1])
+    return np.stack(jc, axis=1), np.stack(wc, axis=1)
+
+
+def _player_weights(mesh: SkinnedMesh, j: np.ndarray, w: np.ndarray, jn: int) -> tuple[np.ndarray, np.ndarray]:
+    """The influences as the mesh's player skins them: slots in canonical order, then normalized where
+    the player normalizes (``normalize_weights`` sums in slot order: the same pairs, the same sums)."""
+    j, w = _canonical(j, w)
+    if mesh.engine_normalizes:
+        w = normalize_weights(j, w, jn)
+    return j, w
+
+
+def _lbs_mesh(mesh: SkinnedMesh) -> bool:
+    return (mesh.skinning_method if mesh.skinning_method in METHODS else "lbs") == "lbs"
 
 
 def _skin(mesh: SkinnedMesh, pts: np.ndarray, j: np.ndarray, w: np.ndarray, xforms: np.ndarray) -> np.ndarray:
     """``(T, n, 3)``: ``pts`` skinned with the influences at each of ``xforms (T, J, 4, 4)``, as the mesh's
     player does (method, normalization), slots in canonical order."""
-    j, w = _canonical(j, w)
-    if mesh.engine_normalizes:
-        w = normalize_weights(j, w, xforms.shape[1])
-    fn = dqs if (mesh.skinning_method if mesh.skinning_method in METHODS else "lbs") == "dqs" else lbs
+    j, w = _player_weights(mesh, j, w, xforms.shape[1])
+    fn = lbs if _lbs_mesh(mesh) else dqs
     out = np.empty((len(xforms), len(pts), 3))
     for t in range(len(xforms)):  # a handful of poses (the module's bounds)
         out[t] = fn(pts, j, w, xforms[t])[0]
     return out
 
 
-def _largest(a: np.ndarray, b: np.ndarray) -> float:
-    d = np.sqrt(((a - b) ** 2).sum(axis=-1))
-    d = d[np.isfinite(d)]
-    return float(d.max()) if d.size else 0.0
+def _rows_any(mask: np.ndarray) -> np.ndarray:
+    """``mask.any(axis=1)`` one slot column at a time (numpy reduces a short axis slowly)."""
+    out = np.zeros(len(mask), bool)
+    for c in range(mask.shape[1]):
+        out |= mask[:, c]
+    return out
 
 
-def _poses(asset: Asset, rig: Rig) -> np.ndarray:
-    """``(T, J, 4, 4)``: identity (bind), rest, and ``POSES_PER_CLIP`` times of the first ``MAX_CLIPS``
-    clips that animate ``rig``."""
-    jn = rig.joint_count
-    out = [np.broadcast_to(np.eye(4), (1, jn, 4, 4)), final_pose(rig, None, np.zeros(1))]
-    clips = [c for c in asset.clips if animates(c, rig)][:MAX_CLIPS]
-    for clip in clips:
-        out.append(final_pose(rig, clip, sample_times(clip, max_samples=POSES_PER_CLIP)))
-    return np.concatenate(out, axis=0)
+def _usable(j: np.ndarray, w: np.ndarray, jn: int) -> np.ndarray:
+    """``(n, K)`` bool: the slots the kernels skin (a joint in range, a finite non-zero weight)."""
+    with np.errstate(invalid="ignore"):
+        return (j >= 0) & (j < jn) & np.isfinite(w) & (w != 0)
+
+
+def _difference(
+    mesh: SkinnedMesh, old: tuple[np.ndarray, np.ndarray], new: tuple[np.ndarray, np.ndarray], jn: int
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """LBS is linear in the weights: the move of a vertex is ``sum_k c_k F[j_k] p`` over its new pairs with
+    their weights and its old pairs with theirs negated (both as the player skins them). Returns
+    ``(rows, joints, c)`` groups: rows whose usable joints are the same slot by slot get ``K``
+    coefficients (new minus old weight), the others ``2K``; rows whose usable pairs did not change at all
+    (reordered, or renamed at weight 0) are left out: they measure exactly 0."""
+    oj, ow = _player_weights(mesh, *old, jn)
+    nj, nw = _player_weights(mesh, *new, jn)
+    ou, nu = _usable(oj, ow, jn), _usable(nj, nw, jn)
+    ow, nw = np.where(ou, ow, 0).astype(np.float32), np.where(nu, nw, 0).astype(np.float32)
+    oj, nj = np.where(ou, oj, 0).astype(np.int64), np.where(nu, nj, 0).astype(np.int64)
+    same = ~_rows_any(oj != nj)
+    c = nw - ow
+    slotwise = same & _rows_any(c != 0)
+    other = np.flatnonzero(~same)
+    rows = np.flatnonzero(slotwise)
+    return [
+        (rows, nj[rows], c[rows]),
+        (other, np.concatenate([nj[other], oj[other]], axis=1), np.concatenate([nw[other], -ow[other]], axis=1)),
+    ]
 
 
 def _influence_motion(asset: Asset, mesh: SkinnedMesh, old_j: Any, old_w: Any) -> float | None:
@@ -146,12 +194,49 @@ def _influence_motion(asset: Asset, mesh: SkinnedMesh, old_j: Any, old_w: Any) -
     k = max(new[1].shape[1], old[1].shape[1])
     nj, nw = (_pad(a, k) for a in new)
     oj, ow = (_pad(a, k) for a in old)
-    rows = np.flatnonzero(np.any((nj != oj) | ((nw != ow) & ~(np.isnan(nw) & np.isnan(ow))), axis=1))
+    rows = np.flatnonzero(_rows_any((nj != oj) | ((nw != ow) & ~(np.isnan(nw) & np.isnan(ow)))))
     if not rows.size:
         return 0.0
     xf = _poses(asset, mesh.rig)
+    jn = mesh.rig.joint_count
+    nj, nw, oj, ow = nj[rows], nw[rows], oj[rows], ow[rows]
     p = pts[rows]
-    return _largest(_skin(mesh, p, oj[rows], ow[rows], xf), _skin(mesh, p, nj[rows], nw[rows], xf))
+    if _lbs_mesh(mesh) and np.all(np.isfinite(xf[..., :3, :4])):
+        # vertices with no usable influence before or after keep their bind point: skinned both ways
+        both = _rows_any(_usable(oj, ow, jn)) & _rows_any(_usable(nj, nw, jn))
+        worst = 0.0
+        odd = np.flatnonzero(~both)
+        if odd.size:
+            worst = _largest(_skin(mesh, p[odd], oj[odd], ow[odd], xf), _skin(mesh, p[odd], nj[odd], nw[odd], xf))
+        keep = np.flatnonzero(both)
+        for sub, dj, dc in _difference(mesh, (oj[keep], ow[keep]), (nj[keep], nw[keep]), jn):
+            if sub.size:
+                q = p[keep][sub]
+                for t in range(len(xf)):  # a handful of poses (the module's bounds)
+                    worst = max(worst, _length(lbs(q, dj, dc, xf[t])[0]))
+        return worst
+    return _largest(_skin(mesh, p, oj, ow, xf), _skin(mesh, p, nj, nw, xf))
+
+
+def _length(d: np.ndarray) -> float:
+    n = np.sqrt((d**2).sum(axis=-1))
+    n = n[np.isfinite(n)]
+    return float(n.max()) if n.size else 0.0
+
+
+def _largest(a: np.ndarray, b: np.ndarray) -> float:
+    return _length(a - b)
+
+
+def _poses(asset: Asset, rig: Rig) -> np.ndarray:
+    """``(T, J, 4, 4)``: identity (bind), rest, and ``POSES_PER_CLIP`` times of the first ``MAX_CLIPS``
+    clips that animate ``rig``."""
+    jn = rig.joint_count
+    out = [np.broadcast_to(np.eye(4), (1, jn, 4, 4)), final_pose(rig, None, np.zeros(1))]
+    clips = [c for c in asset.clips if animates(c, rig)][:MAX_CLIPS]
+    for clip in clips:
+        out.append(final_pose(rig, clip, sample_times(clip, max_samples=POSES_PER_CLIP)))
+    return np.concatenate(out, axis=0)
 
 
 def _pad(a: np.ndarray, k: int) -> np.ndarray:
@@ -211,11 +296,18 @@ def _clip_motion(asset: Asset, clip: Clip, state: list[tuple[Edit, tuple]]) -> t
             bound = bound * max(scale, 1.0)
         order = np.argsort(-bound, kind="stable")[:CLIP_POSES]
         best = 0.0
-        exact = (m.skinning_method or "lbs") != "dqs"  # the bound is LBS's; DQS takes the highest times
+        linear = _lbs_mesh(m) and np.all(np.isfinite(fa[..., :3, :4])) and np.all(np.isfinite(fb[..., :3, :4]))
+        if linear:  # LBS is linear in the transforms: one skinning of F_after - F_before per pose
+            jw = _player_weights(m, *inf, fa.shape[1])
+            moved = np.flatnonzero(_rows_any(_usable(*jw, fa.shape[1])))  # the others keep their bind point
+            q, jj, ww = pts[moved], jw[0][moved], jw[1][moved]
         for t in order:
-            if bound[t] == 0 or (exact and bound[t] <= best):
+            if bound[t] == 0 or (linear and bound[t] <= best):  # the bound is LBS's; DQS takes the highest
                 break
-            d = _largest(_skin(m, pts, *inf, fb[t : t + 1]), _skin(m, pts, *inf, fa[t : t + 1]))
+            if linear:
+                d = _length(lbs(q, jj, ww, fa[t] - fb[t])[0]) if len(q) else 0.0
+            else:
+                d = _largest(_skin(m, pts, *inf, fb[t : t + 1]), _skin(m, pts, *inf, fa[t : t + 1]))
             best = max(best, d)
         worst = best if worst is None else max(worst, best)
         skinned.append(m)
@@ -231,9 +323,9 @@ def _model_size(meshes: list[SkinnedMesh]) -> float:
     for m in meshes:
         pts, _ = bind_space(m)
         if m.rig is not None and m.rig.joint_count and len(pts):
-            inf = _influences(m, m.joints, m.weights, len(pts))
-            if inf is not None:
-                pts = _skin(m, pts, *inf, final_pose(m.rig, None, np.zeros(1)))[0]
+            if _influences(m, m.joints, m.weights, len(pts)) is not None:
+                method = m.skinning_method if m.skinning_method in METHODS else "lbs"
+                pts = skin_mesh(m, final_pose(m.rig, None, np.zeros(1))[0], method)[0]
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         if len(pts):
             lo = np.minimum(lo, pts.min(axis=0))
