@@ -276,9 +276,8 @@ def test_skn008_can_leave_a_joint_unused() -> None:
     comp = compiled()
     before = findings(a, comp)
     fix_asset(a, comp, StubWriter(), unsafe=True, measure=measure)
-    assert findings(a, comp) - before == {("RIG010", "/nodes/3", "unused")} or findings(a, comp) - before == {
-        ("RIG010", "/nodes/2", "unused")
-    }
+    assert ("RIG010", "/nodes/3", "unused") in before  # joint 3 had weight 0 already
+    assert findings(a, comp) - before == {("RIG010", "/nodes/2", "unused")}  # joint 2 had only the 0.0005
 
 
 def test_skn008_drop_in_the_middle_keeps_zeros_last() -> None:

@@ -43,7 +43,8 @@ def _limit(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
     joint index 0. When afterwards no vertex has a weight beyond the first ``K'`` slots, the mesh stores
     ``K'`` slots: ``4 * ceil(N / 4)`` in glTF (whole ``JOINTS_n``/``WEIGHTS_n`` sets fewer), ``N`` in
     USD (the primvars' ``elementSize``). Vertices with negative or non-finite weights are left to
-    SKN003/SKN007."""
+    SKN003/SKN007. A joint whose every weight was dropped drives nothing afterwards (RIG010): inherent
+    in the repair, one reason it is unsafe."""
     n = opts.max_influences
     nnz = _counts(mesh, opts)
     if nnz is None or n < 1:

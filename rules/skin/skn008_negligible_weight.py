@@ -35,7 +35,8 @@ def _prune(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
     """Each reported vertex without its negligible weights (weight 0, joint index 0), renormalized (unorm
     data: exact integer sums by largest remainder), its zero slots moved after the used ones in order; a
     vertex whose every weight is negligible keeps its largest. Vertices with negative or non-finite
-    weights are left to SKN003/SKN007."""
+    weights are left to SKN003/SKN007. A joint whose every weight was negligible drives nothing
+    afterwards (RIG010): inherent in the repair."""
     small = _small(mesh, opts)
     if small is None:
         return []
