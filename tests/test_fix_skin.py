@@ -407,6 +407,29 @@ def test_fixture_values() -> None:
     assert a1.meshes[0].weights_raw[5].tolist() == [253, 0, 0, 0]
     fix_asset(a1, comp, StubWriter())
     assert a1.meshes[0].weights_raw[5].tolist() == [255, 0, 0, 0]
+    assert a1.meshes[0].weights[5].tolist() == [1, 0, 0, 0]
+
+    a16 = load(FIXTURES / "skn001/bad-unorm16.glb")
+    assert a16.meshes[0].weights_raw[5].tolist() == [65533, 0, 0, 0]
+    fix_asset(a16, comp, StubWriter())
+    assert a16.meshes[0].weights_raw[5].tolist() == [65535, 0, 0, 0]
+
+    a0 = load(FIXTURES / "skn001/bad.gltf")
+    assert a0.meshes[0].weights[0].tolist() == f32(0.9, 0, 0, 0)
+    assert fix_asset(a0, comp, StubWriter()).applied == []  # float weights: unsafe
+    fix_asset(a0, comp, StubWriter(), unsafe=True)
+    assert a0.meshes[0].weights[0].tolist() == [1, 0, 0, 0]
+
+    a10 = load(FIXTURES / "skn010/bad.gltf")
+    assert (a10.meshes[0].joints[0].tolist(), a10.meshes[0].weights[0].tolist()) == ([0, 1, 0, 0], [1, 0, 0, 0])
+    fix_asset(a10, comp, StubWriter())
+    assert a10.meshes[0].joints[0].tolist() == [0, 0, 0, 0]
+    assert a10.meshes[0].joints.dtype == np.uint16
+
+    a8 = load(FIXTURES / "skn008/bad.gltf")
+    assert a8.meshes[0].weights[0].tolist() == f32(0.998, 0.002, 0, 0)
+    fix_asset(a8, comp, StubWriter(), unsafe=True)
+    assert (a8.meshes[0].joints[0].tolist(), a8.meshes[0].weights[0].tolist()) == ([0, 0, 0, 0], [1, 0, 0, 0])
 
 
 # -- measure -------------------------------------------------------------------------------------
