@@ -323,16 +323,31 @@ def test_skn002_limits_sorts_and_drops_a_set() -> None:
     assert rec.displacement is not None and rec.displacement > 0
 
 
-def test_skn002_keeps_sets_an_unreported_vertex_uses() -> None:
+def test_skn002_moves_an_unreported_vertex_into_the_kept_slots() -> None:
     a = model(
         [[0, 1, 2, 3, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1, 0, 0]],
         [[0.4, 0.3, 0.2, 0.05, 0.05, 0, 0, 0], [0, 0, 0, 0, 0, 1, 0, 0]],
         slots=8,
     )
     m = a.meshes[0]
-    check_fix(a, "SKN002", unsafe=True, comp=compiled(ignore=("SKN009",)))  # SKN009 would move vertex 1's weight
+    plan = check_fix(a, "SKN002", unsafe=True, comp=compiled(ignore=("SKN009",)))  # else SKN009 sorts vertex 1
+    assert record(plan, "SKN002").elements == 2
+    assert m.weights.shape == (2, 4) and len(m.joint_sets) == 1
+    assert row(m, 1) == ([1, 0, 0, 0], f32(1, 0, 0, 0))
+    assert record(plan, "SKN002").displacement > 0  # vertex 0 lost a weight; vertex 1 did not move
+
+
+def test_skn002_keeps_sets_a_broken_vertex_uses() -> None:
+    a = model(
+        [[0, 1, 2, 3, 1, 0, 0, 0], [0, 0, 0, 0, 0, 1, 2, 0]],
+        [[0.4, 0.3, 0.2, 0.05, 0.05, 0, 0, 0], [0, 0, 0, 0, 0, 1, np.nan, 0]],  # SKN007's NaN
+        slots=8,
+    )
+    m = a.meshes[0]
+    check_fix(a, "SKN002", unsafe=True)
     assert m.weights.shape == (2, 8) and len(m.joint_sets) == 2
-    assert row(m, 1) == ([0, 0, 0, 0, 0, 1, 0, 0], f32(0, 0, 0, 0, 0, 1, 0, 0))
+    assert row(m, 0)[1][:4] == divided(0.4, 0.3, 0.2, 0.05)
+    assert np.isnan(m.weights[1, 6]) and m.weights[1, 5] == 1
 
 
 def test_skn002_usd_element_size() -> None:

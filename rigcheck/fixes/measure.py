@@ -28,7 +28,7 @@ Cost bound: per influence edit, ``2 + MAX_CLIPS * POSES_PER_CLIP`` (20) skinning
 vertices with at most ``2K`` slots, plus one rest-pose skinning of the whole mesh for its size; per
 edited clip, ``2 * MAX_KEY_TIMES`` joint poses of the rig and at most ``CLIP_POSES`` (8) skinnings of
 each mesh it animates, plus one at rest. A 100k-vertex mesh whose every vertex changed measures in about
-0.3 s (a clip edit in about 0.1 s) on a shared 2-core machine. ``None`` when there is nothing to skin
+0.3 s with 4 slots, 0.5 s with 8 (a clip edit: about 0.1 s) on a shared, loaded 2-core machine. ``None`` when there is nothing to skin
 (no rig, no points).
 """
 
@@ -162,21 +162,25 @@ def _difference(
 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """LBS is linear in the weights: the move of a vertex is ``sum_k c_k F[j_k] p`` over its new pairs with
     their weights and its old pairs with theirs negated (both as the player skins them). Returns
-    ``(rows, joints, c)`` groups: rows whose usable joints are the same slot by slot get ``K``
-    coefficients (new minus old weight), the others ``2K``; rows whose usable pairs did not change at all
-    (reordered, or renamed at weight 0) are left out: they measure exactly 0."""
+    ``(rows, joints, c)`` groups: rows whose used joints agree slot by slot (a slot used on one side
+    only is that joint's change alone) get ``K`` coefficients (new minus old weight), the others
+    ``2K``; rows whose usable pairs did not change at all (reordered, or renamed at weight 0) are left
+    out: they measure exactly 0."""
     oj, ow = _player_weights(mesh, *old, jn)
     nj, nw = _player_weights(mesh, *new, jn)
     ou, nu = _usable(oj, ow, jn), _usable(nj, nw, jn)
     ow, nw = np.where(ou, ow, 0).astype(np.float32), np.where(nu, nw, 0).astype(np.float32)
     oj, nj = np.where(ou, oj, 0).astype(np.int64), np.where(nu, nj, 0).astype(np.int64)
-    same = ~_rows_any(oj != nj)
+    # slot by slot where no slot holds two different used joints (a weight dropped or added counts as
+    # a change of that joint's weight alone)
+    same = ~_rows_any(ou & nu & (oj != nj))
+    joint = np.where(nu, nj, oj)
     c = nw - ow
     slotwise = same & _rows_any(c != 0)
     other = np.flatnonzero(~same)
     rows = np.flatnonzero(slotwise)
     return [
-        (rows, nj[rows], c[rows]),
+        (rows, joint[rows], c[rows]),
         (other, np.concatenate([nj[other], oj[other]], axis=1), np.concatenate([nw[other], -ow[other]], axis=1)),
     ]
 

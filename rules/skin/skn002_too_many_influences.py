@@ -9,8 +9,8 @@ import numpy as np
 from rigcheck.engine import Reporter, rule
 from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import ERROR, SkinnedMesh
-from rigcheck.rules.skin._fix import clean_rows, descending, prune, rebuild
-from rigcheck.rules.skin._stats import row_counts
+from rigcheck.rules.skin._fix import clean_rows, descending, prune, rebuild, take, zeros_last
+from rigcheck.rules.skin._stats import row_counts, rows_any
 
 
 def _counts(mesh: SkinnedMesh, opts: SimpleNamespace) -> np.ndarray | None:
@@ -40,11 +40,12 @@ def _limit(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
     """The seed's preprocessing ("as Unity does during skinned mesh import"): each reported vertex keeps
     its ``max-influences`` largest weights (ties: the earlier slot), renormalized (unorm data: exact
     integer sums by largest remainder) and sorted by descending weight; dropped slots get weight 0 and
-    joint index 0. When afterwards no vertex has a weight beyond the first ``K'`` slots, the mesh stores
-    ``K'`` slots: ``4 * ceil(N / 4)`` in glTF (whole ``JOINTS_n``/``WEIGHTS_n`` sets fewer), ``N`` in
-    USD (the primvars' ``elementSize``). Vertices with negative or non-finite weights are left to
-    SKN003/SKN007. A joint whose every weight was dropped drives nothing afterwards (RIG010): inherent
-    in the repair, one reason it is unsafe."""
+    joint index 0. When afterwards every vertex uses at most ``K'`` slots, the mesh stores ``K'`` slots:
+    ``4 * ceil(N / 4)`` in glTF (whole ``JOINTS_n``/``WEIGHTS_n`` sets fewer), ``N`` in USD (the
+    primvars' ``elementSize``); a vertex within the limit whose weights sit beyond them first has its
+    zero slots moved last (a reorder: it does not move). Vertices with negative or non-finite weights
+    are left to SKN003/SKN007. A joint whose every weight was dropped drives nothing afterwards
+    (RIG010): inherent in the repair, one reason it is unsafe."""
     n = opts.max_influences
     nnz = _counts(mesh, opts)
     if nnz is None or n < 1:
@@ -64,10 +65,22 @@ def _limit(mesh: SkinnedMesh, opts: SimpleNamespace) -> list[InfluenceEdit]:
     if width != 0:
         k2 = n if width is None else width * -(-n // width)
         if k2 < w.shape[1]:
+            # vertices within the limit whose weights sit beyond the first k2 slots: zero slots moved
+            # last (a reorder, the mesh does not move) so that the slots can go
             rest = np.ones(len(w), bool)
             rest[rows] = False
-            if not np.any(w[rest, k2:]) and not np.any(nw[:, k2:]):
+            late = np.flatnonzero(rest & rows_any(np.ascontiguousarray(w[:, k2:] != 0)))
+            fits = late[clean_rows(w[late]) & (row_counts(np.ascontiguousarray(w[late] != 0)) <= k2)]
+            if fits.size == late.size and not np.any(nw[:, k2:]):
                 slots = k2
+                if late.size:
+                    perm = zeros_last(w[late])
+                    lj = take(np.asarray(mesh.joints)[late], perm)
+                    lraw = None if mesh.weights_raw is None else take(np.asarray(mesh.weights_raw)[late], perm)
+                    rows = np.concatenate([rows, late])
+                    j = np.concatenate([j, lj.astype(j.dtype)])
+                    nw = np.concatenate([nw, take(w[late], perm).astype(np.float32)])
+                    raw = None if raw is None else np.concatenate([raw, lraw.astype(raw.dtype)])
     return [rebuild(mesh, rows, j, nw, raw, slots)]
 
 
