@@ -28,8 +28,8 @@ Cost bound: per influence edit, ``2 + MAX_CLIPS * POSES_PER_CLIP`` (20) skinning
 vertices with at most ``2K`` slots, plus one rest-pose skinning of the whole mesh for its size; per
 edited clip, ``2 * MAX_KEY_TIMES`` joint poses of the rig and at most ``CLIP_POSES`` (8) skinnings of
 each mesh it animates, plus one at rest. A 100k-vertex mesh whose every vertex changed measures in about
-0.3 s with 4 slots, 0.5 s with 8 (a clip edit: about 0.1 s) on a shared, loaded 2-core machine. ``None`` when there is nothing to skin
-(no rig, no points).
+0.3 s with 4 slots, 0.5 s with 8 (a clip edit: about 0.1 s) on a shared, loaded 2-core machine.
+``None`` when there is nothing to skin (no rig, no points).
 """
 
 from __future__ import annotations
