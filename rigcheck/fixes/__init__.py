@@ -42,12 +42,15 @@ class Fix:
     """A rule's repair: ``safe`` (applied by ``rigcheck fix``) or not (only with ``--unsafe-fixes``);
     ``summary`` says what it does, in the words ``rigcheck rule CODE`` prints after "Fix: safe —";
     ``apply(obj, opts) -> list[Edit]``; ``tolerance``: for a safe fix, the most it may move a skinned
-    vertex at the rest pose and at sampled clip poses, as a fraction of the model's size (0: not at all)."""
+    vertex at the rest pose and at sampled clip poses, as a fraction of the model's size (0: not at all).
+    ``uses_asset``: ``apply`` takes the asset as a third argument, ``apply(obj, opts, asset)`` (a clip's
+    fix that needs the node graph or the rest pose, as its rule reads them from ``report.asset``)."""
 
     safe: bool
     summary: str
-    apply: Callable[[Any, SimpleNamespace], list[Any]]
+    apply: Callable[..., list[Any]]
     tolerance: float = 0.0
+    uses_asset: bool = False
 
     @property
     def kind(self) -> str:
@@ -193,13 +196,28 @@ def apply_edit(edit: Edit) -> tuple[int, float]:
             changed_rows, change = abs(len(new_v) - len(old_v)), 0.0
         ch.values = new_v
         edit.clip.cache.clear()
+        if edit.times is not None:
+            edit.clip.duration = clip_duration(edit.clip)
         return (changed if edit.times is not None else 0) or changed_rows, change
     if isinstance(edit, DropChannel):
         clip = edit.clip
         clip.channels = [c for c in clip.channels if c is not edit.channel]
         clip.cache.clear()
+        clip.duration = clip_duration(clip)
         return 1, 0.0
     raise TypeError(f"not an edit: {edit!r}")
+
+
+def clip_duration(clip: Clip) -> float:
+    """The clip's duration as the loaders compute it: the last finite key time of its channels (0 without
+    one). ``apply_edit`` (and the driver's ``swap``) keep ``Clip.duration`` true after key times change."""
+    duration = 0.0
+    for times in {id(ch.times): ch.times for ch in clip.channels}.values():
+        t = np.asarray(times)
+        finite = t[np.isfinite(t)] if t.size else t
+        if finite.size:
+            duration = max(duration, float(finite.max()))
+    return duration
 
 
 def _pad(a: np.ndarray, k: int) -> np.ndarray:
@@ -238,5 +256,6 @@ __all__ = [
     "KeyEdit",
     "Writer",
     "apply_edit",
+    "clip_duration",
     "writer_for",
 ]

@@ -24,6 +24,7 @@ from . import (
     KeyEdit,
     Writer,
     apply_edit,
+    clip_duration,
 )
 
 Measure = Callable[[Asset, list[Edit], list[tuple[Edit, tuple]]], "float | None"]
@@ -53,9 +54,11 @@ def swap(state: list[tuple[Edit, tuple]]) -> list[tuple[Edit, tuple]]:
         elif isinstance(e, KeyEdit):
             e.channel.times, e.channel.values = old
             e.clip.cache.clear()
+            e.clip.duration = clip_duration(e.clip)
         else:
             e.clip.channels = list(old[0])
             e.clip.cache.clear()
+            e.clip.duration = clip_duration(e.clip)
     return current
 
 
@@ -110,7 +113,8 @@ def fix_asset(
                     continue
                 try:
                     with quiet_numpy():
-                        edits = list(r.fix.apply(obj, compiled.options[r.code]) or [])
+                        args = (asset,) if r.fix.uses_asset else ()
+                        edits = list(r.fix.apply(obj, compiled.options[r.code], *args) or [])
                 except Exception as exc:  # a fix bug: nothing changes, and the report says so
                     edits, refusal = [], f"the fix stopped with an internal error ({type(exc).__name__})"
                     records[key] = _record(r, obj, refusal)
