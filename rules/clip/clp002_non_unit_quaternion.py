@@ -8,13 +8,60 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, KeyEdit
 from rigcheck.model import ERROR, Clip
 
-from ._keys import finite_values, memo, report_key, rounded, trs_values
+from ._keys import CUBIC, finite_values, memo, report_key, rounded, trs_values
 
 # The Khronos glTF-Validator's unitLengthThresholdVec4 ("slightly greater than the maximum error
 # from signed 8-bit quantization"), used for ACCESSOR_ANIMATION_SAMPLER_OUTPUT_NON_NORMALIZED_QUATERNION.
 UNIT_LENGTH_THRESHOLD = 0.00769
+
+NEAR_UNIT = 0.05
+"""The fix renormalizes a reported key only when its length is within this of 1. Lengths that far off come
+from number handling whose intent is clear: 8-bit quantization (0.0079 when rounded, 0.016 truncated),
+half floats or components printed with 2-3 decimals (<= 0.01), and resamplers that lerp keys without
+normalizing (``1 - cos(θ/4)`` for θ degrees per key: 0.009 at 30°, 0.034 at 60°). A key further off (or
+zero) is no rounding of a rotation (a hand edit, a wrong component, garbage) and is left as it is."""
+
+REORIENT_TOLERANCE = float(np.log((1 + NEAR_UNIT) / (1 - NEAR_UNIT)))
+"""The CLP002 fix's bound (0.100): normalizing players see the same pose at every key; between two keys
+``a`` apart (4-D angle) the slerp of keys of lengths ``L0``, ``L1`` points elsewhere than that of their
+unit keys by at most ``|ln(L0/L1)| tan(a/2) / 2``, i.e. a joint rotation of at most ``ln((1+b)/(1-b))``
+radians (``b = NEAR_UNIT``) for keys half a turn apart, far less for baked keys (x0.044 at 20° per key)."""
+
+
+def renormalized(ch: Any, tol: float, bound: float = NEAR_UNIT) -> np.ndarray | None:
+    """The channel's output with every key whose length is off 1 by more than ``tol`` and at most ``bound``
+    divided by its length (float64 division, stored as float32), None when there is none. CUBICSPLINE:
+    the key's in- and out-tangents are divided by the same length, so that the curve near the key is the
+    same curve scaled (what a player that normalizes after interpolating shows, exactly when neighbouring
+    keys share the scale). Non-finite and zero keys are never touched."""
+    v = trs_values(ch)
+    if v is None or not len(v):
+        return None
+    with np.errstate(all="ignore"):
+        length = np.sqrt(np.einsum("ij,ij->i", v, v, dtype=np.float64))
+        off = np.abs(length - 1.0)
+        fix = (off > tol) & (off <= bound) & np.isfinite(length) & (length > 0)
+    if not fix.any():
+        return None
+    scale = np.where(fix, 1.0 / np.where(fix, length, 1.0), 1.0)
+    out = np.asarray(ch.values, np.float64)
+    rows = np.repeat(scale, 3) if ch.interpolation == CUBIC else scale
+    return (out * rows[:, None]).astype(np.float32)
+
+
+def fix_non_unit(clip: Clip, opts: SimpleNamespace) -> list[KeyEdit]:
+    """The CLP002 fix: every rotation channel with near-unit keys beyond ``tolerance``, renormalized."""
+    edits: list[KeyEdit] = []
+    for ch in clip.channels:
+        if ch.path != "rotation":
+            continue
+        new = renormalized(ch, opts.tolerance)
+        if new is not None:
+            edits.append(KeyEdit(clip, ch, None, new))
+    return edits
 
 
 @rule(
@@ -28,6 +75,13 @@ UNIT_LENGTH_THRESHOLD = 0.00769
         "length": "{count:~channel} with rotation keys that are not unit quaternions ({keys:~key} in all; "
         "worst: channel {worst} '{target}', key {key_index}, length {length:.6g})",
     },
+    fix=Fix(
+        safe=True,
+        summary=f"renormalizes rotation keys whose length is within {NEAR_UNIT} of 1 (CUBICSPLINE: their "
+        "tangents scaled alike); keys further off are left",
+        apply=fix_non_unit,
+        tolerance=REORIENT_TOLERANCE,
+    ),
 )
 def non_unit_quaternion(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -52,6 +106,14 @@ def non_unit_quaternion(clip: Clip, opts: SimpleNamespace, report: Reporter) -> 
     ## Example
     A rotation key ``(0, 0, 0.5, 0.5)`` (length 0.707) written by a tool that edited the
     components by hand: normalize it to ``(0, 0, 0.7071, 0.7071)``.
+
+    ## Fix
+    Safe: a reported key whose length is within 0.05 of 1 (quantization, half floats, short decimals,
+    a resampler's unnormalized lerp) is divided by its length; for CUBICSPLINE its two tangents are
+    divided by the same length. Keys further off, zero or non-finite are left (and still reported): no
+    rounding explains them. Players that normalize see the same pose at each key; between keys the
+    direction of the slerp moves by at most ``ln(1.05/0.95)`` = 0.1 radian for keys half a turn apart,
+    far less for baked keys.
 
     ## Options
     - ``tolerance`` (float, 0.00769): allowed difference between a key's length and 1.

@@ -8,7 +8,8 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import WARNING, Clip
+from rigcheck.fixes import Fix, KeyEdit
+from rigcheck.model import WARNING, Asset, Clip
 
 from ._keys import memo, report_key, rounded, trs_values
 
@@ -29,6 +30,39 @@ def _flips(v: np.ndarray, tol: float) -> tuple[int, int, float] | None:
     return n, k + 1, float(d[k])
 
 
+def _judged(ch: Any) -> np.ndarray | None:
+    """The key rows the rule judges: a LINEAR rotation channel's ``(n, 4)`` keys, else None."""
+    if ch.path != "rotation" or ch.interpolation != "LINEAR":
+        return None
+    return trs_values(ch)
+
+
+def same_hemisphere(v: np.ndarray) -> np.ndarray:
+    """``(n, 4)`` float32: the keys ``v`` with a cumulative sign, so that every consecutive pair has a
+    dot product >= 0 (a key is negated when its dot with the previous key, as stored, is negative, and
+    the signs of the keys before it carry over). ``q`` and ``-q`` are one rotation and glTF's slerp
+    (and ``rigcheck.pose``) takes the shorter arc whatever the signs, so the motion is exactly the same.
+    A NaN dot product (CLP010's keys) flips nothing."""
+    v = np.asarray(v, np.float32)
+    d = np.einsum("ij,ij->i", v[1:], v[:-1], dtype=np.float64)
+    flips = np.concatenate([[0], np.cumsum(d < 0)])
+    sign = np.where(flips % 2 == 1, np.float32(-1.0), np.float32(1.0))
+    return v * sign[:, None]
+
+
+def fix_sign_flips(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
+    """The CLP003 fix: every LINEAR rotation channel the rule flags, its keys put in one hemisphere."""
+    if asset is not None and asset.format.lower().startswith("usd"):
+        return []
+    edits: list[KeyEdit] = []
+    for ch in clip.channels:
+        v = _judged(ch)
+        if v is None or _flips(v, opts.tolerance) is None:
+            continue
+        edits.append(KeyEdit(clip, ch, None, same_hemisphere(v)))
+    return edits
+
+
 @rule(
     code="CLP003",
     name="quaternion-sign-flip",
@@ -41,6 +75,14 @@ def _flips(v: np.ndarray, tol: float) -> tuple[int, int, float] | None:
         "in all; worst: channel {worst} '{target}', keys {previous_key}-{key_index}, dot {dot:.4f}): slerp turns "
         "{angle:.1f} degrees there, per-component interpolation {long_angle:.1f}",
     },
+    fix=Fix(
+        safe=True,
+        summary="negates rotation keys (a cumulative sign) so that consecutive keys are in one hemisphere; "
+        "slerp plays the same",
+        apply=fix_sign_flips,
+        tolerance=0.0,
+        uses_asset=True,
+    ),
 )
 def quaternion_sign_flip(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -82,6 +124,13 @@ def quaternion_sign_flip(clip: Clip, opts: SimpleNamespace, report: Reporter) ->
     dot is -0.707. Slerp turns the remaining 90 degrees; a per-component blend turns back
     270 degrees. Write the second key as ``(0, 0, 0, -1)``.
 
+    ## Fix
+    Safe: in each flagged channel, every key whose dot product with the previous key is negative is
+    negated, with the signs before it carried over (a cumulative sign), so that all consecutive dot
+    products are >= 0. The keys stay the same rotations and glTF's slerp takes the shorter arc either
+    way: the motion is exactly the same (tolerance 0). Pairs within ``tolerance`` of a half turn are
+    put in one hemisphere too (a negative dot product is flipped whatever its size).
+
     ## Options
     - ``tolerance`` (float, 1e-3): dot products above ``-tolerance`` are not a flip.
     """
@@ -91,9 +140,7 @@ def quaternion_sign_flip(clip: Clip, opts: SimpleNamespace, report: Reporter) ->
     store: dict[Any, Any] = {}
     found: list[tuple[int, int, int, float]] = []  # (channel, flipped pairs, worst key, dot)
     for i, ch in enumerate(clip.channels):
-        if ch.path != "rotation" or ch.interpolation != "LINEAR":
-            continue
-        v = trs_values(ch)
+        v = _judged(ch)
         if v is None:
             continue
         res = memo(store, ch.values, f"flips.{len(ch.times)}", lambda v=v: _flips(v, tol))

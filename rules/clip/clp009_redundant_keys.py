@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import INFO, Clip
+from rigcheck.model import INFO, Asset, Clip
 
 from ._joints import local_units, node_units
 from ._keys import (
@@ -127,20 +127,20 @@ class _Group:
             return np.einsum("ij,ij->i", d, d) <= self.tol * self.tol
         return np.abs(d).max(axis=1) <= self.tol
 
-    def removable(self) -> np.ndarray:
-        """``(C,)`` keys removable per channel.
+    def removable_mask(self) -> np.ndarray:
+        """``(N,)`` bool: the keys that can go, on the concatenation.
 
         1. Candidates: interior keys that their two neighbours reproduce within tolerance.
-        2. Each run of consecutive candidates (bounded by two keys that stay) counts whole when the keys
-           around it reproduce every key in it, else every other key of it counts, starting with its first
+        2. Each run of consecutive candidates (bounded by two keys that stay) goes whole when the keys
+           around it reproduce every key in it, else every other key of it goes, starting with its first
            (each then has both neighbours kept, so its candidate test holds as is). Either way the keys
-           counted can all be removed at once: a lower bound of what a sequential key reducer achieves.
+           marked can all be removed at once: a lower bound of what a sequential key reducer achieves.
            The whole-run test first tries each run's middle key, which rejects most curved runs cheaply.
         """
-        n, c = len(self.t), len(self.starts)
-        out = np.zeros(c, np.int64)
+        n = len(self.t)
+        mask = np.zeros(n, bool)
         if n < 3:
-            return out
+            return mask
         edge = np.zeros(n, bool)
         edge[self.starts] = True
         edge[np.append(self.starts[1:], n) - 1] = True
@@ -149,22 +149,111 @@ class _Group:
         step = np.diff(cand, prepend=np.int8(0))
         rs = np.flatnonzero(step == 1)
         if not rs.size:
-            return out
+            return mask
         lengths = np.flatnonzero(step == -1) - rs
-        removed = (lengths + 1) // 2
+        whole = np.zeros(len(rs), bool)
         long = np.flatnonzero(lengths >= 2)
         ls, ll = rs[long], lengths[long]
         keep = self.within(ls - 1, ls + ll, ls + ll // 2)
         long, ls, ll = long[keep], ls[keep], ll[keep]
         if long.size:
             rid = np.repeat(np.arange(len(ls)), ll)
-            keys = np.repeat(ls, ll) + (np.arange(int(ll.sum())) - np.repeat(np.cumsum(ll) - ll, ll))
+            keys = np.repeat(ls, ll) + _ramp(ll)
             bad = np.bincount(rid, weights=~self.within(ls[rid] - 1, (ls + ll)[rid], keys), minlength=len(ls))
-            whole = long[bad == 0]
-            removed[whole] = lengths[whole]
-        owner = np.searchsorted(self.starts, rs, side="right") - 1
-        out += np.bincount(owner, weights=removed, minlength=c).astype(np.int64)
-        return out
+            whole[long[bad == 0]] = True
+        count = np.where(whole, lengths, (lengths + 1) // 2)
+        stride = np.where(whole, 1, 2)
+        mask[np.repeat(rs, count) + np.repeat(stride, count) * _ramp(count)] = True
+        return mask
+
+    def removable(self) -> np.ndarray:
+        """``(C,)`` keys removable per channel (``removable_mask`` counted per channel)."""
+        owner = np.searchsorted(self.starts, np.flatnonzero(self.removable_mask()), side="right") - 1
+        return np.bincount(owner, minlength=len(self.starts)).astype(np.int64)
+
+    def split(self, mask: np.ndarray) -> list[np.ndarray]:
+        """A concatenation-wide ``(N,)`` array cut into one array per channel."""
+        return np.split(mask, self.starts[1:])
+
+
+def _ramp(lengths: np.ndarray) -> np.ndarray:
+    """``0..l-1`` for each ``l`` of ``lengths``, concatenated."""
+    lengths = np.asarray(lengths, np.int64)
+    return np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+
+
+class _Plan:
+    """What the rule judges in one clip: ``tol_of`` the tolerance of every judged channel, ``constant``
+    the channels it leaves to CLP008 (with their tolerance in ``tol_of`` too), ``masks`` the removable keys
+    of every judged channel with some, ``total`` the clip's TRS keys."""
+
+    def __init__(self, clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> None:
+        self.clip = clip
+        size = clip.rig.size() if clip.rig is not None else 0.0
+        tols = {
+            "translation": opts.translation_tolerance * (size if size > 0 else 1.0),
+            "rotation": opts.rotation_tolerance,
+            "scale": opts.scale_tolerance,
+        }
+        rig = clip.rig
+        # The rig size is a world length, keys are local: per node with a node graph (any node, joint or
+        # not, of any skin), else per joint of the clip's rig (USD).
+        graph = asset.graph if asset is not None and rig is not None else None
+        units = local_units(rig) if rig is not None else None
+        nunits = node_units(graph) if graph is not None else None
+        store: dict[Any, Any] = {}
+        groups: dict[tuple[str, str, float], list[int]] = {}
+        self.tol_of: dict[int, float] = {}
+        self.constant: set[int] = set()
+        self.total = 0
+        for i, ch in enumerate(clip.channels):
+            if ch.path not in TRS_WIDTH:
+                continue
+            self.total += len(ch.times)
+            if ch.interpolation not in JUDGED or len(ch.times) < 3:
+                continue
+            if trs_values(ch) is None or not (finite_times(ch, store) and _increasing(ch, store)):
+                continue
+            if not finite_values(ch, store):
+                continue
+            tol = tols[ch.path]
+            if ch.path == "translation" and nunits is not None and 0 <= ch.node < len(nunits):
+                tol /= float(nunits[ch.node])
+            elif ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
+                tol /= float(units[ch.joint])
+            self.tol_of[i] = tol
+            if is_constant(ch, CONSTANT_TOLERANCE, store):
+                self.constant.add(i)
+                continue
+            groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
+        self.masks: dict[int, np.ndarray] = {}
+        for (path, interp, tol), idx in groups.items():
+            # Channels of one sampler (the same times and values arrays) share their answer: each distinct
+            # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
+            first: dict[tuple[Any, ...], int] = {}
+            rep, reps = [], []
+            for i in idx:
+                r = first.setdefault(data_key(clip.channels[i]), len(first))
+                if r == len(reps):
+                    reps.append(i)
+                rep.append(r)
+            per = _Group(path, interp, [clip.channels[i] for i in reps], tol)
+            masks = per.split(per.removable_mask())
+            self.masks.update({i: masks[r] for i, r in zip(idx, rep, strict=True) if masks[r].any()})
+
+    def reproduces(self, i: int, gone: np.ndarray) -> np.ndarray:
+        """``(m,)`` for the keys ``gone`` (a bool mask) of channel ``i``: whether the keys that stay
+        reproduce each of them within the channel's tolerance (the rule's whole-run test)."""
+        ch = self.clip.channels[i]
+        k = np.flatnonzero(gone)
+        if not k.size:
+            return np.ones(0, bool)
+        kept = np.flatnonzero(~gone)
+        pos = np.searchsorted(kept, k)
+        if pos.min() == 0 or pos.max() == len(kept):  # the first and last keys never go
+            return np.zeros(len(k), bool)
+        g = _Group(ch.path, ch.interpolation, [ch], self.tol_of[i])
+        return g.within(kept[pos - 1], kept[pos], k)
 
 
 @rule(
@@ -233,56 +322,11 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     - ``rotation-tolerance`` (float, 0.01): allowed rotation error in degrees.
     - ``scale-tolerance`` (float, 1e-4): allowed error of a scale component.
     """
-    size = clip.rig.size() if clip.rig is not None else 0.0
-    tols = {
-        "translation": opts.translation_tolerance * (size if size > 0 else 1.0),
-        "rotation": opts.rotation_tolerance,
-        "scale": opts.scale_tolerance,
-    }
-    rig = clip.rig
-    # The rig size is a world length, keys are local: per node with a node graph (any node, joint or not,
-    # of any skin), else per joint of the clip's rig (USD).
-    graph = report.asset.graph if report.asset is not None and rig is not None else None
-    units = local_units(rig) if rig is not None else None
-    nunits = node_units(graph) if graph is not None else None
-    store: dict[Any, Any] = {}
-    groups: dict[tuple[str, str, float], list[int]] = {}
-    tol_of: dict[int, float] = {}
-    total = 0
-    for i, ch in enumerate(clip.channels):
-        if ch.path not in TRS_WIDTH:
-            continue
-        total += len(ch.times)
-        if ch.interpolation not in JUDGED or len(ch.times) < 3:
-            continue
-        if trs_values(ch) is None or not (finite_times(ch, store) and _increasing(ch, store)):
-            continue
-        if is_constant(ch, CONSTANT_TOLERANCE, store) or not finite_values(ch, store):
-            continue
-        tol = tols[ch.path]
-        if ch.path == "translation" and nunits is not None and 0 <= ch.node < len(nunits):
-            tol /= float(nunits[ch.node])
-        elif ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
-            tol /= float(units[ch.joint])
-        tol_of[i] = tol
-        groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
-    if not groups:
-        return
-    removable: dict[int, int] = {}
-    for (path, interp, tol), idx in groups.items():
-        # Channels of one sampler (the same times and values arrays) share their answer: each distinct
-        # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
-        first: dict[tuple[Any, ...], int] = {}
-        rep, reps = [], []
-        for i in idx:
-            r = first.setdefault(data_key(clip.channels[i]), len(first))
-            if r == len(reps):
-                reps.append(i)
-            rep.append(r)
-        per = _Group(path, interp, [clip.channels[i] for i in reps], tol).removable().tolist()
-        removable.update({i: int(per[r]) for i, r in zip(idx, rep, strict=True) if per[r]})
+    plan = _Plan(clip, opts, report.asset)
+    removable = {i: int(m.sum()) for i, m in plan.masks.items()}
     if not removable:
         return
+    total, tol_of = plan.total, plan.tol_of
     shared = Counter(id(ch.times) for ch in clip.channels)
     cost = {
         i: k
