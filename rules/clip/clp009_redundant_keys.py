@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import replace
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import Fix, KeyEdit
 from rigcheck.model import INFO, Asset, Clip
 
 from ._joints import local_units, node_units
@@ -29,6 +31,11 @@ FLOAT_BYTES = 4
 TIME_BYTES = 4
 JUDGED = ("LINEAR", "STEP")
 TINY_ANGLE = 1e-6  # radians: below this, slerp is plain lerp (as rigcheck.pose)
+DISPLACEMENT = 2e-4
+"""The CLP009 fix's bound, per animated joint, as a fraction of the model's size at the default tolerances:
+a translation off by at most 1e-4 of the rig's size, a rotation by 0.01° (1.75e-4 rad, moving a vertex at
+most that times its distance to the joint) and a scale by 1e-4 (that times the distance)."""
+MAX_ROUNDS = 16  # the fix repeats the rule on the keys that stay: each round removes at least one key per channel
 
 
 def _increasing(ch: Any, store: dict[Any, Any]) -> bool:
@@ -256,6 +263,96 @@ class _Plan:
         return g.within(kept[pos - 1], kept[pos], k)
 
 
+def _every_other(gone: np.ndarray) -> np.ndarray:
+    """The first, third, ... key of each run of ``gone``: each then has both neighbours kept."""
+    run = np.diff(np.concatenate([[0], gone.astype(np.int8), [0]]))
+    rs, ends = np.flatnonzero(run == 1), np.flatnonzero(run == -1)
+    count = (ends - rs + 1) // 2
+    out = np.zeros_like(gone)
+    out[np.repeat(rs, count) + 2 * _ramp(count)] = True
+    return out
+
+
+def _own_times(clip: Clip, opts: SimpleNamespace, asset: Asset | None, plan: _Plan, idx: list[int]) -> dict:
+    """Channel -> keys that go, for channels with key times of their own: the rule's set, then the rule
+    again on the keys that stay (up to ``MAX_ROUNDS`` times, until it finds nothing), each round kept only
+    when the keys that stay still reproduce every original key of the channel within its tolerance."""
+    gone = {i: plan.masks[i].copy() for i in idx}
+    active = [i for i in idx if plan.reproduces(i, gone[i]).all()]
+    for i in set(idx) - set(active):  # cannot happen (the set is proven); keep the file as it is if it does
+        del gone[i]
+    for _ in range(MAX_ROUNDS):
+        if not active:
+            break
+        subs = [
+            replace(clip.channels[i], times=clip.channels[i].times[~gone[i]], values=clip.channels[i].values[~gone[i]])
+            for i in active
+        ]
+        again = _Plan(replace(clip, channels=subs, cache={}), opts, asset)
+        more = []
+        for j, i in enumerate(active):
+            m = again.masks.get(j)
+            if m is None:
+                continue
+            trial = gone[i].copy()
+            trial[np.flatnonzero(~gone[i])[m]] = True
+            if plan.reproduces(i, trial).all():
+                gone[i] = trial
+                more.append(i)
+        active = more
+    return gone
+
+
+def _shared_times(clip: Clip, plan: _Plan) -> dict[int, np.ndarray]:
+    """Channel -> keys that go, for channels whose key times are one list per attribute (``times_shared``,
+    the channels of one ``site.path``): only keys the rule's set holds in every channel of the attribute
+    (a channel CLP008 calls constant: any interior key), and every other one of a run of them unless the
+    keys that stay reproduce every removed key in every channel. An attribute with a channel the rule
+    does not judge (non-finite, CUBICSPLINE, times that do not increase) keeps its keys."""
+    attrs: dict[Any, list[int]] = {}
+    for i, ch in enumerate(clip.channels):
+        if ch.times_shared:
+            attrs.setdefault((ch.site.path, id(ch.times)), []).append(i)
+    out: dict[int, np.ndarray] = {}
+    for members in attrs.values():
+        if not all(i in plan.tol_of for i in members):
+            continue
+        n = len(clip.channels[members[0]].times)
+        common = np.zeros(n, bool)
+        common[1:-1] = True
+        for i in members:
+            if i not in plan.constant:
+                common &= plan.masks.get(i, np.zeros(n, bool))
+        if not common.any():
+            continue
+        if not all(plan.reproduces(i, common).all() for i in members):
+            common = _every_other(common)
+            if not all(plan.reproduces(i, common).all() for i in members):
+                continue
+        out.update({i: common for i in members})
+    return out
+
+
+def fix_redundant_keys(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
+    """The CLP009 fix: remove the keys the rule proves redundant (``KeyEdit`` with new times per channel;
+    channels that had one times array and lose the same keys get one new times array)."""
+    plan = _Plan(clip, opts, asset)
+    if not plan.masks:
+        return []
+    own = [i for i in plan.masks if not clip.channels[i].times_shared]
+    gone = _own_times(clip, opts, asset, plan, own)
+    gone.update(_shared_times(clip, plan))
+    edits: list[KeyEdit] = []
+    times: dict[tuple[int, bytes], np.ndarray] = {}
+    for i in sorted(gone):
+        ch, keep = clip.channels[i], ~gone[i]
+        if keep.all():
+            continue
+        t = times.setdefault((id(ch.times), keep.tobytes()), np.ascontiguousarray(ch.times[keep], np.float32))
+        edits.append(KeyEdit(clip, ch, t, np.ascontiguousarray(ch.values[keep], np.float32)))
+    return edits
+
+
 @rule(
     code="CLP009",
     name="redundant-keys",
@@ -268,6 +365,14 @@ class _Plan:
         "reproduced by the keys around them; {bytes:~byte} saveable (most: channel {worst} '{target}' {path}, "
         "{worst_keys} of {worst_total:~key})",
     },
+    fix=Fix(
+        safe=True,
+        summary="removes the keys it proves redundant (USD: only keys redundant in every joint of the "
+        "attribute); the motion stays within the rule's tolerances",
+        apply=fix_redundant_keys,
+        tolerance=DISPLACEMENT,
+        uses_asset=True,
+    ),
 )
 def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
