@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
@@ -210,13 +209,16 @@ def apply_edit(edit: Edit) -> tuple[int, float]:
 
 def clip_duration(clip: Clip) -> float:
     """The clip's duration as the loaders compute it: the last finite key time of its channels (0 without
-    one). ``apply_edit`` (and the driver's ``swap``) keep ``Clip.duration`` true after key times change."""
+    one). ``apply_edit`` (and the driver's ``swap``) keep ``Clip.duration`` true after key times change;
+    a duration equal at float32 precision (key times are float32) keeps the loader's value."""
     duration = 0.0
     for times in {id(ch.times): ch.times for ch in clip.channels}.values():
         t = np.asarray(times)
         finite = t[np.isfinite(t)] if t.size else t
         if finite.size:
             duration = max(duration, float(finite.max()))
+    if np.float32(duration) == np.float32(clip.duration):
+        return float(clip.duration)
     return duration
 
 

@@ -2012,6 +2012,7 @@ class _UsdLoader:
                         node=-1,
                         joint=k,
                         site=Site(path=f"{apath}.{attr_name}", object=obj, joint=tok),
+                        times_shared=True,  # one time-sample list per attribute, for all its joints
                     )
                 )
         if weights is not None:

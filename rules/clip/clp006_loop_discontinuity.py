@@ -9,16 +9,21 @@ from typing import Any
 
 import numpy as np
 
-from rigcheck.engine import MAX_INDICES, Reporter, rule
+from rigcheck.engine import MAX_INDICES, REGISTRY, Diagnostic, Reporter, rule
+from rigcheck.fixes import Fix, KeyEdit
 from rigcheck.loops import loops
 from rigcheck.model import WARNING, Asset, Channel, Clip, Rig, cached
 from rigcheck.pose import channel_map, key_count, sample_local
 
+from ._fixes import last_time
 from ._joints import basis_joints, clip_rigs, parent_frames
-from ._keys import key_values
+from ._keys import CUBIC, counts_match, is_constant, key_values
 
 UP = 1
 """The up axis of the asset's world frame: +Y in glTF."""
+
+HOLD_TOLERANCE = 1e-6
+"""CLP013's: a channel whose keys spread less does not define the clip's time range."""
 
 MAX_LAYOUTS = 16
 """Distinct key layouts (start, end, spacing) sampled separately; beyond that one common layout is used."""
@@ -252,6 +257,63 @@ def measure(track: Track) -> Seam:
     return Seam(jump, step, ve[0], vs[0], change, near, judged)
 
 
+# -- the fix --------------------------------------------------------------------------------------
+def _end_channels(clip: Clip) -> list[Channel]:
+    """The channels with readable keys (two or more, finite times) whose last key is at the clip's end."""
+    end = float(clip.duration)
+    out = []
+    for ch in clip.channels:
+        if not counts_match(ch) or len(ch.times) < 2 or not np.isfinite(ch.times).all():
+            continue
+        if last_time(ch) >= end - 1e-6 * max(1.0, end):
+            out.append(ch)
+    return out
+
+
+def key_interval(chans: list[Channel]) -> float:
+    """The clip's typical key interval: the median spacing of the channels' keys (each times array once)."""
+    steps = [np.diff(np.asarray(t, np.float64)) for t in {id(ch.times): ch.times for ch in chans}.values()]
+    d = np.concatenate(steps) if steps else np.zeros(0)
+    d = d[np.isfinite(d) & (d > 0)]
+    return float(np.median(d)) if d.size else 0.0
+
+
+def closing_keys(clip: Clip) -> list[KeyEdit]:
+    """A closing key equal to the first key, for every channel ending at the clip's end whose last key
+    differs from its first, at one new end time for all: the last time plus the typical key interval.
+    A channel that moves and already ends on its first key gets it too (a hold over the new interval), so
+    that the moving channels keep one time range (else CLP013); constant channels do not.
+    A rotation's closing key takes the first key's sign nearest the last key (dot >= 0: no CLP003, and
+    per-component players turn the short way); CUBICSPLINE: the first key's tangents come with it."""
+    chans = _end_channels(clip)
+    dt = key_interval(chans)
+    if not dt > 0:
+        return []
+    new_end = np.float32(float(clip.duration) + dt)
+    times: dict[int, np.ndarray] = {}
+    edits: list[KeyEdit] = []
+    store: dict[Any, Any] = {}
+    for ch in chans:
+        v = key_values(ch)
+        first, last = np.asarray(v[0], np.float32), np.asarray(v[-1], np.float32)  # type: ignore[index]
+        if np.array_equal(first, last) and is_constant(ch, HOLD_TOLERANCE, store):
+            continue  # a moving channel that already closes gets the key too: one time range (CLP013)
+        sign = np.float32(-1.0 if ch.path == "rotation" and float(np.dot(first, last)) < 0 else 1.0)
+        rows = np.asarray(ch.values[:3], np.float32) * sign if ch.interpolation == CUBIC else first[None] * sign
+        t = times.setdefault(id(ch.times), np.append(np.asarray(ch.times, np.float32), new_end))
+        edits.append(KeyEdit(clip, ch, t, np.concatenate([np.asarray(ch.values, np.float32), rows])))
+    return edits
+
+
+def fix_loop_seam(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
+    """The CLP006 fix (unsafe): only for a ``pose`` seam, the closing keys of ``closing_keys``."""
+    sink: list[Diagnostic] = []
+    loop_discontinuity(clip, opts, Reporter(REGISTRY["CLP006"], WARNING, asset, sink))  # type: ignore[arg-type]
+    if not any(d.data.get("kind") == "pose" for d in sink):
+        return []
+    return closing_keys(clip)
+
+
 # -- the rule -------------------------------------------------------------------------------------
 @rule(
     code="CLP006",
@@ -272,6 +334,13 @@ def measure(track: Track) -> Seam:
         "pose": "loops with a jump at the seam on {count:~joint|joints} (worst: '{joint}' {detail})",
         "velocity": "loops with a velocity seam on {count:~joint|joints} (worst: '{joint}' {detail})",
     },
+    fix=Fix(
+        safe=False,
+        summary="for a pose seam, adds a closing key equal to the first key to every channel whose last key "
+        "differs from its first, one typical key interval after the last",
+        apply=fix_loop_seam,
+        uses_asset=True,
+    ),
 )
 def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does

@@ -8,9 +8,11 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
+from rigcheck.fixes import DropChannel, Fix, KeyEdit
 from rigcheck.model import INFO, WARNING, Asset, Clip
 from rigcheck.xform import first_parents
 
+from ._fixes import drop_channels
 from ._keys import TRS_WIDTH, channel_fields, rest_trs, target_name, trs_values
 
 REST_TOLERANCE = 1e-5  # as CLP008: exporters compute rest values and keys along different paths
@@ -76,6 +78,40 @@ def _moves(ch: Any, rest: dict[str, np.ndarray], known: np.ndarray) -> bool:
     return bool(off.max() > REST_TOLERANCE * max(1.0, float(np.abs(r).max())))
 
 
+def unlisted_channels(clip: Clip, asset: Asset) -> tuple[list[int], dict[int, tuple[int, int]]]:
+    """glTF: the channels ``unlisted`` reports (they move a node inside a skeleton that no skin lists and
+    below which nothing deforms or is attached), with the nearest joint above each such node."""
+    owner = _joint_owner(asset)
+    if asset.graph is None or not owner:
+        return [], {}
+    trs = [i for i, ch in enumerate(clip.channels) if ch.path in TRS_WIDTH]
+    cand = {clip.channels[i].node for i in trs if clip.channels[i].node >= 0 and clip.channels[i].node not in owner}
+    stray = _stray_nodes(asset, cand)
+    found = [i for i in trs if clip.channels[i].node in stray]
+    if found:
+        rest, known = rest_trs(asset)
+        found = [i for i in found if _moves(clip.channels[i], rest, known)]
+    return found, stray
+
+
+def unmapped_channels(clip: Clip) -> list[int]:
+    """USD: the channels ``usd-unmapped`` reports (joint tokens the skeleton does not list)."""
+    rig = clip.rig
+    if rig is None or rig.nodes is not None or rig.joint_paths is None:
+        return []
+    return [i for i, ch in enumerate(clip.channels) if ch.path in TRS_WIDTH and ch.joint < 0]
+
+
+def fix_dead_channels(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[DropChannel | KeyEdit]:
+    """The CLP007 fix: drop the channels whose motion reaches no skin (``unlisted``, ``usd-unmapped``); the
+    first of them that reaches the clip's end stays when no other channel does (the clip keeps its length).
+    ``unknown`` (formats that match joints by name, which rigcheck does not write) is left."""
+    if asset is None:
+        return []
+    drop = sorted({*unlisted_channels(clip, asset)[0], *unmapped_channels(clip)})
+    return drop_channels(clip, drop, reduce=False)
+
+
 @rule(
     code="CLP007",
     name="unknown-target",
@@ -93,6 +129,14 @@ def _moves(ch: Any, rest: dict[str, np.ndarray], known: np.ndarray) -> bool:
         "to the skeleton's by token and drops these, by design",
     },
     kind_severities={"usd-unmapped": INFO},
+    fix=Fix(
+        safe=True,
+        summary="drops the channels whose motion reaches no skin (unlisted nodes inside a skeleton, USD "
+        "joint tokens the skeleton does not list), keeping the clip's length",
+        apply=fix_dead_channels,
+        tolerance=0.0,
+        uses_asset=True,
+    ),
 )
 def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -144,35 +188,28 @@ def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     trs = [i for i, ch in enumerate(clip.channels) if ch.path in TRS_WIDTH]
     if not trs or asset is None:
         return
-    owner = _joint_owner(asset)
-    if asset.graph is not None and owner:
-        cand = {clip.channels[i].node for i in trs if clip.channels[i].node >= 0 and clip.channels[i].node not in owner}
-        stray = _stray_nodes(asset, cand)
-        found = [i for i in trs if clip.channels[i].node in stray]
-        if found:
-            rest, known = rest_trs(asset)
-            found = [i for i in found if _moves(clip.channels[i], rest, known)]
-        if found:
-            ch = clip.channels[found[0]]
-            r, j = stray[ch.node]
-            rig = asset.rigs[r]
-            report(
-                "unlisted",
-                site=ch.site,
-                count=len(found),
-                worst=found[0],
-                target=target_name(ch),
-                path=ch.path,
-                node=ch.node,
-                nodes=sorted({clip.channels[i].node for i in found}),
-                parent_joint=rig.joint_names[j],
-                rig=rig.site.object or rig.name,
-                **channel_fields(clip, found),
-            )
+    found, stray = unlisted_channels(clip, asset)
+    if found:
+        ch = clip.channels[found[0]]
+        r, j = stray[ch.node]
+        rig = asset.rigs[r]
+        report(
+            "unlisted",
+            site=ch.site,
+            count=len(found),
+            worst=found[0],
+            target=target_name(ch),
+            path=ch.path,
+            node=ch.node,
+            nodes=sorted({clip.channels[i].node for i in found}),
+            parent_joint=rig.joint_names[j],
+            rig=rig.site.object or rig.name,
+            **channel_fields(clip, found),
+        )
     rig = clip.rig
     if rig is not None and rig.nodes is None and rig.joint_paths is not None:
         # USD: animation joints map to the skeleton's by token; the loader set ch.joint = -1 for the rest.
-        found = [i for i in trs if clip.channels[i].joint < 0]
+        found = unmapped_channels(clip)
         if found:
             ch = clip.channels[found[0]]
             tokens = sorted({clip.channels[i].site.joint or clip.channels[i].target for i in found})

@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import INFO, Clip
+from rigcheck.fixes import DropChannel, Fix, KeyEdit
+from rigcheck.model import INFO, Asset, Clip
 
+from ._fixes import drop_channels
 from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
@@ -55,6 +57,23 @@ def _at_rest(
     return out
 
 
+def constant_channels(clip: Clip, tol: float, asset: Asset | None) -> tuple[list[int], np.ndarray]:
+    """The channels the rule reports (constant, two keys or more) and which of them hold the rest value."""
+    store: dict[Any, Any] = {}
+    const = [i for i, ch in enumerate(clip.channels) if len(ch.times) >= 2 and is_constant(ch, tol, store)]
+    if not const:
+        return [], np.zeros(0, bool)
+    rest, known = rest_trs(asset, clip)  # USD: the clip's rig's joints, rows by channel_rows
+    return const, _at_rest(clip, const, rest, known, channel_rows(clip, asset), tol)
+
+
+def fix_constant_channels(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[DropChannel | KeyEdit]:
+    """The CLP008 fix: drop the constant channels that hold the rest value (the rule's ``rest_count``),
+    keeping one cut to its first and last keys when they alone reach the clip's duration."""
+    const, at_rest = constant_channels(clip, opts.tolerance, asset)
+    return drop_channels(clip, [i for i, r in zip(const, at_rest.tolist(), strict=True) if r], reduce=True)
+
+
 @rule(
     code="CLP008",
     name="constant-channel",
@@ -66,6 +85,14 @@ def _at_rest(
         "constant": "{count} of {total:~channel} never {count:=changes|change} ({rest_count} at the rest pose); "
         "{bytes:~byte} of keys beyond the first (largest: channel {worst} '{target}' {path}, {keys:~key})",
     },
+    fix=Fix(
+        safe=True,
+        summary="drops the constant channels that hold the rest pose (one cut to its first and last keys "
+        "stays when only they reach the clip's end); constant channels away from rest stay",
+        apply=fix_constant_channels,
+        tolerance=1e-5,
+        uses_asset=True,
+    ),
 )
 def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -97,16 +124,9 @@ def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> Non
     ## Options
     - ``tolerance`` (float, 1e-5): allowed spread of a constant channel's keys, relative to ``max(1, |first key|)``.
     """
-    tol = opts.tolerance
-    store: dict[Any, Any] = {}
-    const: list[int] = []
-    for i, ch in enumerate(clip.channels):
-        if len(ch.times) >= 2 and is_constant(ch, tol, store):
-            const.append(i)
+    const, at_rest = constant_channels(clip, opts.tolerance, report.asset)
     if not const:
         return
-    rest, known = rest_trs(report.asset, clip)  # USD: the clip's rig's joints, rows by channel_rows
-    at_rest = _at_rest(clip, const, rest, known, channel_rows(clip, report.asset), tol)
     cost = [
         (len(clip.channels[i].times) - 1)
         * rows_per_key(clip.channels[i])
