@@ -17,7 +17,7 @@ import pytest
 
 from rigcheck.config import Settings, compile_settings
 from rigcheck.engine import REGISTRY, load_builtin_rules, run_rules
-from rigcheck.fixes import DropChannel, FixPlan, KeyEdit
+from rigcheck.fixes import FixPlan
 from rigcheck.fixes.driver import fix_asset
 from rigcheck.loaders import load
 from rigcheck.model import Asset
@@ -62,15 +62,37 @@ def built(b: GltfBuilder, tmp_path: Path, name: str = "clip.glb") -> Asset:
     return load(path, path.name)
 
 
-def world(asset: Asset) -> np.ndarray:
-    """Every rig's joint world matrices of every clip at its key times and their midpoints, concatenated."""
+def key_times(asset: Asset) -> list[np.ndarray]:
+    """Per clip: its key times and their midpoints (taken before a fix, to sample before and after)."""
     out = []
     for clip in asset.clips:
         t = np.unique(np.concatenate([np.asarray(ch.times, np.float64) for ch in clip.channels] or [[0.0]]))
-        t = np.unique(np.concatenate([t, (t[1:] + t[:-1]) / 2]))
-        for rig in asset.rigs:
-            out.append(global_pose(rig, clip, t).reshape(-1))
-    return np.concatenate(out) if out else np.zeros(0)
+        out.append(np.unique(np.concatenate([t, (t[1:] + t[:-1]) / 2])))
+    return out
+
+
+class Poses:
+    """Every rig's joint world matrices in every clip at the clip's key times and midpoints before the fix."""
+
+    def __init__(self, asset: Asset) -> None:
+        self.asset, self.times = asset, key_times(asset)
+        self.before = self.now()
+
+    def now(self) -> np.ndarray:
+        out = [
+            global_pose(rig, clip, t).reshape(-1)
+            for clip, t in zip(self.asset.clips, self.times, strict=True)
+            for rig in self.asset.rigs
+        ]
+        return np.concatenate(out) if out else np.zeros(0)
+
+    def moved(self) -> float:
+        """The largest change of a world matrix entry, relative to the rig size (translations; the rotation
+        part is unitless, at most the angle in radians)."""
+        return float(np.abs(self.now() - self.before).max()) / max(1.0, sizes(self.asset))
+
+    def same(self) -> bool:
+        return bool(np.array_equal(self.now(), self.before))
 
 
 def run_fix(asset: Asset, code: str, unsafe: bool = False, comp=None) -> tuple[FixPlan, list, list]:  # noqa: ANN001
@@ -94,12 +116,6 @@ def sizes(asset: Asset) -> float:
     return max(r.size() for r in asset.rigs)
 
 
-def moved(a: np.ndarray, b: np.ndarray, asset: Asset) -> float:
-    """The largest change of a joint's world matrix entry, relative to the rig size (translations; the
-    rotation part is unitless and at most the angle in radians)."""
-    return float(np.abs(a - b).max()) / max(1.0, sizes(asset))
-
-
 # -- CLP003 ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", ["bad.gltf", "bad.glb"])
 def test_clp003_fixture(name: str) -> None:
@@ -107,7 +123,7 @@ def test_clp003_fixture(name: str) -> None:
     ch = asset.clips[0].channels[0]
     old = np.array(ch.values)
     duration = asset.clips[0].duration
-    pose = world(asset)
+    pose = Poses(asset)
     plan, _, after = run_fix(asset, "CLP003")
     assert not [d for d in after if d.code == "CLP003"]
     # key 3 was written negated: it is negated back, and key 4 (in the hemisphere of 3 as stored: no)
@@ -116,7 +132,7 @@ def test_clp003_fixture(name: str) -> None:
     np.testing.assert_array_equal(ch.values, expected)
     assert plan.applied[0].elements == 1 and plan.applied[0].kind == "safe"
     assert asset.clips[0].duration == duration
-    assert np.array_equal(world(asset), pose), "the motion is exactly the same"
+    assert pose.same(), "the motion is exactly the same"
 
 
 def test_clp003_cumulative_sign(tmp_path: Path) -> None:
@@ -129,12 +145,12 @@ def test_clp003_cumulative_sign(tmp_path: Path) -> None:
     canon = np.where(spin[:, 3:] < 0, -spin, spin)  # the exporter's w >= 0
     b.add_animation("spin", [(j1, "rotation", t, canon, "LINEAR"), (j2, "rotation", t, q, "LINEAR")])
     asset = built(b, tmp_path)
-    pose = world(asset)
+    pose = Poses(asset)
     run_fix(asset, "CLP003")
     v = asset.clips[0].channels[0].values
     np.testing.assert_allclose(v, spin.astype(np.float32) * np.sign(spin[0, 3]), atol=0)
     assert np.all(np.einsum("ij,ij->i", v[1:], v[:-1]) >= 0)
-    assert np.array_equal(world(asset), pose)
+    assert pose.same()
 
 
 # -- CLP002 ---------------------------------------------------------------------------------------
@@ -147,7 +163,7 @@ def test_clp002_near_unit(tmp_path: Path) -> None:
     b.add_animation("bend", _bend(j1, j2, r1=r1))
     asset = built(b, tmp_path)
     duration = asset.clips[0].duration
-    pose = world(asset)
+    pose = Poses(asset)
     plan, _, after = run_fix(asset, "CLP002")
     assert not [d for d in after if d.code == "CLP002"]
     v = asset.clips[0].channels[0].values
@@ -157,7 +173,7 @@ def test_clp002_near_unit(tmp_path: Path) -> None:
     assert plan.applied[0].elements == 2
     assert asset.clips[0].duration == duration
     tol = REGISTRY["CLP002"].fix.tolerance
-    assert 0 < moved(world(asset), pose, asset) <= tol
+    assert 0 < pose.moved() <= tol
 
 
 def test_clp002_far_from_unit_is_left() -> None:
@@ -205,3 +221,207 @@ def test_clp009_fixture(name: str) -> None:
     tol = REGISTRY["CLP009"].fix.tolerance
     for r, p in zip(asset.rigs, before_pose, strict=True):
         assert float(np.abs(global_pose(r, clip, pose_t) - p).max()) / r.size() <= tol
+
+
+def _usd_clip(tmp_path: Path, rotations: dict[int, list[tuple[float, ...]]], extra: str = "") -> Asset:
+    """The clp007 USD fixture's skinned chain with a SkelAnimation on its three joints."""
+    text = (FIXTURES / "clp007" / "bad-usd.usda").read_text()
+    start = text.index('        def SkelAnimation "bend"')
+    end = text.index("    def Mesh")
+    samples = ",\n".join(f"                {f}: [{', '.join(str(q) for q in qs)}]" for f, qs in rotations.items())
+    anim = f"""        def SkelAnimation "bend"
+        {{
+            uniform token[] joints = ["Hips", "Hips/Spine", "Hips/Spine/Chest"]
+            float3[] translations = [(0.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 1.0, 0.0)]
+            quatf[] rotations.timeSamples = {{
+{samples}
+            }}
+            half3[] scales = [(1, 1, 1), (1, 1, 1), (1, 1, 1)]
+{extra}        }}
+    }}
+
+"""
+    path = tmp_path / "anim.usda"
+    path.write_text(text[:start] + anim + text[end:])
+    return load(path, path.name)
+
+
+def _usd_quat(axis: tuple[float, float, float], angle: float) -> tuple[float, ...]:
+    """A USD quatf literal (w, x, y, z) of ``angle`` radians about ``axis``."""
+    s = np.sin(angle / 2)
+    return (float(np.cos(angle / 2)), float(s * axis[0]), float(s * axis[1]), float(s * axis[2]))
+
+
+def test_clp009_usd_times_shared(tmp_path: Path) -> None:
+    """USD: one time-sample list per attribute. Hips turns at a steady speed (every interior key
+    redundant), Spine only at frame 6, Chest holds: only frame 6 can go, from all three joints alike."""
+    hips = [0.0, 0.1, 0.2, 0.3, 0.4]
+    spine = [0.0, 0.1, 0.2, 0.5, 0.3]
+    frames = [0, 6, 12, 18, 24]
+    rot = {
+        f: [_usd_quat(Z, h), _usd_quat(X, s), (1.0, 0.0, 0.0, 0.0)] for f, h, s in zip(frames, hips, spine, strict=True)
+    }
+    asset = _usd_clip(tmp_path, rot)
+    clip = asset.clips[0]
+    rots = [ch for ch in clip.channels if ch.path == "rotation"]
+    assert len(rots) == 3 and all(ch.times_shared for ch in rots)
+    old = [np.array(ch.values) for ch in rots]
+    comp = compiled(asset.path)
+    before = next(d for d in lint(asset, comp) if d.code == "CLP009").data
+    assert (before["keys"], before["count"]) == (4, 2)  # hips 3, spine 1 (chest is CLP008's)
+    t = np.linspace(0.0, 1.0, 25)
+    pose = global_pose(asset.rigs[0], clip, t)
+    only = compiled(asset.path, ["CLP009"])
+    plan = fix_asset(asset, only, writer=AcceptAll())
+    assert [(f.code, f.elements) for f in plan.applied] == [("CLP009", 3)]  # one key of each of 3 channels
+    expected = np.array([0.0, 0.5, 0.75, 1.0], np.float32)
+    assert all(ch.times is rots[0].times for ch in rots) and np.array_equal(rots[0].times, expected)
+    for ch, v in zip(rots, old, strict=True):
+        np.testing.assert_array_equal(ch.values, v[[0, 2, 3, 4]])
+    assert clip.duration == 1.0
+    after = next(d for d in lint(asset, comp) if d.code == "CLP009").data
+    assert (after["keys"], after["channels"]) == (
+        2,
+        [next(i for i, c in enumerate(clip.channels) if c is rots[0])],
+    )  # hips' frames 12 and 18: spine keeps them
+    assert fix_asset(asset, only, writer=AcceptAll()).fixes == []
+    moved_ = float(np.abs(global_pose(asset.rigs[0], clip, t) - pose).max()) / asset.rigs[0].size()
+    assert moved_ <= REGISTRY["CLP009"].fix.tolerance
+
+
+def test_clp009_curve_rounds_stay_within_tolerance(tmp_path: Path) -> None:
+    """A slow arc baked at 120 keys: the rule's first set is every other key; the fix repeats it on the
+    keys that stay until the rule is silent, and every original key is still reproduced."""
+    b, _, j1, j2 = _chain()
+    t = np.linspace(0.0, 1.0, 121)
+    b.add_animation("bend", _bend(j1, j2, r1=_swing(0.6, Z, t), t1=t))
+    asset = built(b, tmp_path)
+    clip = asset.clips[0]
+    old_t, old_v = np.array(clip.channels[0].times), np.array(clip.channels[0].values)
+    comp = compiled(asset.path)
+    first = next(d for d in lint(asset, comp) if d.code == "CLP009").data["keys"]
+    plan, _, after = run_fix(asset, "CLP009", comp=comp)
+    assert not [d for d in after if d.code == "CLP009"]
+    assert plan.applied[0].elements > first  # more than one round
+    ch = clip.channels[0]
+    from rigcheck.pose import sample_channel
+
+    # every original key within the rule's rotation tolerance (0.01 degrees) of the reduced curve
+    q = sample_channel(ch.times, ch.values, "LINEAR", "rotation", old_t)
+    unit = old_v.astype(np.float64) / np.linalg.norm(old_v.astype(np.float64), axis=1)[:, None]
+    d = np.abs(np.einsum("ij,ij->i", q / np.linalg.norm(q, axis=1)[:, None], unit))
+    assert float(np.degrees(2 * np.arccos(np.minimum(d, 1.0))).max()) <= 0.01 + 1e-6
+    assert ch.times[0] == 0.0 and ch.times[-1] == 1.0 and clip.duration == 1.0
+
+
+# -- CLP008 ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["bad.gltf", "bad.glb"])
+def test_clp008_fixture(name: str) -> None:
+    asset = fixture(f"clp008/{name}")
+    clip = asset.clips[0]
+    dropped = clip.channels[2]
+    assert (dropped.path, dropped.target) == ("translation", "joint1")
+    pose = Poses(asset)
+    plan, _, after = run_fix(asset, "CLP008")
+    assert not [d for d in after if d.code == "CLP008"]
+    assert [f.elements for f in plan.applied] == [1] and plan.dropped == [(clip, dropped)]
+    assert [ch.path for ch in clip.channels] == ["rotation", "rotation"] and clip.duration == 1.0
+    assert pose.moved() <= REGISTRY["CLP008"].fix.tolerance
+
+
+def test_clp008_keeps_the_clip_length(tmp_path: Path) -> None:
+    """The rest-constant translation is the only channel keyed to 2 s: it stays, cut to its first and last
+    keys; a constant channel away from rest (joint2's translation) stays as it is."""
+    b, _, j1, j2 = _chain()
+    t2 = np.linspace(0.0, 2.0, 9)
+    rest = np.tile([0.0, 1.0, 0.0], (9, 1))
+    away = np.tile([0.0, 1.5, 0.0], (5, 1))
+    b.add_animation(
+        "bend", [*_bend(j1, j2), (j1, "translation", t2, rest, "LINEAR"), (j2, "translation", TIMES, away, "LINEAR")]
+    )
+    asset = built(b, tmp_path)
+    clip = asset.clips[0]
+    assert clip.duration == 2.0
+    pose = Poses(asset)
+    plan, _, after = run_fix(asset, "CLP008")
+    assert plan.dropped == [] and len(clip.channels) == 4
+    kept = clip.channels[2]
+    np.testing.assert_array_equal(kept.times, [0.0, 2.0])
+    np.testing.assert_array_equal(kept.values, [[0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    assert clip.duration == 2.0
+    (d,) = [d for d in after if d.code == "CLP008"]  # the kept one and the one away from rest
+    assert (d.data["count"], d.data["rest_count"]) == (2, 1)
+    assert pose.same()
+
+
+def test_clp008_drops_all_but_one_when_all_reach_the_end(tmp_path: Path) -> None:
+    b, _, j1, j2 = _chain()
+    rest = np.tile([0.0, 1.0, 0.0], (5, 1))
+    b.add_animation("hold", [(j1, "translation", TIMES, rest, "LINEAR"), (j2, "translation", TIMES, rest, "LINEAR")])
+    asset = built(b, tmp_path)
+    clip = asset.clips[0]
+    plan, _, after = run_fix(asset, "CLP008")
+    assert len(plan.dropped) == 1 and len(clip.channels) == 1 and clip.duration == 1.0
+    np.testing.assert_array_equal(clip.channels[0].times, [0.0, 1.0])
+    assert "CLP014" not in {d.code for d in after}
+
+
+# -- CLP007 ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["bad.gltf", "bad.glb", "bad-usd.usda"])
+def test_clp007_fixture(name: str) -> None:
+    asset = fixture(f"clp007/{name}")
+    clip = asset.clips[0]
+    (diag,) = [d for d in lint(asset, compiled(asset.path)) if d.code == "CLP007"]
+    dead = [clip.channels[i] for i in diag.data["channels"]]
+    pose = Poses(asset)
+    plan, _, after = run_fix(asset, "CLP007")
+    assert not [d for d in after if d.code == "CLP007"]
+    assert [c for _, c in plan.dropped] == dead and all(c not in clip.channels for c in dead)
+    assert len(dead) == (3 if name.endswith(".usda") else 1)
+    assert clip.duration == 1.0
+    assert pose.same(), "the dropped motion reached no joint"
+
+
+# -- CLP006 ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["bad.gltf", "bad.glb"])
+def test_clp006_closing_key(name: str) -> None:
+    asset = fixture(f"clp006/{name}")
+    clip = asset.clips[0]
+    assert fix_asset(asset, compiled(asset.path), writer=AcceptAll()).fixes == [], "unsafe: not by default"
+    old = [(np.array(ch.times), np.array(ch.values)) for ch in clip.channels]
+    plan, _, after = run_fix(asset, "CLP006", unsafe=True)
+    assert not [d for d in after if d.code == "CLP006"]
+    assert plan.applied[0].kind == "unsafe" and plan.applied[0].elements == 2
+    assert clip.duration == pytest.approx(1.125)
+    for ch, (t, v) in zip(clip.channels, old, strict=True):
+        np.testing.assert_array_equal(ch.times, np.append(t, np.float32(1.125)))
+        np.testing.assert_array_equal(ch.values, np.concatenate([v, v[:1]]))
+
+
+def test_clp006_velocity_seam_is_not_fixed() -> None:
+    asset = fixture("clp006/bad-velocity.gltf")
+    plan = fix_asset(asset, compiled(asset.path), writer=AcceptAll(), unsafe=True)
+    assert plan.fixes == [] and not plan.changed
+
+
+def test_clp006_rotation_sign_and_cubicspline(tmp_path: Path) -> None:
+    """The closing rotation key takes the first key's sign nearest the last key; a CUBICSPLINE channel's
+    closing key brings the first key's tangents."""
+    b, _, j1, j2 = _chain()
+    t = np.linspace(0.0, 1.0, 9)
+    q = _swing(0.6, Z, t)
+    q = q * np.where(np.arange(9) >= 0, 1, 1)[:, None]
+    angle = np.linspace(0.0, 1.0, 9)  # joint2 ends 1 rad away from its start: a pose seam
+    r2 = np.concatenate([np.sin(angle / 2)[:, None] * np.array(X), np.cos(angle / 2)[:, None]], axis=1)
+    r2 = -r2  # written with w < 0: the closing key is the first key as written (dot with the last > 0)
+    tan = np.zeros((9, 4))
+    rows = np.stack([tan + 0.01, q, tan - 0.01], axis=1).reshape(-1, 4)
+    b.add_animation("walk", [(j1, "rotation", t, rows, "CUBICSPLINE"), (j2, "rotation", t, r2, "LINEAR")])
+    asset = built(b, tmp_path)
+    clip = asset.clips[0]
+    old1, old2 = np.array(clip.channels[0].values), np.array(clip.channels[1].values)
+    plan, _, after = run_fix(asset, "CLP006", unsafe=True)
+    assert not [d for d in after if d.code == "CLP006"]
+    np.testing.assert_array_equal(clip.channels[1].values[-1], old2[0])
+    np.testing.assert_array_equal(clip.channels[0].values[-3:], old1[:3])
+    assert clip.duration == pytest.approx(1.125)
