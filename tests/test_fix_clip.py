@@ -425,3 +425,31 @@ def test_clp006_rotation_sign_and_cubicspline(tmp_path: Path) -> None:
     np.testing.assert_array_equal(clip.channels[1].values[-1], old2[0])
     np.testing.assert_array_equal(clip.channels[0].values[-3:], old1[:3])
     assert clip.duration == pytest.approx(1.125)
+
+
+@pytest.mark.parametrize("spine_moves", [False, True])
+def test_clp008_usd_drops_whole_joint_tokens(tmp_path: Path, spine_moves: bool) -> None:
+    """USD: one array per attribute for all joints, so a joint leaves the SkelAnimation only whole: Spine and
+    Chest hold their rest rotation (and their translation and scale are single rest values): both tokens go,
+    all their channels. When Spine's translation moves, Spine stays whole and only Chest goes."""
+    frames = [0, 6, 12, 18, 24]
+    rot = {f: [_usd_quat(Z, 0.1 * f / 6), (1.0, 0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)] for f in frames}
+    extra = ""
+    if spine_moves:
+        samples = ", ".join(f"{f}: [(0, 0, 0), (0, {1 + 0.01 * f}, 0), (0, 1, 0)]" for f in frames)
+        extra = f"            float3[] translations.timeSamples = {{{samples}}}\n"
+    asset = _usd_clip(tmp_path, rot, extra)
+    clip = asset.clips[0]
+    gone = {"Hips/Spine/Chest"} | (set() if spine_moves else {"Hips/Spine"})
+    expected = [ch for ch in clip.channels if ch.site.joint in gone]
+    assert len(expected) == 3 * len(gone)
+    pose = Poses(asset)
+    plan, _, after = run_fix(asset, "CLP008")
+    assert [c for _, c in plan.dropped] == expected
+    assert {ch.site.joint for ch in clip.channels} == {"Hips", "Hips/Spine", "Hips/Spine/Chest"} - gone
+    assert clip.duration == 1.0 and pose.same()
+    left = [d for d in after if d.code == "CLP008"]
+    if spine_moves:  # Spine's rotation (at rest) stays with its moving translation; Hips' translation holds
+        assert [(d.data["count"], d.data["rest_count"]) for d in left] == [(2, 2)]
+    else:
+        assert left == []

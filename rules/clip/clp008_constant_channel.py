@@ -71,7 +71,31 @@ def fix_constant_channels(clip: Clip, opts: SimpleNamespace, asset: Asset | None
     """The CLP008 fix: drop the constant channels that hold the rest value (the rule's ``rest_count``),
     keeping one cut to its first and last keys when they alone reach the clip's duration."""
     const, at_rest = constant_channels(clip, opts.tolerance, asset)
-    return drop_channels(clip, [i for i, r in zip(const, at_rest.tolist(), strict=True) if r], reduce=True)
+    drop = [i for i, r in zip(const, at_rest.tolist(), strict=True) if r]
+    return drop_channels(clip, _whole_tokens(clip, drop, opts.tolerance, asset), reduce=True)
+
+
+def _whole_tokens(clip: Clip, drop: list[int], tol: float, asset: Asset | None) -> list[int]:
+    """``drop`` without the channels of one time-sample list per attribute (USD ``times_shared``) unless
+    every channel of their joint token goes: a SkelAnimation holds one array per attribute for all its
+    joints, so only a whole token can leave it (the joint then plays its rest transform, as UsdSkel does
+    for a skeleton joint the animation does not list). A token's single-key channels (an attribute
+    authored without time samples) go with it when they hold the rest value too."""
+    shared = [i for i in drop if clip.channels[i].times_shared]
+    if not shared:
+        return drop
+    tokens: dict[Any, list[int]] = {}
+    for i, ch in enumerate(clip.channels):
+        if ch.times_shared:
+            tokens.setdefault(ch.site.joint or ch.target, []).append(i)
+    going = set(drop)
+    single = [i for idx in tokens.values() for i in idx if i not in going and len(clip.channels[i].times) == 1]
+    if single:
+        rest, known = rest_trs(asset, clip)
+        ok = _at_rest(clip, single, rest, known, channel_rows(clip, asset), tol)
+        going |= {i for i, r in zip(single, ok.tolist(), strict=True) if r}
+    whole = {i for idx in tokens.values() if all(i in going for i in idx) for i in idx}
+    return sorted(i for i in going if not clip.channels[i].times_shared or i in whole)
 
 
 @rule(
