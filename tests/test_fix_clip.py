@@ -453,3 +453,26 @@ def test_clp008_usd_drops_whole_joint_tokens(tmp_path: Path, spine_moves: bool) 
         assert [(d.data["count"], d.data["rest_count"]) for d in left] == [(2, 2)]
     else:
         assert left == []
+
+
+@pytest.mark.parametrize("code", ["CLP003", "CLP009"])
+def test_channels_of_one_sampler_keep_one_array(tmp_path: Path, code: str) -> None:
+    """Two joints driven by one sampler (one input and output accessor): their new keys stay one array
+    each, so that a writer can keep one accessor."""
+    b, _, j1, j2 = _chain()
+    t = np.linspace(0.0, 1.0, 9)
+    if code == "CLP003":
+        q = _swing(0.6, Z, t)
+        q[4] *= -1
+    else:
+        angle = np.where(t <= 0.5, 0.6 * t, 0.3)  # a steady turn, then a hold: keys 1-3, 5-7 redundant
+        q = np.concatenate([np.sin(angle / 2)[:, None] * np.array(Z), np.cos(angle / 2)[:, None]], axis=1)
+    b.add_animation("bend", [(j1, "rotation", t, q, "LINEAR"), (j2, "rotation", t, q, "LINEAR")])
+    b.doc["animations"][0]["channels"][1]["sampler"] = 0
+    asset = built(b, tmp_path)
+    a, c = asset.clips[0].channels
+    assert a.values is c.values or np.shares_memory(a.values, c.values)
+    run_fix(asset, code)
+    assert a.values is c.values and a.times is c.times
+    if code == "CLP009":
+        np.testing.assert_array_equal(a.times, [0.0, 0.5, 1.0])

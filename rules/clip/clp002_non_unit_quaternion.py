@@ -55,12 +55,15 @@ def renormalized(ch: Any, tol: float, bound: float = NEAR_UNIT) -> np.ndarray | 
 def fix_non_unit(clip: Clip, opts: SimpleNamespace) -> list[KeyEdit]:
     """The CLP002 fix: every rotation channel with near-unit keys beyond ``tolerance``, renormalized."""
     edits: list[KeyEdit] = []
+    new: dict[tuple[int, str], np.ndarray | None] = {}  # channels of one sampler keep one values array
     for ch in clip.channels:
         if ch.path != "rotation":
             continue
-        new = renormalized(ch, opts.tolerance)
-        if new is not None:
-            edits.append(KeyEdit(clip, ch, None, new))
+        k = (id(ch.values), ch.interpolation)
+        if k not in new:
+            new[k] = renormalized(ch, opts.tolerance)
+        if new[k] is not None:
+            edits.append(KeyEdit(clip, ch, None, new[k]))  # type: ignore[arg-type]
     return edits
 
 

@@ -55,11 +55,14 @@ def fix_sign_flips(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> li
     if asset is not None and asset.format.lower().startswith("usd"):
         return []
     edits: list[KeyEdit] = []
+    new: dict[int, np.ndarray] = {}  # channels of one sampler keep one values array
     for ch in clip.channels:
         v = _judged(ch)
         if v is None or _flips(v, opts.tolerance) is None:
             continue
-        edits.append(KeyEdit(clip, ch, None, same_hemisphere(v)))
+        if id(ch.values) not in new:
+            new[id(ch.values)] = same_hemisphere(v)
+        edits.append(KeyEdit(clip, ch, None, new[id(ch.values)]))
     return edits
 
 

@@ -407,6 +407,14 @@ def loop_discontinuity(clip: Clip, opts: SimpleNamespace, report: Reporter) -> N
     make the curves cyclic before baking). If the clip is not meant to loop, rename it or set
     ``loop`` (``"none"``, or a list of globs) in the configuration.
 
+    ## Fix
+    Unsafe (``--unsafe-fixes``), for the ``pose`` kind only: every channel that ends at the clip's end
+    and whose last key differs from its first (or that moves and already ends on it) gets a closing key
+    equal to its first key (a rotation in the sign nearest the last key; CUBICSPLINE with the first
+    key's tangents) at one new end time, the last time plus the clip's typical (median) key interval.
+    The clip then loops without a jump, one interval longer; the motion before the old end is the same.
+    A velocity seam has no mechanical repair and no fix.
+
     ## Options
     - ``angle-tolerance`` (float, 3.0): degrees of rotation jump at the seam always allowed.
     - ``distance-tolerance`` (float, 0.01): translation jump always allowed, as a fraction of the

@@ -181,6 +181,11 @@ def unknown_target(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     (no vertex weighted to it), while the clip keeps a rotation channel on it: 1 channel animates a
     node inside the skeleton that no skin lists, below joint ``index_03``.
 
+    ## Fix
+    Safe: drops the ``unlisted`` and ``usd-unmapped`` channels (their motion reaches no skin, so nothing
+    shown changes); when they alone reach the clip's end, the first of them stays so the clip plays as
+    long. ``unknown`` (formats that match joints by name, which rigcheck does not write) has no fix.
+
     ## Options
     None.
     """

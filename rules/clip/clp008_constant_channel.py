@@ -145,6 +145,14 @@ def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> Non
     translation): 59 × 12 = 708 bytes of keys that say nothing. Export with Blender's
     "Optimize Animation Size", or deduplicate the keys with glTF-Transform's ``resample``.
 
+    ## Fix
+    Safe: drops the channels counted at the rest pose (the node then plays its rest value, within
+    ``max(tolerance, 1e-5)`` of the keys). When they are the only channels that reach the clip's end,
+    one of them stays, cut to its first and last keys, so that the clip plays as long. USD: a
+    SkelAnimation holds one array per attribute for all its joints, so a joint token goes only when all
+    its channels hold the rest value. Constant channels away from the rest pose stay (a single key
+    would do, but the clip may be layered over others that it must override).
+
     ## Options
     - ``tolerance`` (float, 1e-5): allowed spread of a constant channel's keys, relative to ``max(1, |first key|)``.
     """

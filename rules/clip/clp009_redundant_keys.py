@@ -335,7 +335,7 @@ def _shared_times(clip: Clip, plan: _Plan) -> dict[int, np.ndarray]:
 
 def fix_redundant_keys(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
     """The CLP009 fix: remove the keys the rule proves redundant (``KeyEdit`` with new times per channel;
-    channels that had one times array and lose the same keys get one new times array)."""
+    channels that had one times (values) array and lose the same keys get one new times (values) array)."""
     plan = _Plan(clip, opts, asset)
     if not plan.masks:
         return []
@@ -343,13 +343,15 @@ def fix_redundant_keys(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -
     gone = _own_times(clip, opts, asset, plan, own)
     gone.update(_shared_times(clip, plan))
     edits: list[KeyEdit] = []
-    times: dict[tuple[int, bytes], np.ndarray] = {}
+    new: dict[tuple[int, bytes], np.ndarray] = {}  # arrays that were one (a shared accessor) stay one
     for i in sorted(gone):
         ch, keep = clip.channels[i], ~gone[i]
         if keep.all():
             continue
-        t = times.setdefault((id(ch.times), keep.tobytes()), np.ascontiguousarray(ch.times[keep], np.float32))
-        edits.append(KeyEdit(clip, ch, t, np.ascontiguousarray(ch.values[keep], np.float32)))
+        k = keep.tobytes()
+        t = new.setdefault((id(ch.times), k), np.ascontiguousarray(ch.times[keep], np.float32))
+        v = new.setdefault((id(ch.values), k), np.ascontiguousarray(ch.values[keep], np.float32))
+        edits.append(KeyEdit(clip, ch, t, v))
     return edits
 
 
@@ -420,6 +422,15 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     A 30 fps bake of a 2 s linear slide: 61 translation keys on a straight line at constant speed.
     The 59 interior keys are reproduced exactly by the first and last: 59 of 61 keys (96.7%) can go,
     59 × (12 + 4) = 944 bytes.
+
+    ## Fix
+    Safe: removes the keys counted here (the same computation), then runs it again on the keys that
+    stay, round after round, keeping a round only while the keys that stay reproduce every original key
+    within the tolerances above: the motion moves by at most those (a translation by 1e-4 of the rig's
+    size, a rotation by 0.01°, a scale by 1e-4 per joint). First and last keys stay, so does the clip's
+    length. USD, where one list of time samples serves every joint of an attribute: only keys that can
+    go from every joint of the attribute go (a joint CLP008 calls constant can lose any), from all of
+    them alike; the count of keys other joints could lose stays.
 
     ## Options
     - ``translation-tolerance`` (float, 1e-4): allowed translation error, as a fraction of the rig's size
