@@ -476,3 +476,69 @@ def test_channels_of_one_sampler_keep_one_array(tmp_path: Path, code: str) -> No
     assert a.values is c.values and a.times is c.times
     if code == "CLP009":
         np.testing.assert_array_equal(a.times, [0.0, 0.5, 1.0])
+
+
+# -- the corpus -----------------------------------------------------------------------------------
+CLIP_FIXES = ["CLP002", "CLP003", "CLP006", "CLP007", "CLP008", "CLP009"]
+CORPUS_FIXES = {
+    # file: (unsafe, elements per fix, clip codes left after fixing)
+    "gltf/godot-demo-projects/3d/platformer/enemy/enemy.glb": (
+        False,
+        {"CLP003": 148, "CLP008": 79, "CLP009": 478},
+        {},
+    ),
+    "gltf/godot-demo-projects/3d/platformer/player/player.glb": (
+        True,
+        {"CLP003": 125, "CLP006": 59, "CLP008": 392, "CLP009": 743},
+        {"CLP008": 7},  # constant channels away from the rest pose
+    ),
+    "gltf/khronos-sample-assets/CesiumMan/glTF-Binary/CesiumMan.glb": (
+        False,
+        {"CLP008": 32, "CLP009": 66},
+        {"CLP008": 1},
+    ),
+    "usd/usd-wg-assets/test_assets/USDZ/RiggedSimple/RiggedSimple.usdz": (
+        False,
+        {"CLP009": 270},  # keys x joints of the attributes: USD keys go from every joint alike
+        {"CLP008": 1},  # constant channels of joints whose other channels move: only whole tokens leave
+    ),
+}
+
+
+@pytest.mark.parametrize("rel", sorted(CORPUS_FIXES))
+def test_corpus_clip_fixes(corpus: Path, rel: str) -> None:
+    """Every clip fix at once on corpus files (as ``rigcheck fix --select CLP``): what each repairs, what is
+    left, no new kind of finding, nothing the second time, the motion within the largest safe tolerance."""
+    unsafe, elements, left = CORPUS_FIXES[rel]
+    path = corpus / rel
+    asset = load(path, path.name)
+    comp = compiled(path.name)
+    before = lint(asset, comp)
+    pose = Poses(asset)
+    only = compiled(path.name, CLIP_FIXES)
+    plan = fix_asset(asset, only, writer=AcceptAll(), unsafe=unsafe)
+    got: Counter = Counter()
+    for f in plan.applied:
+        got[f.code] += f.elements
+    assert dict(got) == elements
+    after = lint(asset, comp)
+    assert dict(Counter(d.code for d in after if d.code in CLIP_FIXES)) == left
+    assert not kinds(after) - kinds(before)
+    assert fix_asset(asset, only, writer=AcceptAll(), unsafe=unsafe).fixes == []
+    if not unsafe:
+        assert pose.moved() <= max(REGISTRY[c].fix.tolerance for c in elements)
+        assert all(
+            clip.duration == d
+            for clip, d in zip(asset.clips, [c.duration for c in load(path, path.name).clips], strict=True)
+        )
+
+
+def test_corpus_clp003_is_exact(corpus: Path) -> None:
+    """CLP003 alone on the corpus file with the most flips: the joints' world matrices are bit-identical."""
+    path = corpus / "gltf/viber3d/KayKit_Adventurers_2.0_FREE/Animations/gltf/Rig_Medium/Rig_Medium_MovementBasic.glb"
+    asset = load(path, path.name)
+    pose = Poses(asset)
+    plan = fix_asset(asset, compiled(path.name, ["CLP003"]), writer=AcceptAll())
+    assert sum(f.elements for f in plan.applied) == 320
+    assert pose.same()
+    assert "CLP003" not in {d.code for d in lint(asset, compiled(path.name))}

@@ -27,6 +27,10 @@ from ._keys import (
 
 FLOAT_BYTES = 4
 REST_TOLERANCE = 1e-5  # exporters compute rest and keys along different paths: a few float32 ulps apart
+DISPLACEMENT = 1e-4
+"""The CLP008 fix's bound, as a fraction of the model's size: a dropped channel's keys are within 1e-5
+(relative to ``max(1, |value|)``) of the rest value the node then plays; the errors of the joints above a
+vertex add up along the chain (the corpus' largest, mannequiny, moves its joints by 9.3e-6)."""
 
 
 def _at_rest(
@@ -114,7 +118,7 @@ def _whole_tokens(clip: Clip, drop: list[int], tol: float, asset: Asset | None) 
         summary="drops the constant channels that hold the rest pose (one cut to its first and last keys "
         "stays when only they reach the clip's end); constant channels away from rest stay",
         apply=fix_constant_channels,
-        tolerance=1e-5,
+        tolerance=DISPLACEMENT,
         uses_asset=True,
     ),
 )

@@ -31,10 +31,12 @@ FLOAT_BYTES = 4
 TIME_BYTES = 4
 JUDGED = ("LINEAR", "STEP")
 TINY_ANGLE = 1e-6  # radians: below this, slerp is plain lerp (as rigcheck.pose)
-DISPLACEMENT = 2e-4
-"""The CLP009 fix's bound, per animated joint, as a fraction of the model's size at the default tolerances:
+DISPLACEMENT = 1e-3
+"""The CLP009 fix's bound, as a fraction of the model's size at the default tolerances. Per animated joint:
 a translation off by at most 1e-4 of the rig's size, a rotation by 0.01° (1.75e-4 rad, moving a vertex at
-most that times its distance to the joint) and a scale by 1e-4 (that times the distance)."""
+most that times its distance to the joint) and a scale by 1e-4 (that times the distance): 2e-4. The errors
+of the joints above a vertex add up along the chain: 1e-3 is five joints at their limit at once (the
+corpus' largest, CesiumMan, moves its joints by 2.6e-4)."""
 MAX_ROUNDS = 16  # the fix repeats the rule on the keys that stay: each round removes at least one key per channel
 
 
