@@ -542,3 +542,48 @@ def test_corpus_clp003_is_exact(corpus: Path) -> None:
     assert sum(f.elements for f in plan.applied) == 320
     assert pose.same()
     assert "CLP003" not in {d.code for d in lint(asset, compiled(path.name))}
+
+
+def _weird_channels(nodes: list[int]) -> list:
+    from rigcheck.model import Channel
+
+    nan = np.float32("nan")
+    q = _swing(0.6, Z).astype(np.float32)
+    rows = [
+        ("rotation", np.array([0, 0.5, nan, 1], np.float32), q[:4], "LINEAR"),  # a NaN time
+        ("rotation", TIMES.astype(np.float32), np.zeros((5, 4), np.float32), "LINEAR"),  # zero quaternions
+        ("rotation", TIMES.astype(np.float32), q[:3], "LINEAR"),  # a count mismatch
+        ("rotation", TIMES.astype(np.float32), np.where(np.arange(5)[:, None] == 2, np.inf, -q), "LINEAR"),
+        ("rotation", np.zeros(5, np.float32), q, "STEP"),  # every key at 0
+        ("translation", np.array([0.0], np.float32), np.zeros((1, 3), np.float32), "LINEAR"),
+        ("rotation", TIMES.astype(np.float32), np.tile(q, (2, 1)), "CUBICSPLINE"),  # 10 rows for 5 keys
+        ("scale", TIMES[::-1].astype(np.float32), np.ones((5, 3), np.float32) * 1.01, "LINEAR"),  # backwards
+        ("rotation", np.zeros(0, np.float32), np.zeros((0, 4), np.float32), "LINEAR"),  # no key
+        ("rotation", TIMES.astype(np.float32), q * np.array([[1], [1], [1.02], [1], [1]], np.float32), "LINEAR"),
+        ("rotation", TIMES.astype(np.float32), q * np.array([[1], [1], [1], [-1], [-1]], np.float32), "LINEAR"),
+    ]
+    return [
+        Channel(target=f"n{i}", path=p, times=t, values=v, interpolation=m, node=nodes[i % len(nodes)])
+        for i, (p, t, v, m) in enumerate(rows)
+    ]
+
+
+def test_fixes_never_raise_on_bad_keys() -> None:
+    """Non-finite, zero, mismatched, unordered and empty keys: every clip fix returns edits (or none) and
+    ``fix_asset`` records no internal error; a fix changes only channels its rule judges."""
+    asset = fixture("clp003/good.gltf")
+    clip = asset.clips[0]
+    clip.loop = True
+    nodes = [int(n) for n in asset.rigs[0].nodes]
+    clip.channels = _weird_channels(nodes)
+    comp = compiled(asset.path)
+    for code in CLIP_FIXES:
+        fx = REGISTRY[code].fix
+        edits = fx.apply(clip, comp.options[code], *((asset,) if fx.uses_asset else ()))
+        assert isinstance(edits, list)
+    old = [(ch.times, ch.values) for ch in clip.channels]
+    plan = fix_asset(asset, compiled(asset.path, CLIP_FIXES), writer=AcceptAll(), unsafe=True)
+    assert [(f.code, f.elements, f.refused) for f in plan.fixes] == [("CLP002", 1, None), ("CLP003", 2, None)]
+    assert [c for _, c in plan.channels] == clip.channels[-2:]
+    for ch, (t, v) in zip(clip.channels[:-2], old, strict=False):
+        assert ch.times is t and ch.values is v
