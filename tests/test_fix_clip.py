@@ -223,13 +223,15 @@ def test_clp009_fixture(name: str) -> None:
         assert float(np.abs(global_pose(r, clip, pose_t) - p).max()) / r.size() <= tol
 
 
-def _usd_clip(tmp_path: Path, rotations: dict[int, list[tuple[float, ...]]], extra: str = "") -> Asset:
+def _usd_clip(
+    tmp_path: Path, rotations: dict[int, list[tuple[float, ...]]], extra: str = "", name: str = "bend"
+) -> Asset:
     """The clp007 USD fixture's skinned chain with a SkelAnimation on its three joints."""
     text = (FIXTURES / "clp007" / "bad-usd.usda").read_text()
     start = text.index('        def SkelAnimation "bend"')
     end = text.index("    def Mesh")
     samples = ",\n".join(f"                {f}: [{', '.join(str(q) for q in qs)}]" for f, qs in rotations.items())
-    anim = f"""        def SkelAnimation "bend"
+    anim = f"""        def SkelAnimation "{name}"
         {{
             uniform token[] joints = ["Hips", "Hips/Spine", "Hips/Spine/Chest"]
             float3[] translations = [(0.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 1.0, 0.0)]
@@ -242,6 +244,7 @@ def _usd_clip(tmp_path: Path, rotations: dict[int, list[tuple[float, ...]]], ext
 
 """
     path = tmp_path / "anim.usda"
+    text = text.replace("</Character/Skeleton/bend>", f"</Character/Skeleton/{name}>")
     path.write_text(text[:start] + anim + text[end:])
     return load(path, path.name)
 
@@ -587,3 +590,39 @@ def test_fixes_never_raise_on_bad_keys() -> None:
     assert [c for _, c in plan.channels] == clip.channels[-2:]
     for ch, (t, v) in zip(clip.channels[:-2], old, strict=False):
         assert ch.times is t and ch.values is v
+
+
+def test_clp007_keeps_the_clip_length(tmp_path: Path) -> None:
+    """The dead channel (joint3, no skin lists it) is the only one keyed to 2 s: it stays whole, so that the
+    clip plays as long; the rule keeps reporting it (its motion still reaches no skin)."""
+    b, _, j1, j2 = _chain()
+    tip = b.add_node("joint3", translation=[0.0, 1.0, 0.0])
+    b.add_child(j2, tip)
+    t2 = np.linspace(0.0, 2.0, 5)
+    b.add_animation("bend", [*_bend(j1, j2), (tip, "rotation", t2, _swing(0.3, X), "LINEAR")])
+    asset = built(b, tmp_path)
+    clip = asset.clips[0]
+    comp = compiled(asset.path)
+    assert [d.code for d in lint(asset, comp)] == ["CLP007", "CLP013"]
+    plan = fix_asset(asset, compiled(asset.path, ["CLP007"]), writer=AcceptAll())
+    assert plan.fixes == [] and len(clip.channels) == 3 and clip.duration == 2.0
+
+
+def test_clp006_usd_every_joint_of_an_attribute(tmp_path: Path) -> None:
+    """USD: a looping 'walk' whose Hips end 0.5 rad from where they start; Spine and Chest hold. The
+    rotations attribute gets one new time sample (frame 30 = 1.25 s) for all three joints: Hips back at its
+    first key, the holding joints at theirs."""
+    frames = [0, 6, 12, 18, 24]
+    rot = {f: [_usd_quat(Z, 0.5 * f / 24), (1.0, 0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)] for f in frames}
+    asset = _usd_clip(tmp_path, rot, name="walk")
+    clip = asset.clips[0]
+    rots = [ch for ch in clip.channels if ch.path == "rotation"]
+    old = [np.array(ch.values) for ch in rots]
+    plan, _, after = run_fix(asset, "CLP006", unsafe=True)
+    assert not [d for d in after if d.code == "CLP006"]
+    assert [c for _, c in plan.channels] == rots
+    assert all(ch.times is rots[0].times for ch in rots)
+    np.testing.assert_array_equal(rots[0].times, np.array([0, 0.25, 0.5, 0.75, 1.0, 1.25], np.float32))
+    for ch, v in zip(rots, old, strict=True):
+        np.testing.assert_array_equal(ch.values, np.concatenate([v, v[:1]]))
+    assert clip.duration == 1.25

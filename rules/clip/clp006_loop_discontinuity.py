@@ -293,16 +293,34 @@ def closing_keys(clip: Clip) -> list[KeyEdit]:
     times: dict[int, np.ndarray] = {}
     edits: list[KeyEdit] = []
     store: dict[Any, Any] = {}
+    held: list[Channel] = []
     for ch in chans:
         v = key_values(ch)
         first, last = np.asarray(v[0], np.float32), np.asarray(v[-1], np.float32)  # type: ignore[index]
         if np.array_equal(first, last) and is_constant(ch, HOLD_TOLERANCE, store):
-            continue  # a moving channel that already closes gets the key too: one time range (CLP013)
-        sign = np.float32(-1.0 if ch.path == "rotation" and float(np.dot(first, last)) < 0 else 1.0)
-        rows = np.asarray(ch.values[:3], np.float32) * sign if ch.interpolation == CUBIC else first[None] * sign
-        t = times.setdefault(id(ch.times), np.append(np.asarray(ch.times, np.float32), new_end))
-        edits.append(KeyEdit(clip, ch, t, np.concatenate([np.asarray(ch.values, np.float32), rows])))
+            held.append(ch)  # constant: no key (CLP013 ignores it), unless its attribute gets one (below)
+            continue
+        edits.append(_closing(clip, ch, first, last, times, new_end))
+    # One time-sample list per attribute (USD): every joint of an attribute that gets the key gets it.
+    extended = {id(e.channel.times) for e in edits if e.channel.times_shared}
+    for ch in held:
+        if ch.times_shared and id(ch.times) in extended:
+            v = key_values(ch)
+            edits.append(
+                _closing(clip, ch, np.asarray(v[0], np.float32), np.asarray(v[-1], np.float32), times, new_end)
+            )  # type: ignore[index]
     return edits
+
+
+def _closing(
+    clip: Clip, ch: Channel, first: np.ndarray, last: np.ndarray, times: dict[int, np.ndarray], new_end: np.float32
+) -> KeyEdit:
+    """The channel with its closing key (the first key; a rotation in the sign nearest ``last``) at ``new_end``;
+    channels that had one times array get one new times array."""
+    sign = np.float32(-1.0 if ch.path == "rotation" and float(np.dot(first, last)) < 0 else 1.0)
+    rows = np.asarray(ch.values[:3], np.float32) * sign if ch.interpolation == CUBIC else first[None] * sign
+    t = times.setdefault(id(ch.times), np.append(np.asarray(ch.times, np.float32), new_end))
+    return KeyEdit(clip, ch, t, np.concatenate([np.asarray(ch.values, np.float32), rows]))
 
 
 def fix_loop_seam(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
