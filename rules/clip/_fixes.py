@@ -34,7 +34,8 @@ def drop_channels(clip: Clip, drop: list[int], reduce: bool) -> list[DropChannel
     first and last keys, which keeps a constant channel's value and the clip's length)."""
     if not drop:
         return []
-    stay = [ch for i, ch in enumerate(clip.channels) if i not in set(drop)]
+    going = set(drop)
+    stay = [ch for i, ch in enumerate(clip.channels) if i not in going]
     end = float(clip.duration)
     keep: int | None = None
     if not any(last_time(ch) >= end for ch in stay):

@@ -275,7 +275,9 @@ def _every_other(gone: np.ndarray) -> np.ndarray:
     return out
 
 
-def _own_times(clip: Clip, opts: SimpleNamespace, asset: Asset | None, plan: _Plan, idx: list[int]) -> dict:
+def _own_times(
+    clip: Clip, opts: SimpleNamespace, asset: Asset | None, plan: _Plan, idx: list[int]
+) -> dict[int, np.ndarray]:
     """Channel -> keys that go, for channels with key times of their own: the rule's set, then the rule
     again on the keys that stay (up to ``MAX_ROUNDS`` times, until it finds nothing), each round kept only
     when the keys that stay still reproduce every original key of the channel within its tolerance."""
