@@ -33,3 +33,17 @@ def test_wheel_installs_rules_and_reports_under_rigcheck(tmp_path):
     )
     # -I: isolated mode, so neither the checkout nor the editable install is importable.
     subprocess.run([sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(site)!r}); {code}"], check=True)
+
+
+def test_every_package_is_listed_for_setuptools():
+    """``[tool.setuptools].packages`` is an explicit list: a new subpackage (``rigcheck.fixes``) left out of
+    it is missing from every installed copy (pre-commit's, pip's), and the rules that import it fail there."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = set()
+    for top, name in (("rigcheck", "rigcheck"), ("rules", "rigcheck.rules"), ("reports", "rigcheck.reports")):
+        for init in (ROOT / top).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT / top).parts
+            found.add(".".join((name, *rel)))
+    assert found <= listed, sorted(found - listed)
