@@ -25,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, Protocol
 
 import numpy as np
@@ -45,13 +44,16 @@ class Fix:
     vertex at the rest pose and at sampled clip poses, as a fraction of the model's size (0: not at all).
     ``unsafe_on(obj) -> bool``: for a safe fix that is unsafe on some objects (SKN001: exact integer sums
     of unorm weights are safe, dividing float weights is not), the objects it is unsafe on; those are
-    fixed only with ``unsafe=True`` and recorded as unsafe (``kind_on``)."""
+    fixed only with ``unsafe=True`` and recorded as unsafe (``kind_on``).
+    ``uses_asset``: ``apply`` takes the asset as a third argument, ``apply(obj, opts, asset)`` (a clip's
+    fix that needs the node graph or the rest pose, as its rule reads them from ``report.asset``)."""
 
     safe: bool
     summary: str
-    apply: Callable[[Any, SimpleNamespace], list[Any]]
+    apply: Callable[..., list[Any]]
     tolerance: float = 0.0
     unsafe_on: Callable[[Any], bool] | None = None
+    uses_asset: bool = False
 
     @property
     def kind(self) -> str:
@@ -204,13 +206,31 @@ def apply_edit(edit: Edit) -> tuple[int, float]:
             changed_rows, change = abs(len(new_v) - len(old_v)), 0.0
         ch.values = new_v
         edit.clip.cache.clear()
+        if edit.times is not None:
+            edit.clip.duration = clip_duration(edit.clip)
         return (changed if edit.times is not None else 0) or changed_rows, change
     if isinstance(edit, DropChannel):
         clip = edit.clip
         clip.channels = [c for c in clip.channels if c is not edit.channel]
         clip.cache.clear()
+        clip.duration = clip_duration(clip)
         return 1, 0.0
     raise TypeError(f"not an edit: {edit!r}")
+
+
+def clip_duration(clip: Clip) -> float:
+    """The clip's duration as the loaders compute it: the last finite key time of its channels (0 without
+    one). ``apply_edit`` (and the driver's ``swap``) keep ``Clip.duration`` true after key times change;
+    a duration equal at float32 precision (key times are float32) keeps the loader's value."""
+    duration = 0.0
+    for times in {id(ch.times): ch.times for ch in clip.channels}.values():
+        t = np.asarray(times)
+        finite = t[np.isfinite(t)] if t.size else t
+        if finite.size:
+            duration = max(duration, float(finite.max()))
+    if np.float32(duration) == np.float32(clip.duration):
+        return float(clip.duration)
+    return duration
 
 
 def _pad(a: np.ndarray, k: int) -> np.ndarray:
@@ -249,5 +269,6 @@ __all__ = [
     "KeyEdit",
     "Writer",
     "apply_edit",
+    "clip_duration",
     "writer_for",
 ]

@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import INFO, Clip
+from rigcheck.fixes import DropChannel, Fix, KeyEdit
+from rigcheck.model import INFO, Asset, Clip
 
+from ._fixes import drop_channels
 from ._keys import (
     CONSTANT_TOLERANCE,
     TRS_WIDTH,
@@ -25,6 +27,10 @@ from ._keys import (
 
 FLOAT_BYTES = 4
 REST_TOLERANCE = 1e-5  # exporters compute rest and keys along different paths: a few float32 ulps apart
+DISPLACEMENT = 1e-4
+"""The CLP008 fix's bound, as a fraction of the model's size: a dropped channel's keys are within 1e-5
+(relative to ``max(1, |value|)``) of the rest value the node then plays; the errors of the joints above a
+vertex add up along the chain (the corpus' largest, mannequiny, moves its joints by 9.3e-6)."""
 
 
 def _at_rest(
@@ -55,6 +61,47 @@ def _at_rest(
     return out
 
 
+def constant_channels(clip: Clip, tol: float, asset: Asset | None) -> tuple[list[int], np.ndarray]:
+    """The channels the rule reports (constant, two keys or more) and which of them hold the rest value."""
+    store: dict[Any, Any] = {}
+    const = [i for i, ch in enumerate(clip.channels) if len(ch.times) >= 2 and is_constant(ch, tol, store)]
+    if not const:
+        return [], np.zeros(0, bool)
+    rest, known = rest_trs(asset, clip)  # USD: the clip's rig's joints, rows by channel_rows
+    return const, _at_rest(clip, const, rest, known, channel_rows(clip, asset), tol)
+
+
+def fix_constant_channels(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[DropChannel | KeyEdit]:
+    """The CLP008 fix: drop the constant channels that hold the rest value (the rule's ``rest_count``),
+    keeping one cut to its first and last keys when they alone reach the clip's duration."""
+    const, at_rest = constant_channels(clip, opts.tolerance, asset)
+    drop = [i for i, r in zip(const, at_rest.tolist(), strict=True) if r]
+    return drop_channels(clip, _whole_tokens(clip, drop, opts.tolerance, asset), reduce=True)
+
+
+def _whole_tokens(clip: Clip, drop: list[int], tol: float, asset: Asset | None) -> list[int]:
+    """``drop`` without the channels of one time-sample list per attribute (USD ``times_shared``) unless
+    every channel of their joint token goes: a SkelAnimation holds one array per attribute for all its
+    joints, so only a whole token can leave it (the joint then plays its rest transform, as UsdSkel does
+    for a skeleton joint the animation does not list). A token's single-key channels (an attribute
+    authored without time samples) go with it when they hold the rest value too."""
+    shared = [i for i in drop if clip.channels[i].times_shared]
+    if not shared:
+        return drop
+    tokens: dict[Any, list[int]] = {}
+    for i, ch in enumerate(clip.channels):
+        if ch.times_shared:
+            tokens.setdefault(ch.site.joint or ch.target, []).append(i)
+    going = set(drop)
+    single = [i for idx in tokens.values() for i in idx if i not in going and len(clip.channels[i].times) == 1]
+    if single:
+        rest, known = rest_trs(asset, clip)
+        ok = _at_rest(clip, single, rest, known, channel_rows(clip, asset), tol)
+        going |= {i for i, r in zip(single, ok.tolist(), strict=True) if r}
+    whole = {i for idx in tokens.values() if all(i in going for i in idx) for i in idx}
+    return sorted(i for i in going if not clip.channels[i].times_shared or i in whole)
+
+
 @rule(
     code="CLP008",
     name="constant-channel",
@@ -66,6 +113,14 @@ def _at_rest(
         "constant": "{count} of {total:~channel} never {count:=changes|change} ({rest_count} at the rest pose); "
         "{bytes:~byte} of keys beyond the first (largest: channel {worst} '{target}' {path}, {keys:~key})",
     },
+    fix=Fix(
+        safe=True,
+        summary="drops the constant channels that hold the rest pose (one cut to its first and last keys "
+        "stays when only they reach the clip's end); constant channels away from rest stay",
+        apply=fix_constant_channels,
+        tolerance=DISPLACEMENT,
+        uses_asset=True,
+    ),
 )
 def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -94,19 +149,20 @@ def constant_channel(clip: Clip, opts: SimpleNamespace, report: Reporter) -> Non
     translation): 59 × 12 = 708 bytes of keys that say nothing. Export with Blender's
     "Optimize Animation Size", or deduplicate the keys with glTF-Transform's ``resample``.
 
+    ## Fix
+    Safe: drops the channels counted at the rest pose (the node then plays its rest value, within
+    ``max(tolerance, 1e-5)`` of the keys). When they are the only channels that reach the clip's end,
+    one of them stays, cut to its first and last keys, so that the clip plays as long. USD: a
+    SkelAnimation holds one array per attribute for all its joints, so a joint token goes only when all
+    its channels hold the rest value. Constant channels away from the rest pose stay (a single key
+    would do, but the clip may be layered over others that it must override).
+
     ## Options
     - ``tolerance`` (float, 1e-5): allowed spread of a constant channel's keys, relative to ``max(1, |first key|)``.
     """
-    tol = opts.tolerance
-    store: dict[Any, Any] = {}
-    const: list[int] = []
-    for i, ch in enumerate(clip.channels):
-        if len(ch.times) >= 2 and is_constant(ch, tol, store):
-            const.append(i)
+    const, at_rest = constant_channels(clip, opts.tolerance, report.asset)
     if not const:
         return
-    rest, known = rest_trs(report.asset, clip)  # USD: the clip's rig's joints, rows by channel_rows
-    at_rest = _at_rest(clip, const, rest, known, channel_rows(clip, report.asset), tol)
     cost = [
         (len(clip.channels[i].times) - 1)
         * rows_per_key(clip.channels[i])

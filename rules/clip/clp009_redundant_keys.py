@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import replace
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from rigcheck.engine import Reporter, rule
-from rigcheck.model import INFO, Clip
+from rigcheck.fixes import Fix, KeyEdit
+from rigcheck.model import INFO, Asset, Clip
 
 from ._joints import local_units, node_units
 from ._keys import (
@@ -29,6 +31,13 @@ FLOAT_BYTES = 4
 TIME_BYTES = 4
 JUDGED = ("LINEAR", "STEP")
 TINY_ANGLE = 1e-6  # radians: below this, slerp is plain lerp (as rigcheck.pose)
+DISPLACEMENT = 1e-3
+"""The CLP009 fix's bound, as a fraction of the model's size at the default tolerances. Per animated joint:
+a translation off by at most 1e-4 of the rig's size, a rotation by 0.01° (1.75e-4 rad, moving a vertex at
+most that times its distance to the joint) and a scale by 1e-4 (that times the distance): 2e-4. The errors
+of the joints above a vertex add up along the chain: 1e-3 is five joints at their limit at once (the
+corpus' largest, CesiumMan, moves its joints by 2.6e-4)."""
+MAX_ROUNDS = 16  # the fix repeats the rule on the keys that stay: each round removes at least one key per channel
 
 
 def _increasing(ch: Any, store: dict[Any, Any]) -> bool:
@@ -127,20 +136,20 @@ class _Group:
             return np.einsum("ij,ij->i", d, d) <= self.tol * self.tol
         return np.abs(d).max(axis=1) <= self.tol
 
-    def removable(self) -> np.ndarray:
-        """``(C,)`` keys removable per channel.
+    def removable_mask(self) -> np.ndarray:
+        """``(N,)`` bool: the keys that can go, on the concatenation.
 
         1. Candidates: interior keys that their two neighbours reproduce within tolerance.
-        2. Each run of consecutive candidates (bounded by two keys that stay) counts whole when the keys
-           around it reproduce every key in it, else every other key of it counts, starting with its first
+        2. Each run of consecutive candidates (bounded by two keys that stay) goes whole when the keys
+           around it reproduce every key in it, else every other key of it goes, starting with its first
            (each then has both neighbours kept, so its candidate test holds as is). Either way the keys
-           counted can all be removed at once: a lower bound of what a sequential key reducer achieves.
+           marked can all be removed at once: a lower bound of what a sequential key reducer achieves.
            The whole-run test first tries each run's middle key, which rejects most curved runs cheaply.
         """
-        n, c = len(self.t), len(self.starts)
-        out = np.zeros(c, np.int64)
+        n = len(self.t)
+        mask = np.zeros(n, bool)
         if n < 3:
-            return out
+            return mask
         edge = np.zeros(n, bool)
         edge[self.starts] = True
         edge[np.append(self.starts[1:], n) - 1] = True
@@ -149,22 +158,205 @@ class _Group:
         step = np.diff(cand, prepend=np.int8(0))
         rs = np.flatnonzero(step == 1)
         if not rs.size:
-            return out
+            return mask
         lengths = np.flatnonzero(step == -1) - rs
-        removed = (lengths + 1) // 2
+        whole = np.zeros(len(rs), bool)
         long = np.flatnonzero(lengths >= 2)
         ls, ll = rs[long], lengths[long]
         keep = self.within(ls - 1, ls + ll, ls + ll // 2)
         long, ls, ll = long[keep], ls[keep], ll[keep]
         if long.size:
             rid = np.repeat(np.arange(len(ls)), ll)
-            keys = np.repeat(ls, ll) + (np.arange(int(ll.sum())) - np.repeat(np.cumsum(ll) - ll, ll))
+            keys = np.repeat(ls, ll) + _ramp(ll)
             bad = np.bincount(rid, weights=~self.within(ls[rid] - 1, (ls + ll)[rid], keys), minlength=len(ls))
-            whole = long[bad == 0]
-            removed[whole] = lengths[whole]
-        owner = np.searchsorted(self.starts, rs, side="right") - 1
-        out += np.bincount(owner, weights=removed, minlength=c).astype(np.int64)
-        return out
+            whole[long[bad == 0]] = True
+        count = np.where(whole, lengths, (lengths + 1) // 2)
+        stride = np.where(whole, 1, 2)
+        mask[np.repeat(rs, count) + np.repeat(stride, count) * _ramp(count)] = True
+        return mask
+
+    def removable(self) -> np.ndarray:
+        """``(C,)`` keys removable per channel (``removable_mask`` counted per channel)."""
+        owner = np.searchsorted(self.starts, np.flatnonzero(self.removable_mask()), side="right") - 1
+        return np.bincount(owner, minlength=len(self.starts)).astype(np.int64)
+
+    def split(self, mask: np.ndarray) -> list[np.ndarray]:
+        """A concatenation-wide ``(N,)`` array cut into one array per channel."""
+        return np.split(mask, self.starts[1:])
+
+
+def _ramp(lengths: np.ndarray) -> np.ndarray:
+    """``0..l-1`` for each ``l`` of ``lengths``, concatenated."""
+    lengths = np.asarray(lengths, np.int64)
+    return np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+
+
+class _Plan:
+    """What the rule judges in one clip: ``tol_of`` the tolerance of every judged channel, ``constant``
+    the channels it leaves to CLP008 (with their tolerance in ``tol_of`` too), ``masks`` the removable keys
+    of every judged channel with some, ``total`` the clip's TRS keys."""
+
+    def __init__(self, clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> None:
+        self.clip = clip
+        size = clip.rig.size() if clip.rig is not None else 0.0
+        tols = {
+            "translation": opts.translation_tolerance * (size if size > 0 else 1.0),
+            "rotation": opts.rotation_tolerance,
+            "scale": opts.scale_tolerance,
+        }
+        rig = clip.rig
+        # The rig size is a world length, keys are local: per node with a node graph (any node, joint or
+        # not, of any skin), else per joint of the clip's rig (USD).
+        graph = asset.graph if asset is not None and rig is not None else None
+        units = local_units(rig) if rig is not None else None
+        nunits = node_units(graph) if graph is not None else None
+        store: dict[Any, Any] = {}
+        groups: dict[tuple[str, str, float], list[int]] = {}
+        self.tol_of: dict[int, float] = {}
+        self.constant: set[int] = set()
+        self.total = 0
+        for i, ch in enumerate(clip.channels):
+            if ch.path not in TRS_WIDTH:
+                continue
+            self.total += len(ch.times)
+            if ch.interpolation not in JUDGED or len(ch.times) < 3:
+                continue
+            if trs_values(ch) is None or not (finite_times(ch, store) and _increasing(ch, store)):
+                continue
+            if not finite_values(ch, store):
+                continue
+            tol = tols[ch.path]
+            if ch.path == "translation" and nunits is not None and 0 <= ch.node < len(nunits):
+                tol /= float(nunits[ch.node])
+            elif ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
+                tol /= float(units[ch.joint])
+            self.tol_of[i] = tol
+            if is_constant(ch, CONSTANT_TOLERANCE, store):
+                self.constant.add(i)
+                continue
+            groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
+        self.masks: dict[int, np.ndarray] = {}
+        for (path, interp, tol), idx in groups.items():
+            # Channels of one sampler (the same times and values arrays) share their answer: each distinct
+            # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
+            first: dict[tuple[Any, ...], int] = {}
+            rep, reps = [], []
+            for i in idx:
+                r = first.setdefault(data_key(clip.channels[i]), len(first))
+                if r == len(reps):
+                    reps.append(i)
+                rep.append(r)
+            per = _Group(path, interp, [clip.channels[i] for i in reps], tol)
+            masks = per.split(per.removable_mask())
+            self.masks.update({i: masks[r] for i, r in zip(idx, rep, strict=True) if masks[r].any()})
+
+    def reproduces(self, i: int, gone: np.ndarray) -> np.ndarray:
+        """``(m,)`` for the keys ``gone`` (a bool mask) of channel ``i``: whether the keys that stay
+        reproduce each of them within the channel's tolerance (the rule's whole-run test)."""
+        ch = self.clip.channels[i]
+        k = np.flatnonzero(gone)
+        if not k.size:
+            return np.ones(0, bool)
+        kept = np.flatnonzero(~gone)
+        pos = np.searchsorted(kept, k)
+        if pos.min() == 0 or pos.max() == len(kept):  # the first and last keys never go
+            return np.zeros(len(k), bool)
+        g = _Group(ch.path, ch.interpolation, [ch], self.tol_of[i])
+        return g.within(kept[pos - 1], kept[pos], k)
+
+
+def _every_other(gone: np.ndarray) -> np.ndarray:
+    """The first, third, ... key of each run of ``gone``: each then has both neighbours kept."""
+    run = np.diff(np.concatenate([[0], gone.astype(np.int8), [0]]))
+    rs, ends = np.flatnonzero(run == 1), np.flatnonzero(run == -1)
+    count = (ends - rs + 1) // 2
+    out = np.zeros_like(gone)
+    out[np.repeat(rs, count) + 2 * _ramp(count)] = True
+    return out
+
+
+def _own_times(
+    clip: Clip, opts: SimpleNamespace, asset: Asset | None, plan: _Plan, idx: list[int]
+) -> dict[int, np.ndarray]:
+    """Channel -> keys that go, for channels with key times of their own: the rule's set, then the rule
+    again on the keys that stay (up to ``MAX_ROUNDS`` times, until it finds nothing), each round kept only
+    when the keys that stay still reproduce every original key of the channel within its tolerance."""
+    gone = {i: plan.masks[i].copy() for i in idx}
+    active = [i for i in idx if plan.reproduces(i, gone[i]).all()]
+    for i in set(idx) - set(active):  # cannot happen (the set is proven); keep the file as it is if it does
+        del gone[i]
+    for _ in range(MAX_ROUNDS):
+        if not active:
+            break
+        subs = [
+            replace(clip.channels[i], times=clip.channels[i].times[~gone[i]], values=clip.channels[i].values[~gone[i]])
+            for i in active
+        ]
+        again = _Plan(replace(clip, channels=subs, cache={}), opts, asset)
+        more = []
+        for j, i in enumerate(active):
+            m = again.masks.get(j)
+            if m is None:
+                continue
+            trial = gone[i].copy()
+            trial[np.flatnonzero(~gone[i])[m]] = True
+            if plan.reproduces(i, trial).all():
+                gone[i] = trial
+                more.append(i)
+        active = more
+    return gone
+
+
+def _shared_times(clip: Clip, plan: _Plan) -> dict[int, np.ndarray]:
+    """Channel -> keys that go, for channels whose key times are one list per attribute (``times_shared``,
+    the channels of one ``site.path``): only keys the rule's set holds in every channel of the attribute
+    (a channel CLP008 calls constant: any interior key), and every other one of a run of them unless the
+    keys that stay reproduce every removed key in every channel. An attribute with a channel the rule
+    does not judge (non-finite, CUBICSPLINE, times that do not increase) keeps its keys."""
+    attrs: dict[Any, list[int]] = {}
+    for i, ch in enumerate(clip.channels):
+        if ch.times_shared:
+            attrs.setdefault((ch.site.path, id(ch.times)), []).append(i)
+    out: dict[int, np.ndarray] = {}
+    for members in attrs.values():
+        if not all(i in plan.tol_of for i in members):
+            continue
+        n = len(clip.channels[members[0]].times)
+        common = np.zeros(n, bool)
+        common[1:-1] = True
+        for i in members:
+            if i not in plan.constant:
+                common &= plan.masks.get(i, np.zeros(n, bool))
+        if not common.any():
+            continue
+        if not all(plan.reproduces(i, common).all() for i in members):
+            common = _every_other(common)
+            if not all(plan.reproduces(i, common).all() for i in members):
+                continue
+        out.update({i: common for i in members})
+    return out
+
+
+def fix_redundant_keys(clip: Clip, opts: SimpleNamespace, asset: Asset | None) -> list[KeyEdit]:
+    """The CLP009 fix: remove the keys the rule proves redundant (``KeyEdit`` with new times per channel;
+    channels that had one times (values) array and lose the same keys get one new times (values) array)."""
+    plan = _Plan(clip, opts, asset)
+    if not plan.masks:
+        return []
+    own = [i for i in plan.masks if not clip.channels[i].times_shared]
+    gone = _own_times(clip, opts, asset, plan, own)
+    gone.update(_shared_times(clip, plan))
+    edits: list[KeyEdit] = []
+    new: dict[tuple[int, bytes], np.ndarray] = {}  # arrays that were one (a shared accessor) stay one
+    for i in sorted(gone):
+        ch, keep = clip.channels[i], ~gone[i]
+        if keep.all():
+            continue
+        k = keep.tobytes()
+        t = new.setdefault((id(ch.times), k), np.ascontiguousarray(ch.times[keep], np.float32))
+        v = new.setdefault((id(ch.values), k), np.ascontiguousarray(ch.values[keep], np.float32))
+        edits.append(KeyEdit(clip, ch, t, v))
+    return edits
 
 
 @rule(
@@ -179,6 +371,14 @@ class _Group:
         "reproduced by the keys around them; {bytes:~byte} saveable (most: channel {worst} '{target}' {path}, "
         "{worst_keys} of {worst_total:~key})",
     },
+    fix=Fix(
+        safe=True,
+        summary="removes the keys it proves redundant (USD: only keys redundant in every joint of the "
+        "attribute); the motion stays within the rule's tolerances",
+        apply=fix_redundant_keys,
+        tolerance=DISPLACEMENT,
+        uses_asset=True,
+    ),
 )
 def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     """## What it does
@@ -227,62 +427,26 @@ def redundant_keys(clip: Clip, opts: SimpleNamespace, report: Reporter) -> None:
     The 59 interior keys are reproduced exactly by the first and last: 59 of 61 keys (96.7%) can go,
     59 × (12 + 4) = 944 bytes.
 
+    ## Fix
+    Safe: removes the keys counted here (the same computation), then runs it again on the keys that
+    stay, round after round, keeping a round only while the keys that stay reproduce every original key
+    within the tolerances above: the motion moves by at most those (a translation by 1e-4 of the rig's
+    size, a rotation by 0.01°, a scale by 1e-4 per joint). First and last keys stay, so does the clip's
+    length. USD, where one list of time samples serves every joint of an attribute: only keys that can
+    go from every joint of the attribute go (a joint CLP008 calls constant can lose any), from all of
+    them alike; the count of keys other joints could lose stays.
+
     ## Options
     - ``translation-tolerance`` (float, 1e-4): allowed translation error, as a fraction of the rig's size
       (in file units when the clip animates no rig).
     - ``rotation-tolerance`` (float, 0.01): allowed rotation error in degrees.
     - ``scale-tolerance`` (float, 1e-4): allowed error of a scale component.
     """
-    size = clip.rig.size() if clip.rig is not None else 0.0
-    tols = {
-        "translation": opts.translation_tolerance * (size if size > 0 else 1.0),
-        "rotation": opts.rotation_tolerance,
-        "scale": opts.scale_tolerance,
-    }
-    rig = clip.rig
-    # The rig size is a world length, keys are local: per node with a node graph (any node, joint or not,
-    # of any skin), else per joint of the clip's rig (USD).
-    graph = report.asset.graph if report.asset is not None and rig is not None else None
-    units = local_units(rig) if rig is not None else None
-    nunits = node_units(graph) if graph is not None else None
-    store: dict[Any, Any] = {}
-    groups: dict[tuple[str, str, float], list[int]] = {}
-    tol_of: dict[int, float] = {}
-    total = 0
-    for i, ch in enumerate(clip.channels):
-        if ch.path not in TRS_WIDTH:
-            continue
-        total += len(ch.times)
-        if ch.interpolation not in JUDGED or len(ch.times) < 3:
-            continue
-        if trs_values(ch) is None or not (finite_times(ch, store) and _increasing(ch, store)):
-            continue
-        if is_constant(ch, CONSTANT_TOLERANCE, store) or not finite_values(ch, store):
-            continue
-        tol = tols[ch.path]
-        if ch.path == "translation" and nunits is not None and 0 <= ch.node < len(nunits):
-            tol /= float(nunits[ch.node])
-        elif ch.path == "translation" and units is not None and 0 <= ch.joint < len(units):
-            tol /= float(units[ch.joint])
-        tol_of[i] = tol
-        groups.setdefault((ch.path, ch.interpolation, tol), []).append(i)
-    if not groups:
-        return
-    removable: dict[int, int] = {}
-    for (path, interp, tol), idx in groups.items():
-        # Channels of one sampler (the same times and values arrays) share their answer: each distinct
-        # pair is judged once, so 1,000 channels on one sampler cost one channel's keys, not 1,000 copies.
-        first: dict[tuple[Any, ...], int] = {}
-        rep, reps = [], []
-        for i in idx:
-            r = first.setdefault(data_key(clip.channels[i]), len(first))
-            if r == len(reps):
-                reps.append(i)
-            rep.append(r)
-        per = _Group(path, interp, [clip.channels[i] for i in reps], tol).removable().tolist()
-        removable.update({i: int(per[r]) for i, r in zip(idx, rep, strict=True) if per[r]})
+    plan = _Plan(clip, opts, report.asset)
+    removable = {i: int(m.sum()) for i, m in plan.masks.items()}
     if not removable:
         return
+    total, tol_of = plan.total, plan.tol_of
     shared = Counter(id(ch.times) for ch in clip.channels)
     cost = {
         i: k
