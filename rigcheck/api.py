@@ -41,6 +41,7 @@ from .xas import CrossAssetPass, FileSummary, summarize_file
 if TYPE_CHECKING:
     from .baseline import Baseline
     from .baseline import Outcome as BaselineOutcome
+    from .fixes.run import FixSettings
 
 SCHEMA_ID = "https://github.com/rigcheck/rigcheck/schema/report-1.json"
 SUPPORTED_EXTENSIONS = (".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz", ".fbx", ".bvh", ".smd")
@@ -95,6 +96,12 @@ class FileResult:
     # not read or judged completely (an IO load issue of baseline.INCOMPLETE's kinds, or IO010), decided from
     # the Asset before select/ignore: a baseline judges none of its non-IO entries fixed (not in the report)
     incomplete: bool = False
+    # rigcheck fix / lint --fix (rigcheck.fixes.run): the AppliedFix dicts (refused ones too), how many
+    # diagnostics they removed, why nothing was written, the --out copy; None/0: not fixing (no field)
+    fixes: list[dict[str, Any]] | None = None
+    fixed: int = 0
+    fix_error: str | None = None
+    fixed_copy: str | None = None
 
     @property
     def visible(self) -> list[Diagnostic]:
@@ -123,7 +130,24 @@ class FileResult:
             "thumbnails": list(self.thumbnails),
             # only with thumbnails, so that reports without --report-dir keep their shape
             **({"thumbnail_titles": list(self.thumbnail_titles)} if self.thumbnails else {}),
+            **(self.fix_json() if self.fixes is not None else {}),  # only when fixing: a lint keeps its shape
         }
+
+    def fix_json(self) -> dict[str, Any]:
+        """The file's fixes (``rigcheck fix``): the list, the diagnostics they removed, an error, the copy."""
+        out: dict[str, Any] = {"fixes": list(self.fixes or []), "fixed": self.fixed}
+        if self.fix_error is not None:
+            out["fix_error"] = self.fix_error
+        if self.fixed_copy is not None:
+            out["fixed_copy"] = self.fixed_copy
+        return out
+
+    @property
+    def changed_by_fix(self) -> bool:
+        """Whether a fix of this file was applied (and kept, and written unless ``--diff``)."""
+        return self.fix_error is None and any(
+            f.get("refused") is None and not f.get("reverted") for f in self.fixes or []
+        )
 
 
 @dataclass
@@ -148,6 +172,20 @@ class LintResult:
     errors_only: bool = False  # --quiet: only errors are shown
     baseline: BaselineOutcome | None = None  # --baseline: new, known, fixed (None: no baseline)
     baseline_written: int | None = None  # --write-baseline: how many diagnostics it recorded
+    fixing: str | None = None  # rigcheck fix: its mode ("write", "out", "diff"); None: a lint
+
+    def fix_summary(self) -> dict[str, Any]:
+        """The report's top-level ``fixes`` (only when fixing): the mode and the counts of the run."""
+        fixes = [f for r in self.files for f in r.fixes or []]
+        return {
+            "mode": self.fixing,
+            "applied": sum(1 for f in fixes if not (f.get("refused") or f.get("reverted") or f.get("error"))),
+            "not_fixable": sum(1 for f in fixes if f.get("refused") is not None),
+            "reverted": sum(1 for f in fixes if f.get("reverted")),
+            "not_written": sum(1 for r in self.files if r.fix_error is not None),
+            "fixed": sum(r.fixed for r in self.files),
+            "files_changed": sum(1 for r in self.files if r.changed_by_fix),
+        }
 
     @property
     def diagnostics(self) -> list[Diagnostic]:
@@ -213,6 +251,8 @@ class LintResult:
         }
         if self.baseline is not None:  # only then, so that every other report keeps its shape
             out["baseline"] = self.baseline.to_json()
+        if self.fixing is not None:  # likewise: a plain lint's report has no fixes
+            out["fixes"] = self.fix_summary()
         return out
 
     @property
@@ -236,6 +276,11 @@ class LintResult:
         would fail on it; the write fails now, where it happened."""
         if exit_zero:
             return 0
+        if self.fixing is not None:  # ruff: --diff 1 when something would change; a file not written fails
+            if any(f.fix_error is not None for f in self.files):
+                return 1
+            if self.fixing == "diff":
+                return 1 if any(f.changed_by_fix for f in self.files) else 0
         if self.baseline_written is not None:
             return 1 if self.internal_errors else 0
         return 1 if self.failed else 0
@@ -482,6 +527,7 @@ class WorkerSpec:
     report_dir: Path | None = None
     count: int = 0  # files in the run (thumbnail prefixes are numbered to its width)
     cache: CacheSpec | None = None  # the content cache (rigcheck.cache); None: off
+    fix: FixSettings | None = None  # rigcheck fix (rigcheck.fixes.run): fix each file, then lint it; None: lint
 
     def make_worker(self) -> FileWorker:
         return FileWorker(self)
@@ -535,6 +581,10 @@ class FileWorker:
         path, display = job.path, job.display
         compiled = self.resolver.compiled_for(path)
         outside = link_outside(path, self.resolver)
+        if self.spec.fix is not None and outside is None and not job.summary_only:
+            from .fixes.run import fix_file  # never the cache: its outcome is the lint of the bytes before fixing
+
+            return fix_file(self, job, compiled)
         # the content cache: an unchanged file (and resources, settings, version) is not loaded again
         probe = None
         if self.cache is not None and outside is None:
@@ -549,10 +599,13 @@ class FileWorker:
                 asset = load_asset(path, display, compiled)
         return self.finish(job, asset, probe)
 
-    def finish(self, job: FileJob, asset: Asset, probe: Probe | None = None) -> FileOutcome:
+    def finish(
+        self, job: FileJob, asset: Asset, probe: Probe | None = None, io008: list[LoadIssue] | None = None
+    ) -> FileOutcome:
         """The rest of a file's work once its ``asset`` is loaded (or stands for a file that could not be:
         ``executor.ProcessExecutor`` makes the outcome of a file whose worker process died from this).
-        ``probe`` (the cache's miss) stores the outcome; a summary-only job stores nothing (no rule ran)."""
+        ``probe`` (the cache's miss) stores the outcome; a summary-only job stores nothing (no rule ran).
+        ``io008``: the file's IO008 issues as already computed (a fixed copy is linted with the original's)."""
         load_builtin_rules()
         path, display = job.path, job.display
         compiled = self.resolver.compiled_for(path)
@@ -560,7 +613,9 @@ class FileWorker:
             with quiet_numpy():
                 summary, errors = summarize_file(asset, path, compiled)
             return FileOutcome(job.index, FileResult(display, asset.format, [], {}), summary, errors)
-        if "IO008" in compiled.codes:
+        if io008 is not None:
+            asset.issues.extend(io008)
+        elif "IO008" in compiled.codes:
             asset.issues.extend(self.git.issues(asset, path))
         run = run_rules(asset, compiled.rules, compiled.options, compiled.severities, compiled.settings.loop)
         entry = FileResult(path=display, format=asset.format, diagnostics=run.diagnostics, info=asset.info())
@@ -602,6 +657,7 @@ def lint_files(
     write_baseline: str | Path | None = None,
     cache: bool = False,
     cache_dir: str | Path | None = None,
+    fix: FixSettings | None = None,
 ) -> LintResult:
     """Lint files, folders or globs. ``base`` is what report paths are relative to (default: cwd).
 
@@ -635,6 +691,10 @@ def lint_files(
     ``cache`` uses the content cache (``rigcheck.cache``: ``.rigcheck_cache/`` in each file's
     configuration folder, else the cwd; ``cache_dir`` or ``RIGCHECK_CACHE_DIR`` instead), which never
     changes a result; the CLI caches unless ``--no-cache``.
+
+    ``fix`` (``rigcheck.fixes.run.FixSettings``: ``rigcheck fix``, ``lint --fix``) fixes each file before it
+    is linted (in place, into copies, or ``--diff``: nothing written); each ``FileResult`` lists its
+    ``fixes`` and ``exit_code()`` is lint's after fixing (with ``--diff``: 1 when something would change).
     """
     load_builtin_rules()
     base_p = Path(base) if base is not None else Path.cwd()
@@ -647,6 +707,11 @@ def lint_files(
     files = found.files
     spec = WorkerSpec(overrides, isolated, Path(report_dir) if report_dir is not None else None, len(files))
     spec.cache = make_spec(cache, cache_dir, result.warnings)
+    if fix is not None:
+        from dataclasses import replace
+
+        spec.fix = replace(fix, base=Path(os.path.abspath(fix.base or base_p)))
+        result.fixing = fix.mode
     mine = in_shard(files, resolver, shard) if shard is not None else [True] * len(files)
     work = [FileJob(i, p, display_path(p, base_p), not m) for i, (p, m) in enumerate(zip(files, mine, strict=True))]
     if shard is not None and not any(mine):  # a CI matrix has shards that get no file: not an error
@@ -808,6 +873,7 @@ RUN_SETTINGS = {
     "progress": "a callable progress(done, total), called after each file",
     "cache": "use the content cache (default off in the API: a library call writes no folder unasked)",
     "cache_dir": "the cache folder (default: .rigcheck_cache/ in each file's configuration folder, else the cwd)",
+    "fix": "a rigcheck.fixes.run.FixSettings: fix each file (in place, into copies, or diff), then lint it",
 }
 # Settings that choose the executor with ``executor`` (``rigcheck.dask_executor.make_executor``):
 EXECUTOR_SETTINGS = {

@@ -1,0 +1,116 @@
+"""A fake fixable rule family and a fake writer for ``tests/test_fix_cli.py`` (imported by the tests, and
+by worker processes when a ``FixSettings(writer_for=fake_fix.writer_for)`` is unpickled there).
+
+The rules judge a mesh by its name, so that a writer can repair a file by renaming it in the JSON:
+
+- TST901 ``fake-bad-name`` (error, safe fix): a mesh whose name holds ``BAD``; the writer writes ``OK_``.
+- TST902 ``fake-unsafe-name`` (warning, unsafe fix): ``UNS`` → ``ok_`` (only with ``--unsafe-fixes``).
+- TST903 ``fake-new-finding`` (error, no fix): a mesh whose name holds ``OK_``: with TST901 selected too,
+  TST901's fix introduces it (the revert safety net).
+- TST904 ``fake-rig`` (warning, safe fix): every rig: what formats without a writer refuse.
+
+The fix functions return real ``InfluenceEdit``s (the first weight of vertex 0 set to 0.5: 1 vertex,
+largest change 0.5), so the driver applies and counts them; the writer renames in the file's bytes.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rigcheck import engine
+from rigcheck.fixes import Fix, InfluenceEdit
+from rigcheck.model import Rig, SkinnedMesh
+
+CODES = ("TST901", "TST902", "TST903", "TST904")
+RENAMES = {"TST901": (b"BAD", b"OK_"), "TST902": (b"UNS", b"ok_")}
+
+
+def _name_rule(word: str):
+    def check(mesh, opts, report):
+        if word in (mesh.name or ""):
+            report("found", mesh.site, name=mesh.name)
+
+    return check
+
+
+def _edit(mesh, opts):
+    w = np.array(mesh.weights, np.float32, copy=True)
+    j = np.array(mesh.joints, copy=True)
+    w[0, 0] = 0.5  # idempotent, as a real fix: a second pass changes nothing
+    return [InfluenceEdit(mesh, j, w)]
+
+
+def _rig_edit(rig, opts):
+    return [InfluenceEdit(None, np.zeros((1, 4)), np.zeros((1, 4)))]  # refused before it is applied
+
+
+def install() -> None:
+    """Register the fake rules (idempotent)."""
+    if "TST901" in engine.REGISTRY:
+        return
+    rules = [
+        ("TST901", "fake-bad-name", "error", "BAD", Fix(True, "rename the mesh", _edit)),
+        ("TST902", "fake-unsafe-name", "warning", "UNS", Fix(False, "rename the mesh (unsafe)", _edit)),
+        ("TST903", "fake-new-finding", "error", "OK_", None),
+    ]
+    for code, name, sev, word, fix in rules:
+        engine.rule(code, name, SkinnedMesh, sev, f"a mesh named {word}", messages={"found": "mesh {name}"}, fix=fix)(
+            _name_rule(word)
+        )
+
+    def rig_check(rig, opts, report):
+        report("rig", rig.site)
+
+    engine.rule(
+        "TST904",
+        "fake-rig",
+        Rig,
+        "warning",
+        "every rig",
+        messages={"rig": "a rig"},
+        fix=Fix(True, "nothing", _rig_edit),
+    )(rig_check)
+
+
+def remove() -> None:
+    for code in CODES:
+        r = engine.REGISTRY.pop(code, None)
+        if r is not None:
+            engine._NAMES.pop(r.name, None)
+
+
+class FakeWriter:
+    """Renames in the asset file's bytes for each applied fix; ``also`` adds files to ``write``'s answer
+    (a resource, or a path the writer must not name)."""
+
+    also: dict[Path, bytes] = {}
+
+    def __init__(self, path: Path, asset) -> None:
+        self.path = Path(path)
+        self.asset = asset
+
+    def refuse(self, edits):
+        return None
+
+    def write(self, plan):
+        data = self.path.read_bytes()
+        for f in plan.applied:
+            old, new = RENAMES.get(f.code, (b"", b""))
+            if old:
+                data = data.replace(old, new)
+        out = {self.path: data}
+        out.update(FakeWriter.also)
+        return out
+
+
+def writer_for(path, asset, edit_references=False):
+    if asset.format != "gltf":
+        from rigcheck.fixes import writer_for as real
+
+        return real(path, asset, edit_references)
+    return FakeWriter(path, asset), None
+
+
+install()
