@@ -68,8 +68,72 @@ def baseline_lines(b: dict[str, Any]) -> list[str]:
     return lines
 
 
+UNIT_ONE = {"vertices": "vertex", "keys": "key", "channels": "channel", "elements": "element"}
+
+
+def fix_measures(f: dict[str, Any]) -> str:
+    """``12 vertices, largest change 0.25, moved the mesh by at most 0.3% of its size`` (what a fix did)."""
+    unit = f.get("unit", "elements")
+    parts = [plural(int(f.get("elements", 0)), UNIT_ONE.get(unit, unit), unit)]
+    unit_word = f" {f['change_unit']}" if f.get("change_unit") else ""
+    parts.append(f"largest change {float(f.get('change', 0.0)):.4g}{unit_word}")
+    if f.get("displacement") is not None:
+        parts.append(f"moved the mesh by at most {100.0 * float(f['displacement']):.3g}% of its size")
+    return ", ".join(parts)
+
+
+def fix_line(f: dict[str, Any], diff: bool = False) -> str:
+    """One fix as ruff lists them: ``fixed CODE name on <object>: ...``, ``not fixable here: ...``."""
+    what = f"{f['code']} {f['name']} on {f['object']}"
+    if f.get("refused") is not None:
+        return f"not fixable here: {what}: {f['refused']}"
+    if f.get("reverted"):
+        verb, did = ("would be reverted", "would introduce") if diff else ("reverted", "introduced")
+        return f"{verb}: {what} ({f['kind']}): it {did} {', '.join(f['reverted'])}"
+    if f.get("error"):
+        return f"not fixed: {what}: {f['error']}"
+    head = f"{what} ({f['kind']})" if diff else f"fixed {what}" + (" (unsafe)" if f["kind"] == "unsafe" else "")
+    return f"{head}: {fix_measures(f)}"
+
+
+def fix_lines(report: dict[str, Any]) -> list[str]:
+    """Each file's fixes (``--diff``: under a ``--- path`` header), its error, and its fixed copy."""
+    diff = report["fixes"]["mode"] == "diff"
+    lines: list[str] = []
+    for f in report["files"]:
+        fixes = f.get("fixes") or []
+        if diff:
+            if fixes or f.get("fix_error"):
+                lines.append(printable(f"--- {f['path']}"))
+                lines += [printable(fix_line(x, True)) for x in fixes]
+        else:
+            lines += [printable(f"{f['path']}: {fix_line(x)}") for x in fixes]
+        if f.get("fix_error"):
+            lines.append(printable(f"{f['path']}: {f['fix_error']}"))
+        if f.get("fixed_copy"):
+            lines.append(printable(f"{f['path']}: fixed copy written to {f['fixed_copy']}"))
+    return lines
+
+
+def render_diff(report: dict[str, Any]) -> str:
+    """``--diff``: what the fixes would change, per file, and nothing about what would remain (ruff)."""
+    lines = fix_lines(report)
+    s = report["fixes"]
+    if lines:
+        lines.append("")
+    if s["fixed"] or s["files_changed"]:
+        lines.append(f"Would fix {plural(s['fixed'], 'issue')} in {plural(s['files_changed'], 'file')}.")
+    else:
+        lines.append(f"No fixes to apply ({plural(report['summary']['files'], 'file')} checked).")
+    return "\n".join(lines) + "\n"
+
+
 def render(report: dict[str, Any], statistics: bool = False, color: bool = False) -> str:
-    """Render the JSON report ``report`` (``LintResult.to_json()``) as text."""
+    """Render the JSON report ``report`` (``LintResult.to_json()``) as text; after ``rigcheck fix`` (a
+    ``fixes`` object in the report) the fixes first and a closing ``Found N issues (M fixed, K remaining).``"""
+    fixing = report.get("fixes")
+    if fixing is not None and fixing["mode"] == "diff":
+        return render_diff(report)
     lines: list[str] = []
     if statistics:
         lines += statistics_lines(report)
@@ -82,11 +146,18 @@ def render(report: dict[str, Any], statistics: bool = False, color: bool = False
                 code = paint(d["code"], COLORS[sev], color)
                 tag = paint(f"[{SEVERITY_TAG[sev]}]", COLORS[sev], color)
                 lines.append(f"{paint(where, BOLD, color)}: {code} {tag} {printable(d['message'])}")
+        fixes = fix_lines(report) if fixing is not None else []
+        if fixes and lines:
+            lines.append("")
+        lines += fixes  # after what remains, as ruff's --show-fixes
         s = report["summary"]
         total = s["errors"] + s["warnings"] + s["infos"]
         if lines:
             lines.append("")
-        if total == 0:
+        fixed = fixing["fixed"] if fixing is not None else 0
+        if fixing is not None and fixed:
+            lines.append(f"Found {plural(total + fixed, 'issue')} ({fixed} fixed, {total} remaining).")
+        elif total == 0:
             lines.append(f"All checks passed! ({plural(s['files'], 'file')} checked)")
         else:
             counts = [

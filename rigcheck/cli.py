@@ -63,7 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"rigcheck {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    lint = sub.add_parser("lint", help="check files, folders or globs", description="Check assets against the rules.")
+    # the lint options, shared by `lint` and `fix` (parents=, below): one definition of each
+    lint = argparse.ArgumentParser(add_help=False)
     lint.add_argument("paths", nargs="*", default=["."], metavar="PATH", help="files, folders or globs (default: .)")
     lint.add_argument(
         "--select", type=_codes, help="comma-separated codes, prefixes or rule names to check (replaces config)"
@@ -166,6 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="the Dask scheduler (tcp://host:8786) for --executor dask (default: a LocalCluster of --jobs workers)",
     )
+    add_fix_commands(sub, lint)
 
     rules = sub.add_parser("rules", help="list every rule", description="The rule catalogue.")
     rules.add_argument("--output-format", choices=["text", "json", "markdown"], default="text")
@@ -242,6 +244,88 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# -- rigcheck fix / lint --fix (issue 13; rigcheck.fixes.run) ----------------------------------------
+
+
+def add_fix_commands(sub: Any, lint: argparse.ArgumentParser) -> None:
+    """``rigcheck lint`` (with ``--fix``) and ``rigcheck fix``, both with every lint option (``lint``, a
+    parent parser) and the fix options."""
+    fixing = argparse.ArgumentParser(add_help=False)
+    fixing.add_argument(
+        "--unsafe-fixes", action="store_true", help="also apply the unsafe fixes (they move the mesh; see --diff)"
+    )
+    fixing.add_argument(
+        "--diff",
+        action="store_true",
+        help="print what the fixes would change (rule, object, elements, largest change) and write nothing; "
+        "exit 1 when something would change, else 0",
+    )
+    fixing.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="write fixed copies into DIR (paths relative to the cwd, with the files they use) instead of in place",
+    )
+    fixing.add_argument(
+        "--edit-references",
+        action="store_true",
+        help="USD: fix values where a referenced or sublayered file authors them (else: not fixable here)",
+    )
+    cmd = sub.add_parser(
+        "lint",
+        parents=[lint, fixing],
+        help="check files, folders or globs",
+        description="Check assets against the rules.",
+    )
+    cmd.add_argument("--fix", action="store_true", help="apply the safe fixes in place, then report what remains")
+    cmd.set_defaults(fix=False)
+    fix = sub.add_parser(
+        "fix",
+        parents=[lint, fixing],
+        help="repair what the rules' fixes can (in place, atomically), then lint",
+        description="Apply the selected rules' fixes (safe ones; --unsafe-fixes for all), atomically in place, "
+        "into copies (--out DIR) or not at all (--diff), then lint the result: exit 1 when a diagnostic at or "
+        "above the fail level remains, or a file could not be written; with --diff, 1 when something would "
+        "change; 2 for a usage error.",
+    )
+    fix.set_defaults(fix=True)
+
+
+def fix_settings(args: argparse.Namespace) -> Any:
+    """The run's ``FixSettings`` from ``--fix``/``fix``, ``--diff``, ``--out``, ``--unsafe-fixes``,
+    ``--edit-references``; None for a plain lint. As ruff: ``--diff`` fixes without ``--fix`` (and wins
+    over it: nothing is written), ``--unsafe-fixes`` alone changes nothing. ``--diff`` with ``--out``, and
+    ``--out`` or ``--edit-references`` without fixing, are usage errors."""
+    from .api import UsageError
+    from .fixes.run import FixSettings
+
+    if args.diff and args.out is not None:
+        raise UsageError("--diff writes nothing and --out writes fixed copies: give one")
+    if not (args.fix or args.diff):
+        for flag, given in (("--out", args.out is not None), ("--edit-references", args.edit_references)):
+            if given:
+                raise UsageError(f"{flag} needs --fix or --diff (or rigcheck fix)")
+        return None
+    if args.out is not None:
+        if args.out.exists() and not args.out.is_dir():
+            raise UsageError(f"--out {args.out}: exists and is not a folder")
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+            tempfile.TemporaryFile(dir=args.out).close()
+        except OSError as exc:
+            raise UsageError(f"--out {args.out}: {exc.strerror or exc}") from None
+    mode = "diff" if args.diff else "out" if args.out is not None else "write"
+    return FixSettings(mode=mode, unsafe=args.unsafe_fixes, out=args.out, edit_references=args.edit_references)
+
+
+def fix_errors(result: Any) -> None:
+    """Files whose fixes could not be written: one ``rigcheck: error:`` line each on stderr (the report
+    says it too, and the run exits 1, as ruff's E902)."""
+    for f in result.files:
+        if f.fix_error is not None:
+            _stderr(f"rigcheck: error: {f.path}: {f.fix_error}")
+
+
 def _emit(text: str, output_file: Path | None) -> None:
     if output_file is None:
         sys.stdout.write(text)
@@ -304,6 +388,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise UsageError(f"--report-dir {args.report_dir}: {exc.strerror or exc}") from exc
     run = run_options(args)
+    fix = fix_settings(args)
     try:
         result = lint_files(
             args.paths,
@@ -317,6 +402,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
             cache=not args.no_cache,
             cache_dir=args.cache_dir,
             executor=cluster_executor(args),
+            fix=fix,
             **run,
         )
     finally:
@@ -338,6 +424,7 @@ def cmd_lint(args: argparse.Namespace) -> int:
         _stderr(f"rigcheck: note: {note}")
     for warning in result.warnings:
         _stderr(f"rigcheck: warning: {warning}")
+    fix_errors(result)
     write_outputs(outputs, report, result, args)
     color = args.output_file is None and use_color(args.color, sys.stdout)
     if args.output_file is not None and args.color == "always":
@@ -736,6 +823,7 @@ def _run(argv: list[str] | None) -> int:
     args = parser.parse_args(argv)
     handlers = {
         "lint": cmd_lint,
+        "fix": cmd_lint,
         "rules": cmd_rules,
         "rule": cmd_rule,
         "inspect": cmd_inspect,

@@ -19,11 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rigcheck import engine
+from rigcheck import engine, fixes
 from rigcheck.fixes import Fix, InfluenceEdit
 from rigcheck.model import Rig, SkinnedMesh
 
 CODES = ("TST901", "TST902", "TST903", "TST904")
+_REAL = fixes.writer_for  # the real factory (tests monkeypatch rigcheck.fixes.writer_for with this module's)
 RENAMES = {"TST901": (b"BAD", b"OK_"), "TST902": (b"UNS", b"ok_")}
 
 
@@ -106,10 +107,8 @@ class FakeWriter:
 
 
 def writer_for(path, asset, edit_references=False):
-    if asset.format != "gltf":
-        from rigcheck.fixes import writer_for as real
-
-        return real(path, asset, edit_references)
+    if asset.format not in ("gltf", "glb"):
+        return _REAL(path, asset, edit_references)
     return FakeWriter(path, asset), None
 
 

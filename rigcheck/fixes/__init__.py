@@ -143,7 +143,7 @@ class Writer(Protocol):
 
 def writer_for(path: Path, asset: Asset, edit_references: bool = False) -> tuple[Writer | None, str | None]:
     """The writer for a loaded asset, or ``(None, reason)`` for formats rigcheck does not write."""
-    if asset.format == "gltf":
+    if asset.format in ("gltf", "glb"):  # the loader names a binary glTF's format "glb"
         from .gltf import GltfWriter
 
         return GltfWriter(path, asset), None
