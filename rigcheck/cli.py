@@ -578,7 +578,16 @@ def rules_table() -> list[dict[str, Any]]:
     from .engine import load_builtin_rules
 
     return [
-        {"code": r.code, "name": r.name, "severity": r.severity, "summary": r.summary, "options": r.options}
+        {
+            "code": r.code,
+            "name": r.name,
+            "severity": r.severity,
+            "summary": r.summary,
+            "options": r.options,
+            # the fix: safe / unsafe / none (Rule.fix_text); what it does in `rigcheck rule CODE`
+            "fix": r.fix.kind if r.fix is not None else "none",
+            **({"fix_summary": r.fix.summary} if r.fix is not None else {}),
+        }
         for _, r in sorted(load_builtin_rules().items())
     ]
 
@@ -586,9 +595,10 @@ def rules_table() -> list[dict[str, Any]]:
 def rules_markdown() -> str:
     """The catalogue as a Markdown table (the README's copy is generated from this)."""
     sev = {"error": "E", "warning": "W", "info": "I"}
-    lines = ["| code | name | severity | checks |", "|---|---|---|---|"]
+    lines = ["| code | name | severity | fix | checks |", "|---|---|---|---|---|"]
     for r in rules_table():
-        lines.append(f"| {r['code']} | {r['name']} | {sev[r['severity']]} | {r['summary']} |")
+        fix = "" if r["fix"] == "none" else r["fix"]
+        lines.append(f"| {r['code']} | {r['name']} | {sev[r['severity']]} | {fix} | {r['summary']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -600,8 +610,9 @@ def cmd_rules(args: argparse.Namespace) -> int:
         sys.stdout.write(rules_markdown())
     else:
         width = max(len(r["name"]) for r in table)
-        for r in table:
-            sys.stdout.write(f"{r['code']}  {r['name']:<{width}}  {r['severity'][0].upper()}  {r['summary']}\n")
+        for r in table:  # code, name, severity, fix (safe / unsafe / none), summary
+            sev, fix = r["severity"][0].upper(), r["fix"]
+            sys.stdout.write(f"{r['code']}  {r['name']:<{width}}  {sev}  {fix:<6}  {r['summary']}\n")
     return 0
 
 
