@@ -7,7 +7,8 @@ The rules judge a mesh by its name, so that a writer can repair a file by renami
 - TST902 ``fake-unsafe-name`` (warning, unsafe fix): ``UNS`` → ``ok_`` (only with ``--unsafe-fixes``).
 - TST903 ``fake-new-finding`` (error, no fix): a mesh whose name holds ``OK_``: with TST901 selected too,
   TST901's fix introduces it (the revert safety net).
-- TST904 ``fake-rig`` (warning, safe fix): every rig: what formats without a writer refuse.
+- TST904 ``fake-no-writer`` (warning, safe fix): every FBX, BVH or SMD asset: what formats without a
+  writer refuse (its edits are never applied).
 
 The fix functions return real ``InfluenceEdit``s (the first weight of vertex 0 set to 0.5: 1 vertex,
 largest change 0.5), so the driver applies and counts them; the writer renames in the file's bytes.
@@ -21,7 +22,7 @@ import numpy as np
 
 from rigcheck import engine, fixes
 from rigcheck.fixes import Fix, InfluenceEdit
-from rigcheck.model import Rig, SkinnedMesh
+from rigcheck.model import Asset, SkinnedMesh
 
 CODES = ("TST901", "TST902", "TST903", "TST904")
 _REAL = fixes.writer_for  # the real factory (tests monkeypatch rigcheck.fixes.writer_for with this module's)
@@ -43,8 +44,14 @@ def _edit(mesh, opts):
     return [InfluenceEdit(mesh, j, w)]
 
 
-def _rig_edit(rig, opts):
+def _asset_edit(asset, opts):
     return [InfluenceEdit(None, np.zeros((1, 4)), np.zeros((1, 4)))]  # refused before it is applied
+
+
+def asset_site(asset):
+    from rigcheck.model import Site
+
+    return Site(object="the asset")
 
 
 def install() -> None:
@@ -61,18 +68,19 @@ def install() -> None:
             _name_rule(word)
         )
 
-    def rig_check(rig, opts, report):
-        report("rig", rig.site)
+    def asset_check(asset, opts, report):
+        if asset.format in ("fbx", "bvh", "smd"):
+            report("asset", asset_site(asset))
 
     engine.rule(
         "TST904",
-        "fake-rig",
-        Rig,
+        "fake-no-writer",
+        Asset,
         "warning",
-        "every rig",
-        messages={"rig": "a rig"},
-        fix=Fix(True, "nothing", _rig_edit),
-    )(rig_check)
+        "every FBX, BVH or SMD asset",
+        messages={"asset": "an asset"},
+        fix=Fix(True, "nothing", _asset_edit),
+    )(asset_check)
 
 
 def remove() -> None:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..config import Compiled
-from ..engine import TARGETS, Diagnostic, Reporter, quiet_numpy, target_label
+from ..engine import TARGETS, Diagnostic, Reporter, quiet_numpy, target_label, target_site
 from ..model import Asset, SkinnedMesh
 from . import (
     MAX_PASSES,
@@ -159,7 +159,7 @@ def _record(r: Any, obj: Any, refused: str | None) -> AppliedFix:
         name=r.name,
         kind=r.fix.kind,
         object=target_label(obj),
-        site=obj.site.to_dict(),
+        site=target_site(obj).to_dict(),  # an Asset has no site of its own
         summary=r.fix.summary,
         refused=refused,
     )
