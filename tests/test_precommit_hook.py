@@ -34,3 +34,19 @@ def test_hook_files_pattern_matches_the_resources_an_asset_references():
     # exactly those: a file type the hook passes is either an asset or a resource rigcheck resolves
     exts = set(re.search(r"\\\.\((.*)\)\$", pattern.pattern).group(1).replace("jpe?g", "jpg|jpeg").split("|"))
     assert exts == {e[1:] for e in (*SUPPORTED_EXTENSIONS, *RESOURCE_EXTENSIONS)}
+
+
+def test_the_fix_hook_runs_rigcheck_fix_on_the_same_files():
+    """Issue 13: ``rigcheck-fix`` (ruff's ``ruff --fix`` hook): ``rigcheck fix --force-exclude``, the lint
+    hook's files pattern, serial (fixes write files)."""
+    import yaml
+
+    hooks = {h["id"]: h for h in yaml.safe_load((ROOT / ".pre-commit-hooks.yaml").read_text(encoding="utf-8"))}
+    assert set(hooks) == {"rigcheck", "rigcheck-fix"}
+    fix, lint = hooks["rigcheck-fix"], hooks["rigcheck"]
+    assert fix["entry"] == "rigcheck fix --force-exclude" and lint["entry"] == "rigcheck lint --force-exclude"
+    assert fix["files"] == lint["files"] and fix["require_serial"] is True and fix["language"] == "python"
+    from rigcheck.cli import build_parser
+
+    args = build_parser().parse_args([*fix["entry"].split()[1:], "hero.glb"])
+    assert (args.command, args.fix, args.force_exclude, args.paths) == ("fix", True, True, ["hero.glb"])
