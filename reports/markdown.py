@@ -72,6 +72,13 @@ def render(report: dict[str, Any], fail_on: FailOn = "error", limit: int = 200, 
     hidden = hidden_line(s)
     if hidden:
         out += ["", hidden]
+    fixes = report.get("fixes")  # rigcheck fix: one line of what the fixes did (the counts above are after them)
+    if fixes is not None:
+        verb = "`rigcheck fix --diff` would fix" if fixes["mode"] == "diff" else "`rigcheck fix` fixed"
+        line = f"{verb} {plural(fixes['fixed'], 'issue')} in {plural(fixes['files_changed'], 'file')}"
+        rest = [plural(fixes[k], w) for k, w in (("not_fixable", "fix not fixable here"), ("reverted", "fix reverted"))]
+        rest = [r for r, k in zip(rest, ("not_fixable", "reverted"), strict=True) if fixes[k]]
+        out += ["", line + (f" ({', '.join(rest)})" if rest else "") + "."]
     if s.get("rules"):
         out += ["", "| rule | name | errors | warnings | infos | files |", "|---|---|---:|---:|---:|---:|"]
         for r in s["rules"]:

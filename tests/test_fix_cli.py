@@ -68,6 +68,16 @@ def test_fix_in_place_is_atomic_keeps_the_mode_and_leaves_no_temporary_file(fake
     assert os.stat("a.gltf").st_ino != inode  # a new file renamed into place, not a rewrite of the old one
     assert Path("a.bin").read_bytes() == bin_before  # not in the writer's answer: untouched
     assert listing(fake) == ["a.bin", "a.gltf"]
+
+
+def test_a_file_the_writer_gives_back_unchanged_is_not_rewritten(fake, capsys, monkeypatch):
+    chain("a.gltf", "BAD", external_bin=True)
+    bin_inode = os.stat("a.bin").st_ino
+    monkeypatch.setattr(fake_fix.FakeWriter, "also", {fake / "a.bin": Path("a.bin").read_bytes()})
+    code, out, _ = run(capsys, "fix", "--select", "TST901", "a.gltf")
+    assert code == 0 and FIXED_BAD in out
+    assert os.stat("a.bin").st_ino == bin_inode and b"OK_" in Path("a.gltf").read_bytes()
+    assert listing(fake) == ["a.bin", "a.gltf"]
     # fix twice: nothing the second time (exit 0, all checks pass)
     code, out, _ = run(capsys, "fix", "--select", "TST901", "a.gltf")
     assert (code, out) == (0, "All checks passed! (1 file checked)\n")
@@ -385,3 +395,16 @@ def test_the_cache_never_gives_back_a_pre_fix_outcome(fake, capsys):
     assert code == 0 and FIXED_BAD in out
     code, out, _ = run(capsys, "lint", "--select", "TST901", "a.gltf")
     assert (code, out) == (0, "All checks passed! (1 file checked)\n")
+
+
+def test_markdown_says_what_the_fixes_did_and_sarif_stays_valid(fake, capsys):
+    chain("a.gltf", "BAD", external_bin=True)
+    chain("b.glb", "BAD")
+    chain("u.glb", "UNS")
+    code, out, _ = run(capsys, "fix", "--diff", "--select", "TST901,TST902", "--output-format", "markdown", ".")
+    assert code == 1 and "\n`rigcheck fix --diff` would fix 2 issues in 2 files.\n" in out
+    code, out, _ = run(capsys, "fix", "--select", "TST901,TST902,TST903", "--output-format", "markdown", "b.glb")
+    assert "\n`rigcheck fix` fixed 0 issues in 0 files (1 fix reverted).\n" in out
+    code, out, _ = run(capsys, "fix", "--select", "TST901", "--output-format", "sarif", ".")
+    log = json.loads(out)  # no SARIF fixes (binary files): the results are the lint after fixing
+    assert code == 0 and log["runs"][0]["results"] == []

@@ -289,10 +289,12 @@ class _Store:
                     st = os.stat(real)
                     if _read_only(real, st):
                         raise NotWritten(f"not written: {printable(p.as_posix())} is read-only")
-                    self.originals.append((real, real.read_bytes(), stat.S_IMODE(st.st_mode)))
+                    old = real.read_bytes()
                 except OSError as exc:
                     raise NotWritten(f"not written: {printable(p.as_posix())}: {exc.strerror or exc}") from None
-                items.append((real, self.contents[p], stat.S_IMODE(st.st_mode)))
+                if old != self.contents[p]:  # a file the writer gave back unchanged keeps its inode and mtime
+                    self.originals.append((real, old, stat.S_IMODE(st.st_mode)))
+                    items.append((real, self.contents[p], stat.S_IMODE(st.st_mode)))
             try:
                 _replace_all(items)
             except OSError as exc:
