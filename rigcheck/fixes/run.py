@@ -110,8 +110,6 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
     plan, writer = _plan(path, asset, compiled, settings, warnings)
     if plan is None or not plan.changed:
         fixes = [f.to_dict() for f in plan.fixes] if plan is not None else []
-        if plan is not None and plan.fixes and any(f.refused is None for f in plan.fixes):
-            asset = _reload(path, display, compiled)  # the model holds edits that were not kept
         outcome = worker.finish(job, asset, io008=[])
         outcome.warnings.extend(warnings)
         return _done(outcome, fixes, 0)
@@ -133,11 +131,15 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
         outcome = worker.finish(job, _reload(new_path, display, compiled), io008=git)
         new = _identities(outcome.entry.diagnostics) - _identities(before.diagnostics)
         if new:
-            store.revert()
             codes = sorted({ident[0] for ident, _ in new})
             for f in fixes:
                 if f.get("refused") is None:
                     f["reverted"] = codes
+            try:
+                store.revert()
+            except OSError as exc:  # the fixed file stays: its lint is the result, and the run fails
+                outcome.entry.fix_error = f"the fixes introduced {', '.join(codes)} and could not be reverted: {exc}"
+                return _done(outcome, fixes, 0)
             outcome = worker.finish(job, _reload(path, display, compiled), io008=git)
             return _done(outcome, fixes, 0)
         fixed = sum((_identities(before.diagnostics) - _identities(outcome.entry.diagnostics)).values())
