@@ -408,3 +408,37 @@ def test_markdown_says_what_the_fixes_did_and_sarif_stays_valid(fake, capsys):
     code, out, _ = run(capsys, "fix", "--select", "TST901", "--output-format", "sarif", ".")
     log = json.loads(out)  # no SARIF fixes (binary files): the results are the lint after fixing
     assert code == 0 and log["runs"][0]["results"] == []
+
+
+def test_edit_references_and_unsafe_reach_the_writer_and_the_driver(fake, capsys, monkeypatch):
+    seen = []
+
+    def factory(path, asset, edit_references=False):
+        seen.append((Path(path).name, edit_references))
+        return fake_fix.writer_for(path, asset, edit_references)
+
+    monkeypatch.setattr(rigcheck.fixes, "writer_for", factory)
+    chain("u.glb", "UNS")
+    run(capsys, "fix", "--select", "TST902", "u.glb")
+    run(capsys, "fix", "--diff", "--edit-references", "--unsafe-fixes", "--select", "TST902", "u.glb")
+    code, out, _ = run(capsys, "fix", "--edit-references", "--unsafe-fixes", "--select", "TST902", "u.glb")
+    assert seen == [("u.glb", False), ("u.glb", True), ("u.glb", True)]
+    assert code == 0 and "(unsafe)" in out and b"ok_" in Path("u.glb").read_bytes()
+
+
+def test_a_writer_module_that_cannot_be_imported_makes_the_fixes_not_fixable_here(fake, capsys, monkeypatch):
+    """A build without a writer's module (or its dependency): each fix is refused with the reason, never a crash."""
+
+    def factory(path, asset, edit_references=False):
+        raise ImportError("No module named 'rigcheck.fixes.gltf'")
+
+    monkeypatch.setattr(rigcheck.fixes, "writer_for", factory)
+    chain("a.glb", "BAD")
+    before = Path("a.glb").read_bytes()
+    code, out, _ = run(capsys, "fix", "--select", "TST901", "a.glb")
+    assert code == 1 and Path("a.glb").read_bytes() == before
+    line = (
+        "a.glb: not fixable here: TST901 fake-bad-name on skinned mesh 'BAD_mesh': rigcheck's glb writer is not "
+        "available (No module named 'rigcheck.fixes.gltf')"
+    )
+    assert line in out.splitlines()
