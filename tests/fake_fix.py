@@ -114,10 +114,25 @@ class FakeWriter:
         return out
 
 
-def writer_for(path, asset, edit_references=False):
-    if asset.format not in ("gltf", "glb"):
-        return _REAL(path, asset, edit_references)
-    return FakeWriter(path, asset), None
+class WriterFactory:
+    """``writer_for``'s stand-in: the fake writer for glTF, rigcheck's answer for the other formats. Unpickled
+    in a worker process (``FixSettings(writer_for=...)`` travels in the WorkerSpec) it registers the fake
+    rules there first, before the worker compiles a selection that names them; in the test session the
+    fixture installs them per test and removes them after (never at import: other tests lint with every
+    registered rule)."""
+
+    def __call__(self, path, asset, edit_references=False):
+        if asset.format not in ("gltf", "glb"):
+            return _REAL(path, asset, edit_references)
+        return FakeWriter(path, asset), None
+
+    def __reduce__(self):
+        return (_unpickled_factory, ())
 
 
-install()
+def _unpickled_factory() -> WriterFactory:
+    install()
+    return WriterFactory()
+
+
+writer_for = WriterFactory()

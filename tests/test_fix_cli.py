@@ -442,3 +442,17 @@ def test_a_writer_module_that_cannot_be_imported_makes_the_fixes_not_fixable_her
         "available (No module named 'rigcheck.fixes.gltf')"
     )
     assert line in out.splitlines()
+
+
+def test_a_writer_may_name_the_asset_by_its_real_path(fake, capsys, monkeypatch):
+    chain("assets/real.glb", "BAD")
+    os.symlink("real.glb", "assets/link.glb")  # a link inside the asset's folder: written through, kept a link
+
+    class RealPathWriter(fake_fix.FakeWriter):
+        def write(self, plan):
+            return {Path(os.path.realpath(k)): v for k, v in super().write(plan).items()}
+
+    monkeypatch.setattr(rigcheck.fixes, "writer_for", lambda path, asset, _=False: (RealPathWriter(path, asset), None))
+    code, out, err = run(capsys, "fix", "--select", "TST901", "assets/link.glb")
+    assert (code, err) == (0, "") and f"assets/real.glb: {FIXED_BAD}" in out  # reports name the real file
+    assert Path("assets/link.glb").is_symlink() and b"OK_" in Path("assets/real.glb").read_bytes()

@@ -269,15 +269,19 @@ class _Store:
         asset's folder, not through a link out of it."""
         folder = Path(os.path.realpath(self.path.parent))
         allowed = {self.path, *asset_resources}
+        by_real = {Path(os.path.realpath(p)): p for p in allowed}  # a writer may name a file by its real path
         out: dict[Path, Path] = {}
-        for p in self.contents:
+        contents: dict[Path, bytes] = {}
+        for p, data in self.contents.items():
             name = printable(p.as_posix())
-            if p not in allowed:
-                raise NotWritten(f"not written: the writer named {name}, which is not the asset or one of its files")
             real = Path(os.path.realpath(p))
+            own = p if p in allowed else by_real.get(real) if p == real else None
+            if own is None:
+                raise NotWritten(f"not written: the writer named {name}, which is not the asset or one of its files")
             if real != folder and folder not in real.parents:
                 raise NotWritten(f"not written: {name} resolves outside the asset's folder (a symbolic link)")
-            out[p] = real
+            out[own], contents[own] = real, data
+        self.contents = contents
         return out
 
     def write(self) -> Path:
