@@ -21,12 +21,16 @@ def test_wheel_installs_rules_and_reports_under_rigcheck(tmp_path):
     assert "rigcheck/rules/skin/skn001_non_normalized_weights.py" in names
     assert "rigcheck/reports/report.schema.json" in names
     assert not any(n.startswith(("rules/", "reports/")) for n in names), "top-level rules/reports packages"
+    # every package of the source tree is in the wheel (rigcheck.fixes was once left out of [tool.setuptools])
+    for init in sorted((ROOT / "rigcheck").rglob("__init__.py")):
+        assert init.relative_to(ROOT).as_posix() in names, f"{init.parent.name} is not packaged"
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
     code = (
         "import rigcheck, rigcheck.rules, rigcheck.reports, sys;"
         "from rigcheck.engine import load_builtin_rules;"
         "from rigcheck.reports import json as j;"
+        "import rigcheck.fixes.run, rigcheck.fixes.driver;"
         f"assert rigcheck.__file__.startswith({str(site)!r}), rigcheck.__file__;"
         "assert 'SKN001' in load_builtin_rules();"
         "assert j.schema()['title'] == 'rigcheck report'"
