@@ -72,12 +72,18 @@ UNIT_ONE = {"vertices": "vertex", "keys": "key", "channels": "channel", "element
 
 
 def fix_measures(f: dict[str, Any]) -> str:
-    """``12 vertices, largest change 0.25, moved the mesh by at most 0.3% of its size`` (what a fix did)."""
+    """``12 vertices, largest weight change 0.25, moved the mesh by at most 0.3% of its size`` (what a fix did;
+    ``the skinned mesh does not move`` when the measure found no displacement at all)."""
     unit = f.get("unit", "elements")
     parts = [plural(int(f.get("elements", 0)), UNIT_ONE.get(unit, unit), unit)]
-    unit_word = f" {f['change_unit']}" if f.get("change_unit") else ""
-    parts.append(f"largest change {float(f.get('change', 0.0)):.4g}{unit_word}")
-    if f.get("displacement") is not None:
+    change = float(f.get("change", 0.0))
+    if f.get("change_unit"):
+        parts.append(f"largest {f['change_unit']} change {change:.4g}")
+    elif change:
+        parts.append(f"largest change {change:.4g}")
+    if f.get("displacement") == 0:
+        parts.append("the skinned mesh does not move")
+    elif f.get("displacement") is not None:
         parts.append(f"moved the mesh by at most {100.0 * float(f['displacement']):.3g}% of its size")
     return ", ".join(parts)
 

@@ -585,7 +585,7 @@ def rules_table() -> list[dict[str, Any]]:
             "summary": r.summary,
             "options": r.options,
             # the fix: safe / unsafe / none (Rule.fix_text); what it does in `rigcheck rule CODE`
-            "fix": r.fix.kind if r.fix is not None else "none",
+            "fix": r.fix.label if r.fix is not None else "none",
             **({"fix_summary": r.fix.summary} if r.fix is not None else {}),
         }
         for _, r in sorted(load_builtin_rules().items())

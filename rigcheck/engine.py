@@ -110,7 +110,7 @@ class Rule:
     @property
     def fix_text(self) -> str:
         """``safe: sorts ...`` / ``unsafe: ...`` / ``none`` (``rigcheck rules`` and ``rigcheck rule CODE``)."""
-        return "none" if self.fix is None else f"{self.fix.kind}: {self.fix.summary}"
+        return "none" if self.fix is None else f"{self.fix.label}: {self.fix.summary}"
 
     @property
     def family(self) -> str:
@@ -126,7 +126,9 @@ class Rule:
             head += "\nFix: none.\n"
         else:
             when = "`rigcheck fix`" if self.fix.safe else "`rigcheck fix --unsafe-fixes`"
-            head += f"\nFix: {self.fix.kind} ({when}): {self.fix.summary}.\n"
+            if self.fix.label != self.fix.kind:
+                when = "`rigcheck fix`; where unsafe, only with `--unsafe-fixes`"
+            head += f"\nFix: {self.fix.label} ({when}): {self.fix.summary}.\n"
         opts = "".join(f"- {k} = {json.dumps(v)}\n" for k, v in self.options.items())
         return head + "\n" + self.doc.strip() + "\n" + (f"\nDefaults:\n{opts}" if opts else "")
 

@@ -121,9 +121,9 @@ class WriterFactory:
     fixture installs them per test and removes them after (never at import: other tests lint with every
     registered rule)."""
 
-    def __call__(self, path, asset, edit_references=False):
+    def __call__(self, path, asset, edit_references=False, limits=None):
         if asset.format not in ("gltf", "glb"):
-            return _REAL(path, asset, edit_references)
+            return _REAL(path, asset, edit_references, limits)
         return FakeWriter(path, asset), None
 
     def __reduce__(self):

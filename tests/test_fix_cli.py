@@ -22,7 +22,10 @@ from rigcheck.fixes.run import FixSettings
 from rigcheck.testing.gltf_builder import skinned_chain
 
 ROOT = Path(__file__).resolve().parents[1]
-FIXED_BAD = "fixed TST901 fake-bad-name on skinned mesh 'BAD_mesh': 1 vertex, largest change 0.5"
+FIXED_BAD = (
+    "fixed TST901 fake-bad-name on skinned mesh 'BAD_mesh': 1 vertex, largest weight change 0.5, "
+    "the skinned mesh does not move"
+)
 
 
 @pytest.fixture
@@ -182,7 +185,8 @@ def test_json_lists_the_fixes_and_a_plain_lint_has_no_fix_field(fake, capsys):
         {
             "code": "TST901", "name": "fake-bad-name", "kind": "safe", "object": "skinned mesh 'BAD_mesh'",
             "site": {"pointer": "/meshes/0/primitives/0", "object": "mesh 'BAD_mesh' primitive 0"},
-            "summary": "rename the mesh", "elements": 1, "unit": "vertices", "change": 0.5, "change_unit": "",
+            "summary": "rename the mesh", "elements": 1, "unit": "vertices", "change": 0.5, "change_unit": "weight",
+            "displacement": 0.0,
         }
     ]  # fmt: skip
     assert entry["fixed"] == 1 and entry["diagnostics"] == []
@@ -231,10 +235,10 @@ def test_diff_writes_nothing_lists_the_changes_and_exits_1(fake, capsys, monkeyp
     assert (code, err) == (1, "")
     assert out.splitlines() == [
         "--- a.gltf",
-        "TST901 fake-bad-name on skinned mesh 'BAD_mesh' (safe): 1 vertex, largest change 0.5, "
+        "TST901 fake-bad-name on skinned mesh 'BAD_mesh' (safe): 1 vertex, largest weight change 0.5, "
         "moved the mesh by at most 1.23% of its size",
         "--- u.glb",
-        "TST902 fake-unsafe-name on skinned mesh 'UNS_mesh' (unsafe): 1 vertex, largest change 0.5, "
+        "TST902 fake-unsafe-name on skinned mesh 'UNS_mesh' (unsafe): 1 vertex, largest weight change 0.5, "
         "moved the mesh by at most 1.23% of its size",
         "",
         "Would fix 2 issues in 2 files.",
@@ -355,7 +359,8 @@ def test_fbx_bvh_smd_have_no_fixes(fake, capsys, fixture, word):
 def test_rules_show_the_fix_column(fake, capsys):
     code, out, _ = run(capsys, "rules")
     rows = {line.split()[0]: line.split()[3] for line in out.splitlines()}
-    assert (rows["TST901"], rows["TST902"], rows["TST903"], rows["SKN001"]) == ("safe", "unsafe", "none", "none")
+    assert (rows["TST901"], rows["TST902"], rows["TST903"]) == ("safe", "unsafe", "none")
+    assert (rows["SKN009"], rows["SKN002"], rows["SKN001"], rows["RIG001"]) == ("safe", "unsafe", "safe/unsafe", "none")
     _, out, _ = run(capsys, "rules", "--output-format", "json")
     table = {r["code"]: r for r in json.loads(out)}
     assert (table["TST901"]["fix"], table["TST901"]["fix_summary"]) == ("safe", "rename the mesh")
@@ -413,9 +418,10 @@ def test_markdown_says_what_the_fixes_did_and_sarif_stays_valid(fake, capsys):
 def test_edit_references_and_unsafe_reach_the_writer_and_the_driver(fake, capsys, monkeypatch):
     seen = []
 
-    def factory(path, asset, edit_references=False):
+    def factory(path, asset, edit_references=False, limits=None):
         seen.append((Path(path).name, edit_references))
-        return fake_fix.writer_for(path, asset, edit_references)
+        assert limits is not None  # the IO005 options the file was loaded with
+        return fake_fix.writer_for(path, asset, edit_references, limits)
 
     monkeypatch.setattr(rigcheck.fixes, "writer_for", factory)
     chain("u.glb", "UNS")
@@ -429,7 +435,7 @@ def test_edit_references_and_unsafe_reach_the_writer_and_the_driver(fake, capsys
 def test_a_writer_module_that_cannot_be_imported_makes_the_fixes_not_fixable_here(fake, capsys, monkeypatch):
     """A build without a writer's module (or its dependency): each fix is refused with the reason, never a crash."""
 
-    def factory(path, asset, edit_references=False):
+    def factory(path, asset, edit_references=False, limits=None):
         raise ImportError("No module named 'rigcheck.fixes.gltf'")
 
     monkeypatch.setattr(rigcheck.fixes, "writer_for", factory)
@@ -452,7 +458,9 @@ def test_a_writer_may_name_the_asset_by_its_real_path(fake, capsys, monkeypatch)
         def write(self, plan):
             return {Path(os.path.realpath(k)): v for k, v in super().write(plan).items()}
 
-    monkeypatch.setattr(rigcheck.fixes, "writer_for", lambda path, asset, _=False: (RealPathWriter(path, asset), None))
+    monkeypatch.setattr(
+        rigcheck.fixes, "writer_for", lambda path, asset, _=False, limits=None: (RealPathWriter(path, asset), None)
+    )
     code, out, err = run(capsys, "fix", "--select", "TST901", "assets/link.glb")
     assert (code, err) == (0, "") and f"assets/real.glb: {FIXED_BAD}" in out  # reports name the real file
     assert Path("assets/link.glb").is_symlink() and b"OK_" in Path("assets/real.glb").read_bytes()

@@ -633,7 +633,7 @@ def test_corpus_identity_edits_change_no_spec(corpus, tmp_path):
 def test_fixtures_identity_edits_change_no_spec(tmp_path):
     files = sorted(p for p in FIXTURES.rglob("*") if p.suffix.lower() in (".usda", ".usdc", ".usdz"))
     written, reasons = _identity_round_trip(files, tmp_path)
-    assert (written, reasons) == (18, set())  # the USD fixtures with skinned meshes or clips
+    assert (written, reasons) == (24, set())  # the USD fixtures with skinned meshes or clips
 
 
 def test_layer_of_another_package_refused(tmp_path):

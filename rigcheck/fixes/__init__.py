@@ -59,6 +59,11 @@ class Fix:
     def kind(self) -> str:
         return SAFE if self.safe else UNSAFE
 
+    @property
+    def label(self) -> str:
+        """What catalogues print: ``safe``, ``unsafe``, or ``safe/unsafe`` for a safe fix unsafe on some data."""
+        return f"{SAFE}/{UNSAFE}" if self.safe and self.unsafe_on is not None else self.kind
+
     def safe_on(self, obj: Any) -> bool:
         """Whether the fix is safe on ``obj`` (applied without ``--unsafe-fixes``)."""
         return self.safe and (self.unsafe_on is None or not self.unsafe_on(obj))
@@ -154,12 +159,16 @@ class Writer(Protocol):
     def write(self, plan: FixPlan) -> dict[Path, bytes]: ...
 
 
-def writer_for(path: Path, asset: Asset, edit_references: bool = False) -> tuple[Writer | None, str | None]:
-    """The writer for a loaded asset, or ``(None, reason)`` for formats rigcheck does not write."""
+def writer_for(
+    path: Path, asset: Asset, edit_references: bool = False, limits: Any = None
+) -> tuple[Writer | None, str | None]:
+    """The writer for a loaded asset, or ``(None, reason)`` for formats rigcheck does not write. Made before
+    ``fix_asset`` runs (a writer records the file as loaded); ``limits``: the IO005 options the asset was
+    loaded with, so that the writer re-reads the file as the loader read it."""
     if asset.format in ("gltf", "glb"):  # the glTF loader names binary files "glb"
         from .gltf import GltfWriter
 
-        return GltfWriter(path, asset), None
+        return GltfWriter(path, asset, limits=limits), None
     if asset.format in ("usd", "usda", "usdc", "usdz"):  # the USD loader names the file's own format
         from .usd import UsdWriter
 

@@ -73,6 +73,9 @@ def _rule_reports(r: Any, obj: Any, asset: Asset, compiled: Compiled) -> list[Di
     return sink
 
 
+CHANGE_UNITS = {"vertices": "weight", "keys": "key value", "channels": ""}  # AppliedFix.change_unit by unit
+
+
 def _unit(edits: list[Edit]) -> str:
     if any(isinstance(e, InfluenceEdit) for e in edits):
         return "vertices"
@@ -149,6 +152,7 @@ def fix_asset(
                 if rec is None:
                     rec = records[key] = _record(r, obj, None)
                     rec.unit = _unit(edits)
+                    rec.change_unit = CHANGE_UNITS[rec.unit]
                     plan.fixes.append(rec)
                 rec.elements += elements
                 rec.change = max(rec.change, max(c for _, c in counts))

@@ -185,7 +185,7 @@ def _plan(path: Path, asset: Asset, compiled: Compiled, settings: FixSettings, w
 
     factory = settings.writer_for or default_writer_for
     try:
-        writer, reason = factory(path, asset, settings.edit_references)
+        writer, reason = factory(path, asset, settings.edit_references, compiled.options.get("IO005"))
     except ImportError as exc:  # a writer module not installed in this build
         writer, reason = None, f"rigcheck's {asset.format} writer is not available ({exc})"
     except Exception as exc:
