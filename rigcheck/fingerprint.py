@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -29,6 +30,32 @@ def identity(code: str, site: Mapping[str, Any], data: Mapping[str, Any] | None 
     located = any(site.get(k) is not None for k in ("pointer", "path", "line"))
     obj = None if located else site.get("object")
     return (code, kind, *(site.get(k) for k in _SITE_KEYS), obj)
+
+
+_RENUMBERED = re.compile(r"/(accessors|bufferViews|buffers)/\d+")
+_CLIP_PART = re.compile(r"^(/animations/\d+)/.*$")
+
+
+def fix_identity(code: str, site: Mapping[str, Any], data: Mapping[str, Any] | None = None) -> tuple[Any, ...]:
+    """What identifies a diagnostic across a fix of its file (``rigcheck fix``: is a finding after fixing new?).
+
+    ``identity`` but for what a fix renumbers or moves by design: a clip's finding is identified by its clip
+    (``/animations/2``, the SkelAnimation prim) and not by the channel or joint that is its worst (dropped
+    channels renumber the others, and the worst of what remains is another one); accessors, bufferViews and
+    buffers are renumbered when the writer removes unused ones. So a fix is judged by whether an object gets a
+    kind of finding it did not have, never by a moved pointer."""
+    kind = (data or {}).get("kind")
+    pointer, path, joint = site.get("pointer"), site.get("path"), site.get("joint")
+    if isinstance(pointer, str):
+        clip = _CLIP_PART.match(pointer)
+        if clip:
+            pointer, joint = clip.group(1), None
+        pointer = _RENUMBERED.sub(lambda m: f"/{m.group(1)}/*", pointer)
+    if isinstance(path, str) and "." in path.rsplit("/", 1)[-1] and code.startswith("CLP"):
+        path, joint = path.rsplit(".", 1)[0], None  # a SkelAnimation attribute: the animation prim
+    located = any(x is not None for x in (pointer, path, site.get("line")))
+    obj = None if located else site.get("object")
+    return (code, kind, pointer, path, site.get("line"), joint, site.get("node"), obj)
 
 
 def digest(file: str, ident: tuple[Any, ...], occurrence: int = 0) -> str:
@@ -59,4 +86,4 @@ def fingerprints(file: str, diagnostics: Iterable[Mapping[str, Any]]) -> list[st
     return [digest(file, ident, n) for ident, n in numbered_identities(diagnostics)]
 
 
-__all__ = ["VERSION", "digest", "fingerprints", "identity", "numbered", "numbered_identities"]
+__all__ = ["VERSION", "digest", "fingerprints", "fix_identity", "identity", "numbered", "numbered_identities"]

@@ -5,7 +5,8 @@ the lint findings before and after.
 
 Each file is copied (with the buffers, images and layers it names) into a scratch folder and fixed there: the
 corpus is never written. Findings are counted by code (isolated settings: the default profile); "new" lists
-findings the fixed file has that the original had not (by ``rigcheck.fingerprint`` identity), which must be none.
+findings the fixed file has that the original had not (by ``rigcheck.fingerprint.fix_identity``: a kind of
+finding on an object, a clip, a primitive, that it did not have), which must be none.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 
 from rigcheck.api import is_asset_name, lint_files
 from rigcheck.engine import load_builtin_rules
-from rigcheck.fingerprint import numbered_identities
+from rigcheck.fingerprint import fix_identity
 from rigcheck.fixes import FixPlan
 from rigcheck.testing.fixing import copy_asset, fix_in_place
 
@@ -34,7 +35,7 @@ def codes(diags: list[dict]) -> Counter:
 
 
 def idents(diags: list[dict]) -> Counter:
-    return Counter(i for i, _ in numbered_identities(diags))
+    return Counter(fix_identity(d["code"], d["site"], d["data"]) for d in diags)
 
 
 def show(c: Counter) -> str:

@@ -201,7 +201,7 @@ def test_max_issues_and_quiet_do_not_change_what_is_written(tmp_path, capsys, mo
     assert Path("cut.json").read_bytes() == Path("all.json").read_bytes()
     code, report = lint_json(capsys, ".")
     total = sum(report["summary"][k] for k in ("errors", "warnings", "infos"))
-    assert len(json.loads(Path("all.json").read_text())["diagnostics"]) == total == 14
+    assert len(json.loads(Path("all.json").read_text())["diagnostics"]) == total == 15  # skn001 has bad-usd too
 
 
 def test_the_write_is_byte_stable_and_sorted(tmp_path, capsys, monkeypatch):
@@ -215,7 +215,7 @@ def test_the_write_is_byte_stable_and_sorted(tmp_path, capsys, monkeypatch):
     keys = [(e["file"], e["code"], e["site"], e["fingerprint"]) for e in entries]
     assert keys == sorted(keys) and first.endswith(b"}\n") and first.count(b"\n}\n") == 1
     assert not any("message" in e for e in entries)
-    assert capsys.readouterr().err.count("rigcheck: note: wrote 14 diagnostics of 14 files to the baseline") == 2
+    assert capsys.readouterr().err.count("rigcheck: note: wrote 15 diagnostics of 15 files to the baseline") == 2
 
 
 BAD_BASELINES = {

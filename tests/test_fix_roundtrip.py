@@ -19,7 +19,7 @@ import pytest
 
 from rigcheck.api import lint_files
 from rigcheck.engine import load_builtin_rules
-from rigcheck.fingerprint import numbered_identities
+from rigcheck.fingerprint import fix_identity
 from rigcheck.fixes import FixPlan
 from rigcheck.loaders._glb import parse_glb
 from rigcheck.testing.fixing import copy_asset, fix_in_place
@@ -58,7 +58,7 @@ def fix_once(path: Path, unsafe: bool) -> FixPlan:
 
 
 def identities(diags: list[dict[str, Any]]) -> Counter:
-    return Counter(ident for ident, _ in numbered_identities(diags))
+    return Counter(fix_identity(d["code"], d["site"], d["data"]) for d in diags)
 
 
 def gltf_json(path: Path) -> dict[str, Any]:

@@ -15,7 +15,7 @@ there), asks the writer for the new contents (``Writer.write``) and stores them:
 
 The file is then linted again (the written file, the copy, or the temporary one) and that lint is the
 file's result: the exit code is lint's after fixing (ruff's). Safety net: a diagnostic the re-lint has
-and the file had not before (by ``rigcheck.fingerprint`` identity, counted) reverts the file's fixes
+and the file had not before (by ``rigcheck.fingerprint.fix_identity``, counted) reverts the file's fixes
 (the original bytes are put back, a copy is removed) and every applied fix of the file is reported
 with ``reverted`` (the new codes); the result is then the original's lint.
 
@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..engine import Diagnostic, quiet_numpy, run_rules
-from ..fingerprint import numbered_identities
+from ..fingerprint import fix_identity
 from ..model import Asset
 from ..words import printable
 
@@ -85,8 +85,8 @@ def _measure() -> Any:
 
 
 def _identities(diags: list[Diagnostic]) -> Counter[Any]:
-    dicts = [d.to_dict() for d in diags]
-    return Counter((ident, n) for ident, n in numbered_identities(dicts))
+    """Each diagnostic's ``fingerprint.fix_identity``, counted: what a fix may not add to a file."""
+    return Counter(fix_identity(d.code, d.site.to_dict(), d.data) for d in diags)
 
 
 def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcome:
@@ -131,7 +131,7 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
         outcome = worker.finish(job, _reload(new_path, display, compiled), io008=git)
         new = _identities(outcome.entry.diagnostics) - _identities(before.diagnostics)
         if new:
-            codes = sorted({ident[0] for ident, _ in new})
+            codes = sorted({ident[0] for ident in new})
             for f in fixes:
                 if f.get("refused") is None:
                     f["reverted"] = codes
