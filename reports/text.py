@@ -77,10 +77,12 @@ def fix_measures(f: dict[str, Any]) -> str:
     unit = f.get("unit", "elements")
     parts = [plural(int(f.get("elements", 0)), UNIT_ONE.get(unit, unit), unit)]
     change = float(f.get("change", 0.0))
-    if f.get("change_unit"):
-        parts.append(f"largest {f['change_unit']} change {change:.4g}")
-    elif change:
-        parts.append(f"largest change {change:.4g}")
+    if change:  # (none for removed keys and channels: the displacement says what they did)
+        parts.append(
+            f"largest {f['change_unit']} change {change:.4g}"
+            if f.get("change_unit")
+            else f"largest change {change:.4g}"
+        )
     if f.get("displacement") == 0:
         parts.append("the skinned mesh does not move")
     elif f.get("displacement") is not None:
