@@ -43,12 +43,21 @@ def show(c: Counter) -> str:
 
 
 def applied(plan: FixPlan) -> str:
-    by = Counter()
-    units = {}
+    """``CLP009 478 keys (0.003%)``: per code the elements changed and the largest measured move of a skinned
+    vertex as a share of the model's size (``0`` exactly when nothing moves; no figure when not measured)."""
+    by: Counter = Counter()
+    units: dict[str, str] = {}
+    moved: dict[str, float] = {}
     for f in plan.applied:
         by[f.code] += f.elements
         units[f.code] = f.unit
-    return " ".join(f"{k} {v} {units[k]}" for k, v in sorted(by.items())) or "—"
+        if f.displacement is not None:
+            moved[f.code] = max(moved.get(f.code, 0.0), f.displacement)
+    out = []
+    for k, v in sorted(by.items()):
+        figure = "" if k not in moved else " (0)" if moved[k] == 0 else f" ({100 * moved[k]:.2g}%)"
+        out.append(f"{k} {v} {units[k]}{figure}")
+    return ", ".join(out) or "—"
 
 
 def refused(plan: FixPlan) -> set[str]:
@@ -80,7 +89,8 @@ def main(argv: list[str]) -> int:
             totals["files fixed" + (" (unsafe)" if unsafe else "")] += bool(plan.applied)
             totals["new findings"] += sum(new.values())
         rows.append(out + cells)
-    print("| file | fixable findings before | `fix` applies | after `fix` | `--unsafe-fixes` applies | after |")
+    head = ["file", "fixable findings before", "`fix` applies (largest move)", "after `fix`"]
+    print("| " + " | ".join([*head, "`--unsafe-fixes` applies", "after"]) + " |")
     print("|---|---|---|---|---|---|")
     for r in rows:
         print("| " + " | ".join(c.replace("|", "\\|") for c in r) + " |")
