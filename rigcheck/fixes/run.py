@@ -14,8 +14,9 @@ there), asks the writer for the new contents (``Writer.write``) and stores them:
 - ``mode="diff"``: nothing is written; the fixed contents go into a temporary folder for the re-lint.
 
 The file is then linted again (the written file, the copy, or the temporary one) and that lint is the
-file's result: the exit code is lint's after fixing (ruff's). Safety net: a diagnostic the re-lint has
-and the file had not before (by ``rigcheck.fingerprint`` identity, counted) reverts the file's fixes
+file's result: the exit code is lint's after fixing (ruff's). Safety net: a finding the re-lint has
+and the file had not before (``_introduced``: by ``rigcheck.fingerprint`` identity with the site cut to
+its object, counted, and by its ``count``: a finding that only moved is not new) reverts the file's fixes
 (the original bytes are put back, a copy is removed) and every applied fix of the file is reported
 with ``reverted`` (the new codes); the result is then the original's lint.
 
@@ -35,7 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..engine import Diagnostic, quiet_numpy, run_rules
-from ..fingerprint import numbered_identities
+from ..fingerprint import identity
 from ..model import Asset
 from ..words import printable
 
@@ -84,9 +85,36 @@ def _measure() -> Any:
     return measure
 
 
-def _identities(diags: list[Diagnostic]) -> Counter[Any]:
-    dicts = [d.to_dict() for d in diags]
-    return Counter((ident, n) for ident, n in numbered_identities(dicts))
+def _findings(diags: list[Diagnostic]) -> tuple[Counter[Any], Counter[Any]]:
+    """What the safety net compares before and after fixing: per finding (``fingerprint.identity`` with the
+    site cut to its object: code, kind, the clip or mesh), how many diagnostics, and their summed ``count``.
+
+    Not the full identity: a fix moves the site of a finding that stays (a dropped channel renumbers the
+    ones after it, fewer keys move a clip's worst key), and that is not a new finding. Diagnostics with no
+    object (the loader's) keep their whole site."""
+    n: Counter[Any] = Counter()
+    counts: Counter[Any] = Counter()
+    for d in diags:
+        site = d.site.to_dict()
+        obj = site.get("object")
+        key = identity(d.code, {"object": obj} if obj is not None else site, d.data)
+        n[key] += 1
+        c = d.data.get("count")
+        if type(c) is int:
+            counts[key] += c
+    return n, counts
+
+
+def _introduced(before: list[Diagnostic], after: list[Diagnostic]) -> list[str]:
+    """The codes of findings the fixes introduced: one on an object (and kind) that had none of that code,
+    more of them, or a larger ``count`` (more vertices, channels, keys) than before. Sorted."""
+    (n0, c0), (n1, c1) = _findings(before), _findings(after)
+    return sorted({key[0] for key in n1 if n1[key] > n0[key] or c1[key] > c0[key]})
+
+
+def _removed(before: list[Diagnostic], after: list[Diagnostic]) -> int:
+    """How many findings the fixes removed (``FileResult.fixed``)."""
+    return sum((_findings(before)[0] - _findings(after)[0]).values())
 
 
 def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcome:
@@ -129,9 +157,8 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
         return _failed(worker, job, compiled, git, fixes, str(exc))
     try:
         outcome = worker.finish(job, _reload(new_path, display, compiled), io008=git)
-        new = _identities(outcome.entry.diagnostics) - _identities(before.diagnostics)
-        if new:
-            codes = sorted({ident[0] for ident, _ in new})
+        codes = _introduced(before.diagnostics, outcome.entry.diagnostics)
+        if codes:
             for f in fixes:
                 if f.get("refused") is None:
                     f["reverted"] = codes
@@ -142,7 +169,7 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
                 return _done(outcome, fixes, 0)
             outcome = worker.finish(job, _reload(path, display, compiled), io008=git)
             return _done(outcome, fixes, 0)
-        fixed = sum((_identities(before.diagnostics) - _identities(outcome.entry.diagnostics)).values())
+        fixed = _removed(before.diagnostics, outcome.entry.diagnostics)
         if store.copy is not None:
             from ..api import display_path
 
