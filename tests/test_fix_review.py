@@ -46,3 +46,28 @@ def test_a_finding_that_stays_but_moves_to_a_renumbered_channel_does_not_revert_
     ]
     assert report["files"][0]["fixed"] == 0  # both findings are still there (one channel fewer in CLP008's)
     assert code == 0  # a warning and an info remain: lint's exit code after fixing
+
+
+def test_a_buffer_file_another_gltf_also_reads_is_not_rewritten(tmp_path, capsys, monkeypatch):
+    # a.gltf and b.gltf share a.bin: re-packing it for a.gltf's fix moved the bytes under b.gltf's
+    # bufferViews (b.gltf then read joint1's keys from joint2's translation); writing it in place would
+    # change b.gltf's data too. The fix is not fixable here, b.gltf and a.bin stay as they are.
+    monkeypatch.chdir(tmp_path)
+    b, parts, j1, j2 = _chain()
+    n = len(TIMES)
+    chans = _bend(j1, j2) + [(j1, "translation", TIMES, np.tile([0.0, 1.0, 0.0], (n, 1)), "LINEAR")]
+    b.add_animation("bend", chans)
+    b.write(tmp_path / "a.gltf", external_bin=True)
+    (tmp_path / "b.gltf").write_bytes((tmp_path / "a.gltf").read_bytes())
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    code, report = run(capsys, "fix", "--select", "CLP008", "a.gltf")
+    (fix,) = report["files"][0]["fixes"]
+    assert fix["code"] == "CLP008"
+    assert fix["refused"] == "the key times accessor 9's buffer file a.bin is also read by b.gltf"
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert code == 0
+    # alone, a.gltf's buffer is its own: fixed
+    (tmp_path / "b.gltf").unlink()
+    code, report = run(capsys, "fix", "--select", "CLP008", "a.gltf")
+    (fix,) = report["files"][0]["fixes"]
+    assert "refused" not in fix and (tmp_path / "a.bin").read_bytes() != before["a.bin"]

@@ -20,7 +20,8 @@ original layout (indent, separators, ASCII escaping), every other property in it
 
 ``refuse`` says why an object's edits cannot be written ("not fixable here: <reason>"): compressed
 data, sparse accessors, accessors without readable bytes (re-read with the ``limits`` the asset was
-loaded with), accessors whose bytes another accessor also reads, values a component type cannot
+loaded with), accessors whose bytes another accessor also reads, a ``.bin`` another glTF/GLB file
+of its folder (or of the folders up to the asset's) also names, values a component type cannot
 hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
 animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
 uses an extension whose references rigcheck cannot renumber (or meshopt). Whatever ``refuse``
@@ -226,6 +227,7 @@ class GltfWriter:
         self._counts: dict[int, int] | None = None  # accessor -> how many places name it
         self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
         self._alias: set[int] | None = None
+        self._sharers: dict[Path, str | None] | None = None  # buffer file -> another glTF that names it
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -316,8 +318,13 @@ class GltfWriter:
             raise _Refused(f"the {what} accessor {k}'s bufferView is compressed or cannot be read")
         if bv.buffer not in src.data:
             raise _Refused(f"the {what} accessor {k}'s buffer cannot be read")
-        if src.buffers[bv.buffer].kind == "file" and self._buffer_file(bv.buffer) is None:
-            raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
+        if src.buffers[bv.buffer].kind == "file":
+            target = self._buffer_file(bv.buffer)
+            if target is None:
+                raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
+            other = self._also_read_by(target)
+            if other is not None:
+                raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also read by {other}")
         extent = acc.stride * (acc.count - 1) + acc.last if acc.count else 0
         if bv.offset + acc.offset + extent > len(src.data[bv.buffer]):
             raise _Refused(f"the {what} accessor {k}'s bytes are past the end of its buffer")
@@ -360,6 +367,42 @@ class GltfWriter:
             return None
         target = Path(os.path.abspath(res.path))
         return target if _inside(target, self.path) else None
+
+    def _also_read_by(self, target: Path) -> str | None:
+        """Another glTF/GLB file that names the buffer file ``target`` (its name, relative to the asset's
+        folder), or None. Writing a shared ``.bin`` for this asset would change the other one's data (a
+        re-pack moves the bytes under its bufferViews). A buffer URI never leaves its file's folder, so
+        the files that can name ``target`` are in its folder or above; the folders from ``target``'s up to
+        the asset's are looked at (JSON of at most ``SHARED_SCAN_BYTES``; larger files are not read)."""
+        if self._sharers is None:
+            self._sharers = {}
+        if target in self._sharers:
+            return self._sharers[target]
+        found = None
+        real = os.path.realpath(target)
+        folder = Path(os.path.abspath(self.path)).parent
+        here = Path(os.path.abspath(target)).parent
+        dirs = [here]
+        while here != folder and folder in here.parents:
+            here = here.parent
+            dirs.append(here)
+        me = os.path.realpath(self.path)
+        for d in dirs:
+            try:
+                names = sorted(os.listdir(d))
+            except OSError:
+                continue
+            for name in names:
+                other = d / name
+                if not name.lower().endswith((".gltf", ".glb")) or os.path.realpath(other) == me:
+                    continue
+                if any(os.path.realpath(other.parent / u) == real for u in _buffer_uris(other)):
+                    found = os.path.relpath(other, folder).replace(os.sep, "/")
+                    break
+            if found is not None:
+                break
+        self._sharers[target] = found
+        return found
 
     def _prim(self, src: _Src, mesh: SkinnedMesh) -> tuple[int, int, dict[str, Any], list[tuple[Any, Any]]]:
         """``(m, p, attributes, [(JOINTS_n accessor, WEIGHTS_n accessor)...])`` of a mesh, checked."""
@@ -1072,6 +1115,45 @@ def _remap(n: int, drop: list[int]) -> dict[int | None, int]:
         if i not in gone:
             out[i] = j
             j += 1
+    return out
+
+
+SHARED_SCAN_BYTES = 64 * 2**20
+"""The largest JSON (a ``.gltf``, a GLB's JSON chunk) ``GltfWriter._also_read_by`` reads."""
+
+
+def _buffer_uris(path: Path) -> list[str]:
+    """The relative file URIs of the buffers of the glTF/GLB file ``path`` (as the loader reads them:
+    percent-decoded, inside its folder); [] for a file that cannot be read or parsed."""
+    import struct
+
+    from ..loaders._uri import split_uri
+
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(20)
+            if head[:4] == b"glTF":
+                if len(head) < 20 or head[16:20] != b"JSON":
+                    return []
+                size = struct.unpack("<I", head[12:16])[0]
+                if size > SHARED_SCAN_BYTES:
+                    return []
+                text = fh.read(size)
+            else:
+                if os.fstat(fh.fileno()).st_size > SHARED_SCAN_BYTES:
+                    return []
+                text = head + fh.read()
+        doc = json.loads(text.rstrip(b" \x00").decode("utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return []
+    buffers = doc.get("buffers") if isinstance(doc, dict) else None
+    out = []
+    for b in buffers if isinstance(buffers, list) else []:
+        uri = b.get("uri") if isinstance(b, dict) else None
+        if isinstance(uri, str):
+            parts, why = split_uri(uri)
+            if not why:
+                out.append("/".join(parts))
     return out
 
 
