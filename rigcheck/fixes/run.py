@@ -95,7 +95,7 @@ def _findings(diags: list[Diagnostic]) -> tuple[Counter[Any], Counter[Any]]:
     n: Counter[Any] = Counter()
     counts: Counter[Any] = Counter()
     for d in diags:
-        site = d.site.to_dict()
+        site = d.to_dict()["site"]  # as reports and fingerprints see it (time, vertices)
         obj = site.get("object")
         key = identity(d.code, {"object": obj} if obj is not None else site, d.data)
         n[key] += 1
