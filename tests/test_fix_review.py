@@ -71,3 +71,30 @@ def test_a_buffer_file_another_gltf_also_reads_is_not_rewritten(tmp_path, capsys
     code, report = run(capsys, "fix", "--select", "CLP008", "a.gltf")
     (fix,) = report["files"][0]["fixes"]
     assert "refused" not in fix and (tmp_path / "a.bin").read_bytes() != before["a.bin"]
+
+
+def test_a_fix_into_normalized_byte_keys_is_idempotent(tmp_path, capsys, monkeypatch):
+    # BYTE-normalized rotation keys (0.51, ±0.51, ...): CLP002's fix renormalizes them to 0.5, which the
+    # writer rounds to 64/127 (length 1.00787, still past 0.00769). The model kept 0.5, so every later
+    # `rigcheck fix` "fixed" the keys again, wrote the same bytes, and --diff exited 1 for ever. The model
+    # now holds what the file will hold: the second fix finds nothing to change.
+    monkeypatch.chdir(tmp_path)
+    b, parts, j1, j2 = _chain()
+    r1 = np.tile([0.51, 0.51, 0.51, 0.51], (len(TIMES), 1))
+    r1[::2] = [-0.51, 0.51, -0.51, 0.51]
+    r2 = np.tile([0.0, 0.0, 0.0, 1.0], (len(TIMES), 1))
+    b.add_animation("bend", [(j1, "rotation", TIMES, r1, "LINEAR"), (j2, "rotation", TIMES, r2, "LINEAR")])
+    for smp, r in zip(b.doc["animations"][0]["samplers"], (r1, r2), strict=True):
+        smp["output"] = b.add_accessor(np.rint(r * 127).astype(np.int8), normalized=True)
+    path = b.write(tmp_path / "a.glb")
+    code, report = run(capsys, "fix", "--select", "CLP002", "a.glb")
+    (fix,) = report["files"][0]["fixes"]
+    assert fix["code"] == "CLP002" and fix["elements"] == 5 and "refused" not in fix
+    (d,) = report["files"][0]["diagnostics"]  # 64/127 per component: what int8 holds nearest to 0.5
+    assert d["code"] == "CLP002" and round(d["data"]["length"], 5) == 1.00787
+    fixed = path.read_bytes()
+    code, report = run(capsys, "fix", "--select", "CLP002", "a.glb")
+    assert report["files"][0]["fixes"] == [] and report["fixes"]["applied"] == 0
+    assert path.read_bytes() == fixed
+    code, report = run(capsys, "fix", "--diff", "--select", "CLP002", "a.glb")
+    assert code == 0 and report["files"][0]["fixes"] == []

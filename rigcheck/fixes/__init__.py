@@ -152,7 +152,12 @@ class Writer(Protocol):
     ``write(plan)``: the new full content of every file that changes (the asset file, a ``.bin`` buffer, a
     USD layer), keyed by its absolute path as the loader resolved it; files that do not change are not in
     it. A writer never writes to disk: ``rigcheck.fixes.run`` does (atomically, or into ``--out DIR``, or
-    not at all for ``--diff``)."""
+    not at all for ``--diff``).
+
+    Optional ``as_stored(edits)``: called by ``fix_asset`` on accepted edits before they are applied, it
+    replaces their values by what the file will hold (a normalized-integer accessor rounds them), so that
+    the model, and a second ``rigcheck fix``, see what a reload reads (else a fix that the storage rounds
+    back is "applied" again on every run)."""
 
     def refuse(self, edits: list[Edit]) -> str | None: ...
 

@@ -133,6 +133,15 @@ def fix_asset(
                         records[key] = _record(r, obj, refusal)
                         plan.fixes.append(records[key])
                     continue
+                stored = getattr(writer, "as_stored", None)
+                if stored is not None:
+                    try:
+                        with quiet_numpy():
+                            stored(edits)  # the values the file will hold (normalized integers round)
+                    except Exception as exc:  # the writer's bug: the fix is not made
+                        records[key] = _record(r, obj, f"the writer stopped ({type(exc).__name__})")
+                        plan.fixes.append(records[key])
+                        continue
                 before = snapshot(edits)
                 counts = [apply_edit(e) for e in edits]
                 elements = sum(n for n, _ in counts)

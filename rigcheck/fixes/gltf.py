@@ -485,6 +485,21 @@ class GltfWriter:
             return f"the writer cannot judge this edit ({type(e).__name__})"
         return None
 
+    def as_stored(self, edits: list[Edit]) -> None:
+        """Each ``KeyEdit``'s values as the file will hold them: into a normalized-integer output accessor
+        they are rounded (``_encode``) and read back as the loader reads them (``_decode``), so that the
+        model is what a reload gives (a renormalized BYTE key stays 64/127, not 0.5: fixing again changes
+        nothing). Float accessors and influences (unorm weights come with their integers) stay as given."""
+        src = self._source()
+        for e in edits:
+            if not isinstance(e, KeyEdit):
+                continue
+            oa = self._sampler(src, e.channel)[4]
+            if oa.ctype == 5126:
+                continue
+            values = np.asarray(e.values, np.float32)
+            e.values = _decode(_encode(values.reshape(-1), oa), oa).reshape(values.shape)
+
     def _check(self, src: _Src, e: Edit) -> bool:
         """Check one edit; True when it may change the size or the sharing of data (a re-pack)."""
         if isinstance(e, InfluenceEdit):
@@ -719,6 +734,17 @@ def _encode(values: np.ndarray, acc: Any) -> np.ndarray:
         lo, hi = INT_RANGE[acc.ctype]
     v = np.where(np.isfinite(v), v, 0.0)
     return np.ascontiguousarray(np.clip(np.rint(v), lo, hi), acc.dtype)
+
+
+def _decode(stored: np.ndarray, acc: Any) -> np.ndarray:
+    """Stored integers as the loader reads them (``loaders.gltf`` ``to_float``): float32, normalized ones
+    divided (signed ones at least -1)."""
+    out = np.asarray(stored).astype(np.float32)
+    if acc.normalized and acc.ctype in DIVISOR:
+        out /= DIVISOR[acc.ctype]
+        if acc.ctype in (5120, 5122):
+            np.maximum(out, -1.0, out=out)
+    return out
 
 
 class _State:
