@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from rigcheck import cli
-from rigcheck.testing.cases.clip import TIMES, _bend, _chain
+from rigcheck.testing.cases.clip import TIMES, Z, _bend, _chain, _swing
 
 
 def run(capsys, *argv: str) -> tuple[int, dict]:
@@ -98,3 +98,22 @@ def test_a_fix_into_normalized_byte_keys_is_idempotent(tmp_path, capsys, monkeyp
     assert path.read_bytes() == fixed
     code, report = run(capsys, "fix", "--diff", "--select", "CLP002", "a.glb")
     assert code == 0 and report["files"][0]["fixes"] == []
+
+
+def test_the_measure_samples_between_keys_where_a_renormalized_key_moves_the_mesh(tmp_path, capsys, monkeypatch):
+    # CLP002 keeps every key's pose (players normalize) and changes the slerp between keys: sampled at the
+    # key times only, the measure said the mesh moved by 2e-9 of its size; halfway between keys it moves
+    # by 2e-3 (0.2%; still within the fix's stated 0.1)
+    from rigcheck.rules.clip.clp002_non_unit_quaternion import REORIENT_TOLERANCE
+
+    monkeypatch.chdir(tmp_path)
+    b, parts, j1, j2 = _chain()
+    r1 = np.asarray(_swing(0.6, Z), np.float64)
+    r1[1::2] *= 1.03  # keys 1 and 3 (of 5) long: the slerp from a unit key to a long one turns less at first
+    r2 = np.tile([0.0, 0.0, 0.0, 1.0], (len(TIMES), 1))
+    b.add_animation("bend", [(j1, "rotation", TIMES, r1, "LINEAR"), (j2, "rotation", TIMES, r2, "LINEAR")])
+    b.write(tmp_path / "a.glb")
+    code, report = run(capsys, "fix", "--diff", "--select", "CLP002", "a.glb")
+    (fix,) = report["files"][0]["fixes"]
+    assert fix["code"] == "CLP002" and fix["elements"] == 2
+    assert 5e-4 < fix["displacement"] < REORIENT_TOLERANCE

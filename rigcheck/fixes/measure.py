@@ -12,7 +12,8 @@ pose (the rig's size, ``Rig.size``, when that box is flat).
   LBS is linear in the weights: the move is one skinning of the weight differences per pose (new minus
   old weight where a vertex keeps its joints slot by slot, else its new pairs and its old pairs negated).
 - ``KeyEdit`` / ``DropChannel``: the clip is posed before and after (``driver.swap`` puts the old
-  channels back and then the new ones) at the key times of the edited channels (before and after;
+  channels back and then the new ones) at the key times of the edited channels (before and after)
+  and halfway between consecutive ones (CLP002 keeps every key's pose and moves the slerp between keys;
   at most ``MAX_KEY_TIMES``, evenly chosen); the times are ranked by an upper bound of the vertex
   motion from the joints' change (``|dA| * R + |dt|``, ``R`` the meshes' largest point distance from
   the origin, times the largest weight sum) and every mesh the clip animates is skinned with the
@@ -251,7 +252,8 @@ def _pad(a: np.ndarray, k: int) -> np.ndarray:
 
 # -- clip edits -----------------------------------------------------------------------------
 def _key_times(state: Sequence[tuple[Edit, tuple]], clip: Clip) -> np.ndarray:
-    """The edited channels' key times, before and after (finite, unique, at most ``MAX_KEY_TIMES``)."""
+    """The edited channels' key times, before and after, and halfway between consecutive ones (finite,
+    unique, at most ``MAX_KEY_TIMES``)."""
     parts: list[np.ndarray] = []
     for e, old in state:
         if isinstance(e, KeyEdit):
@@ -260,6 +262,8 @@ def _key_times(state: Sequence[tuple[Edit, tuple]], clip: Clip) -> np.ndarray:
             parts.append(np.asarray(e.channel.times, np.float64))
     t = np.unique(np.concatenate(parts)) if parts else np.zeros(0)
     t = t[np.isfinite(t)]
+    if len(t) > 1:  # and halfway between them: a fix that keeps every key's pose moves the ones between
+        t = np.unique(np.concatenate([t, (t[:-1] + t[1:]) / 2]))
     if len(t) > MAX_KEY_TIMES:
         t = t[np.linspace(0, len(t) - 1, MAX_KEY_TIMES).round().astype(np.intp)]
     return t if t.size else np.zeros(1)
