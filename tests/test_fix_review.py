@@ -117,3 +117,37 @@ def test_the_measure_samples_between_keys_where_a_renormalized_key_moves_the_mes
     (fix,) = report["files"][0]["fixes"]
     assert fix["code"] == "CLP002" and fix["elements"] == 2
     assert 5e-4 < fix["displacement"] < REORIENT_TOLERANCE
+
+
+def test_two_buffers_naming_one_file_are_not_written(tmp_path, capsys, monkeypatch):
+    # buffers 0 and 1 both name a.bin (the keys in 0, the influences in 1): each was written in place into
+    # its own copy of the file's bytes and the second copy replaced the first, so CLP003's fix was reported
+    # "fixed" and lost (and "fixed" again on every run). Both fixes are now not fixable here.
+    monkeypatch.chdir(tmp_path)
+    b, parts, j1, j2 = _chain()
+    r1 = np.asarray(_swing(0.6, Z), np.float32)
+    r1[1::2] *= -1
+    b.add_animation("bend", [(j1, "rotation", TIMES, r1, "LINEAR")])
+    weights = np.array(parts["weights"], np.float32)
+    joints = np.array(parts["joints"])
+    acc = parts["accessors"]
+    for name, arr in (("WEIGHTS_0", weights), ("JOINTS_0", joints)):
+        view = b.doc["bufferViews"][b.doc["accessors"][acc[name]]["bufferView"]]
+        arr[16:20] = arr[16:20, ::-1]  # 4 vertices unsorted: SKN009
+        start = view.get("byteOffset", 0)
+        b.bin[start : start + arr.nbytes] = arr.tobytes()
+    b.write(tmp_path / "a.gltf", external_bin=True)
+    doc = json.loads((tmp_path / "a.gltf").read_text())
+    doc["buffers"].append(dict(doc["buffers"][0]))
+    for name in ("WEIGHTS_0", "JOINTS_0"):
+        doc["bufferViews"][doc["accessors"][acc[name]]["bufferView"]]["buffer"] = 1
+    (tmp_path / "a.gltf").write_text(json.dumps(doc, indent=2))
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    code, report = run(capsys, "fix", "--select", "CLP003,SKN009", "a.gltf")
+    fixes = {f["code"]: f.get("refused") for f in report["files"][0]["fixes"]}
+    assert fixes == {
+        "CLP003": "the key times accessor 5's buffer file a.bin is also buffer 1's",
+        "SKN009": "the JOINTS_0 accessor 2's buffer file a.bin is also buffer 0's",
+    }
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert sorted(d["code"] for d in report["files"][0]["diagnostics"]) == ["CLP003", "SKN009"]

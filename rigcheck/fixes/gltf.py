@@ -20,7 +20,7 @@ original layout (indent, separators, ASCII escaping), every other property in it
 
 ``refuse`` says why an object's edits cannot be written ("not fixable here: <reason>"): compressed
 data, sparse accessors, accessors without readable bytes (re-read with the ``limits`` the asset was
-loaded with), accessors whose bytes another accessor also reads, a ``.bin`` another glTF/GLB file
+loaded with), accessors whose bytes another accessor also reads, a ``.bin`` two buffers or another glTF/GLB file
 of its folder (or of the folders up to the asset's) also names, values a component type cannot
 hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
 animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
@@ -322,6 +322,16 @@ class GltfWriter:
             target = self._buffer_file(bv.buffer)
             if target is None:
                 raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
+            twin = next(
+                (
+                    i
+                    for i, b in enumerate(src.buffers)
+                    if i != bv.buffer and b.kind == "file" and self._buffer_file(i) == target
+                ),
+                None,
+            )
+            if twin is not None:  # two copies of the file's bytes, each written whole: one edit would be lost
+                raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also buffer {twin}'s")
             other = self._also_read_by(target)
             if other is not None:
                 raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also read by {other}")
