@@ -201,7 +201,7 @@ def test_max_issues_and_quiet_do_not_change_what_is_written(tmp_path, capsys, mo
     assert Path("cut.json").read_bytes() == Path("all.json").read_bytes()
     code, report = lint_json(capsys, ".")
     total = sum(report["summary"][k] for k in ("errors", "warnings", "infos"))
-    assert len(json.loads(Path("all.json").read_text())["diagnostics"]) == total == 14
+    assert len(json.loads(Path("all.json").read_text())["diagnostics"]) == total == 15  # skn001: bad-usd.usda too
 
 
 def test_the_write_is_byte_stable_and_sorted(tmp_path, capsys, monkeypatch):
