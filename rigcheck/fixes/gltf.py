@@ -398,18 +398,9 @@ class GltfWriter:
             dirs.append(here)
         me = os.path.realpath(self.path)
         for d in dirs:
-            try:
-                names = sorted(os.listdir(d))
-            except OSError:
-                continue
-            for name in names:
-                other = d / name
-                if not name.lower().endswith((".gltf", ".glb")) or os.path.realpath(other) == me:
-                    continue
-                if any(os.path.realpath(other.parent / u) == real for u in _buffer_uris(other)):
-                    found = os.path.relpath(other, folder).replace(os.sep, "/")
-                    break
-            if found is not None:
+            other = next((f for f in _folder_buffers(d).get(real, []) if os.path.realpath(f) != me), None)
+            if other is not None:
+                found = os.path.relpath(other, folder).replace(os.sep, "/")
                 break
         self._sharers[target] = found
         return found
@@ -1156,6 +1147,32 @@ def _remap(n: int, drop: list[int]) -> dict[int | None, int]:
 
 SHARED_SCAN_BYTES = 64 * 2**20
 """The largest JSON (a ``.gltf``, a GLB's JSON chunk) ``GltfWriter._also_read_by`` reads."""
+
+
+_FOLDERS: dict[tuple[str, int, int], dict[str, list[Path]]] = {}
+
+
+def _folder_buffers(d: Path) -> dict[str, list[Path]]:
+    """The real path of every buffer file the glTF/GLB files of folder ``d`` name -> those files (sorted).
+    Kept per process while the folder's listing is unchanged (its names and mtime), so that fixing the N
+    files of a folder reads each of them once, not N times (fixes never change a buffer's URI)."""
+    try:
+        names = sorted(os.listdir(d))
+        key = (str(d), os.stat(d).st_mtime_ns, hash(tuple(names)))
+    except OSError:
+        return {}
+    if key in _FOLDERS:
+        return _FOLDERS[key]
+    out: dict[str, list[Path]] = {}
+    for name in names:
+        if name.lower().endswith((".gltf", ".glb")):
+            f = d / name
+            for uri in _buffer_uris(f):
+                out.setdefault(os.path.realpath(d / uri), []).append(f)
+    if len(_FOLDERS) >= 256:
+        _FOLDERS.clear()
+    _FOLDERS[key] = out
+    return out
 
 
 def _buffer_uris(path: Path) -> list[str]:
