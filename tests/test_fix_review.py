@@ -151,3 +151,24 @@ def test_two_buffers_naming_one_file_are_not_written(tmp_path, capsys, monkeypat
     }
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     assert sorted(d["code"] for d in report["files"][0]["diagnostics"]) == ["CLP003", "SKN009"]
+
+
+def test_the_safety_net_still_sees_a_new_object_more_findings_and_a_larger_count():
+    from rigcheck.engine import Diagnostic
+    from rigcheck.fixes.run import _introduced, _removed
+    from rigcheck.model import Site
+
+    def diag(code: str, pointer: str, obj: str | None, count: int | None = None, kind: str = "k") -> Diagnostic:
+        data = {"kind": kind, **({"count": count} if count is not None else {})}
+        return Diagnostic(code, "x", "warning", "m", Site(pointer=pointer, object=obj), data)
+
+    before = [diag("CLP008", "/animations/0/channels/3", "animation 0", 2), diag("IO001", "/accessors/1", None)]
+    moved = [diag("CLP008", "/animations/0/channels/2", "animation 0", 1), diag("IO001", "/accessors/1", None)]
+    assert _introduced(before, moved) == [] and _removed(before, moved) == 0
+    assert _introduced(before, [*moved, diag("CLP008", "/animations/1/channels/0", "animation 1", 1)]) == ["CLP008"]
+    assert _introduced(before, [diag("CLP008", "/animations/0/channels/2", "animation 0", 3)]) == ["CLP008"]
+    assert _introduced(before, [*moved, diag("CLP008", "/animations/0/channels/0", "animation 0", 1, "v")]) == [
+        "CLP008"
+    ]
+    assert _introduced(before, [*moved, diag("IO001", "/accessors/2", None)]) == ["IO001"]
+    assert _removed(before, moved[:1]) == 1
