@@ -215,7 +215,7 @@ def test_the_write_is_byte_stable_and_sorted(tmp_path, capsys, monkeypatch):
     keys = [(e["file"], e["code"], e["site"], e["fingerprint"]) for e in entries]
     assert keys == sorted(keys) and first.endswith(b"}\n") and first.count(b"\n}\n") == 1
     assert not any("message" in e for e in entries)
-    assert capsys.readouterr().err.count("rigcheck: note: wrote 14 diagnostics of 14 files to the baseline") == 2
+    assert capsys.readouterr().err.count("rigcheck: note: wrote 15 diagnostics of 15 files to the baseline") == 2
 
 
 BAD_BASELINES = {
