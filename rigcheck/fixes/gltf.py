@@ -20,7 +20,8 @@ original layout (indent, separators, ASCII escaping), every other property in it
 
 ``refuse`` says why an object's edits cannot be written ("not fixable here: <reason>"): compressed
 data, sparse accessors, accessors without readable bytes (re-read with the ``limits`` the asset was
-loaded with), accessors whose bytes another accessor also reads, values a component type cannot
+loaded with), accessors whose bytes another accessor also reads, a ``.bin`` two buffers or another glTF/GLB file
+of its folder (or of the folders up to the asset's) also names, values a component type cannot
 hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
 animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
 uses an extension whose references rigcheck cannot renumber (or meshopt). Whatever ``refuse``
@@ -226,6 +227,7 @@ class GltfWriter:
         self._counts: dict[int, int] | None = None  # accessor -> how many places name it
         self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
         self._alias: set[int] | None = None
+        self._sharers: dict[Path, str | None] | None = None  # buffer file -> another glTF that names it
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -316,8 +318,23 @@ class GltfWriter:
             raise _Refused(f"the {what} accessor {k}'s bufferView is compressed or cannot be read")
         if bv.buffer not in src.data:
             raise _Refused(f"the {what} accessor {k}'s buffer cannot be read")
-        if src.buffers[bv.buffer].kind == "file" and self._buffer_file(bv.buffer) is None:
-            raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
+        if src.buffers[bv.buffer].kind == "file":
+            target = self._buffer_file(bv.buffer)
+            if target is None:
+                raise _Refused(f"the {what} accessor {k}'s buffer file is not one the asset was read with")
+            twin = next(
+                (
+                    i
+                    for i, b in enumerate(src.buffers)
+                    if i != bv.buffer and b.kind == "file" and self._buffer_file(i) == target
+                ),
+                None,
+            )
+            if twin is not None:  # two copies of the file's bytes, each written whole: one edit would be lost
+                raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also buffer {twin}'s")
+            other = self._also_read_by(target)
+            if other is not None:
+                raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also read by {other}")
         extent = acc.stride * (acc.count - 1) + acc.last if acc.count else 0
         if bv.offset + acc.offset + extent > len(src.data[bv.buffer]):
             raise _Refused(f"the {what} accessor {k}'s bytes are past the end of its buffer")
@@ -360,6 +377,33 @@ class GltfWriter:
             return None
         target = Path(os.path.abspath(res.path))
         return target if _inside(target, self.path) else None
+
+    def _also_read_by(self, target: Path) -> str | None:
+        """Another glTF/GLB file that names the buffer file ``target`` (its name, relative to the asset's
+        folder), or None. Writing a shared ``.bin`` for this asset would change the other one's data (a
+        re-pack moves the bytes under its bufferViews). A buffer URI never leaves its file's folder, so
+        the files that can name ``target`` are in its folder or above; the folders from ``target``'s up to
+        the asset's are looked at (JSON of at most ``SHARED_SCAN_BYTES``; larger files are not read)."""
+        if self._sharers is None:
+            self._sharers = {}
+        if target in self._sharers:
+            return self._sharers[target]
+        found = None
+        real = os.path.realpath(target)
+        folder = Path(os.path.abspath(self.path)).parent
+        here = Path(os.path.abspath(target)).parent
+        dirs = [here]
+        while here != folder and folder in here.parents:
+            here = here.parent
+            dirs.append(here)
+        me = os.path.realpath(self.path)
+        for d in dirs:
+            other = next((f for f in _folder_buffers(d).get(real, []) if os.path.realpath(f) != me), None)
+            if other is not None:
+                found = os.path.relpath(other, folder).replace(os.sep, "/")
+                break
+        self._sharers[target] = found
+        return found
 
     def _prim(self, src: _Src, mesh: SkinnedMesh) -> tuple[int, int, dict[str, Any], list[tuple[Any, Any]]]:
         """``(m, p, attributes, [(JOINTS_n accessor, WEIGHTS_n accessor)...])`` of a mesh, checked."""
@@ -441,6 +485,21 @@ class GltfWriter:
         except Exception as e:  # never raise on a file: what cannot be judged is not written
             return f"the writer cannot judge this edit ({type(e).__name__})"
         return None
+
+    def as_stored(self, edits: list[Edit]) -> None:
+        """Each ``KeyEdit``'s values as the file will hold them: into a normalized-integer output accessor
+        they are rounded (``_encode``) and read back as the loader reads them (``_decode``), so that the
+        model is what a reload gives (a renormalized BYTE key stays 64/127, not 0.5: fixing again changes
+        nothing). Float accessors and influences (unorm weights come with their integers) stay as given."""
+        src = self._source()
+        for e in edits:
+            if not isinstance(e, KeyEdit):
+                continue
+            oa = self._sampler(src, e.channel)[4]
+            if oa.ctype == 5126:
+                continue
+            values = np.asarray(e.values, np.float32)
+            e.values = _decode(_encode(values.reshape(-1), oa), oa).reshape(values.shape)
 
     def _check(self, src: _Src, e: Edit) -> bool:
         """Check one edit; True when it may change the size or the sharing of data (a re-pack)."""
@@ -676,6 +735,17 @@ def _encode(values: np.ndarray, acc: Any) -> np.ndarray:
         lo, hi = INT_RANGE[acc.ctype]
     v = np.where(np.isfinite(v), v, 0.0)
     return np.ascontiguousarray(np.clip(np.rint(v), lo, hi), acc.dtype)
+
+
+def _decode(stored: np.ndarray, acc: Any) -> np.ndarray:
+    """Stored integers as the loader reads them (``loaders.gltf`` ``to_float``): float32, normalized ones
+    divided (signed ones at least -1)."""
+    out = np.asarray(stored).astype(np.float32)
+    if acc.normalized and acc.ctype in DIVISOR:
+        out /= DIVISOR[acc.ctype]
+        if acc.ctype in (5120, 5122):
+            np.maximum(out, -1.0, out=out)
+    return out
 
 
 class _State:
@@ -1072,6 +1142,71 @@ def _remap(n: int, drop: list[int]) -> dict[int | None, int]:
         if i not in gone:
             out[i] = j
             j += 1
+    return out
+
+
+SHARED_SCAN_BYTES = 64 * 2**20
+"""The largest JSON (a ``.gltf``, a GLB's JSON chunk) ``GltfWriter._also_read_by`` reads."""
+
+
+_FOLDERS: dict[tuple[str, int, int], dict[str, list[Path]]] = {}
+
+
+def _folder_buffers(d: Path) -> dict[str, list[Path]]:
+    """The real path of every buffer file the glTF/GLB files of folder ``d`` name -> those files (sorted).
+    Kept per process while the folder's listing is unchanged (its names and mtime), so that fixing the N
+    files of a folder reads each of them once, not N times (fixes never change a buffer's URI)."""
+    try:
+        names = sorted(os.listdir(d))
+        key = (str(d), os.stat(d).st_mtime_ns, hash(tuple(names)))
+    except OSError:
+        return {}
+    if key in _FOLDERS:
+        return _FOLDERS[key]
+    out: dict[str, list[Path]] = {}
+    for name in names:
+        if name.lower().endswith((".gltf", ".glb")):
+            f = d / name
+            for uri in _buffer_uris(f):
+                out.setdefault(os.path.realpath(d / uri), []).append(f)
+    if len(_FOLDERS) >= 256:
+        _FOLDERS.clear()
+    _FOLDERS[key] = out
+    return out
+
+
+def _buffer_uris(path: Path) -> list[str]:
+    """The relative file URIs of the buffers of the glTF/GLB file ``path`` (as the loader reads them:
+    percent-decoded, inside its folder); [] for a file that cannot be read or parsed."""
+    import struct
+
+    from ..loaders._uri import split_uri
+
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(20)
+            if head[:4] == b"glTF":
+                if len(head) < 20 or head[16:20] != b"JSON":
+                    return []
+                size = struct.unpack("<I", head[12:16])[0]
+                if size > SHARED_SCAN_BYTES:
+                    return []
+                text = fh.read(size)
+            else:
+                if os.fstat(fh.fileno()).st_size > SHARED_SCAN_BYTES:
+                    return []
+                text = head + fh.read()
+        doc = json.loads(text.rstrip(b" \x00").decode("utf-8"))
+    except (OSError, ValueError, RecursionError):
+        return []
+    buffers = doc.get("buffers") if isinstance(doc, dict) else None
+    out = []
+    for b in buffers if isinstance(buffers, list) else []:
+        uri = b.get("uri") if isinstance(b, dict) else None
+        if isinstance(uri, str):
+            parts, why = split_uri(uri)
+            if not why:
+                out.append("/".join(parts))
     return out
 
 
