@@ -84,9 +84,32 @@ def _measure() -> Any:
     return measure
 
 
-def _identities(diags: list[Diagnostic]) -> Counter[Any]:
+def clip_sites(asset: Asset) -> list[tuple[str | None, str | None]]:
+    """The ``(pointer, path)`` of each clip of ``asset`` (what ``_identities`` counts a clip's findings by)."""
+    return [(c.site.pointer, c.site.path) for c in asset.clips]
+
+
+def _in_clip(site: dict[str, Any], clips: list[tuple[str | None, str | None]]) -> tuple[str | None, str | None] | None:
+    pointer, path = site.get("pointer"), site.get("path")
+    for cp, cpath in clips:
+        if cp is not None and isinstance(pointer, str) and (pointer == cp or pointer.startswith(cp + "/")):
+            return cp, None
+        below = isinstance(path, str) and (path == cpath or path.startswith((f"{cpath}.", f"{cpath}/")))
+        if cpath is not None and below:
+            return None, cpath
+    return None
+
+
+def _identities(diags: list[Diagnostic], clips: list[tuple[str | None, str | None]]) -> Counter[Any]:
+    """The findings of a file, counted by ``rigcheck.fingerprint`` identity, but a clip's findings by their
+    code, kind and clip: their site is the clip's *worst* channel (``/animations/0/channels/7``, a joint),
+    which a fix that drops channels or keys renumbers or moves, without any new finding."""
     dicts = [d.to_dict() for d in diags]
-    return Counter((ident, n) for ident, n in numbered_identities(dicts))
+    out: Counter[Any] = Counter()
+    for d, (ident, n) in zip(dicts, numbered_identities(dicts), strict=True):
+        clip = _in_clip(d.get("site") or {}, clips)
+        out[(ident[0], ident, n) if clip is None else (ident[0], ident[1], "clip", *clip)] += 1  # code first
+    return out
 
 
 def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcome:
@@ -120,6 +143,7 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
     except Exception as exc:  # the writer's bug: the file stays as it is, and the run says so
         return _failed(worker, job, compiled, git, fixes, f"the writer stopped: {type(exc).__name__}: {exc}")
     resources = found_resources(asset)
+    clips = clip_sites(asset)  # the writers keep every clip (they drop channels and keys, never a clip)
     del asset, plan, writer  # the original's memory maps go before its file is replaced
     store = _Store(path, settings, contents, resources)
     try:
@@ -129,9 +153,9 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
         return _failed(worker, job, compiled, git, fixes, str(exc))
     try:
         outcome = worker.finish(job, _reload(new_path, display, compiled), io008=git)
-        new = _identities(outcome.entry.diagnostics) - _identities(before.diagnostics)
+        new = _identities(outcome.entry.diagnostics, clips) - _identities(before.diagnostics, clips)
         if new:
-            codes = sorted({ident[0] for ident, _ in new})
+            codes = sorted({key[0] for key in new})
             for f in fixes:
                 if f.get("refused") is None:
                     f["reverted"] = codes
@@ -142,7 +166,7 @@ def fix_file(worker: FileWorker, job: FileJob, compiled: Compiled) -> FileOutcom
                 return _done(outcome, fixes, 0)
             outcome = worker.finish(job, _reload(path, display, compiled), io008=git)
             return _done(outcome, fixes, 0)
-        fixed = sum((_identities(before.diagnostics) - _identities(outcome.entry.diagnostics)).values())
+        fixed = sum((_identities(before.diagnostics, clips) - _identities(outcome.entry.diagnostics, clips)).values())
         if store.copy is not None:
             from ..api import display_path
 
