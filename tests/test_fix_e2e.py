@@ -9,6 +9,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from rigcheck import cli
 from rigcheck.testing.cases.clip import TIMES, _bend, _chain
@@ -69,3 +70,60 @@ def test_dropping_a_channel_is_not_reverted_for_the_findings_it_renumbers(tmp_pa
     data = (tmp_path / "a.glb").read_bytes()
     run(capsys, "fix", "a.glb")
     assert (tmp_path / "a.glb").read_bytes() == data
+
+
+def test_a_fix_applied_in_several_passes_reports_its_whole_displacement(tmp_path):
+    """The driver measured each pass against the state before that pass and kept the largest, so a fix that
+    applies again in a later pass (CLP009 on CesiumMan.usdz: 38 then 19 keys, 7.28e-5 and 7.05e-5 of the
+    model's size each) reported 'moved the mesh by at most 0.00728%' where UsdSkel shows 0.0104% at 0.5 s.
+    A fix's displacement is measured from the state before its first edit."""
+    from rigcheck import engine
+    from rigcheck.config import Settings, compile_settings
+    from rigcheck.fixes import Fix, InfluenceEdit
+    from rigcheck.fixes.driver import fix_asset
+    from rigcheck.loaders import load
+    from rigcheck.model import SkinnedMesh
+    from rigcheck.testing.gltf_builder import skinned_chain
+
+    def check(mesh, opts, report):
+        if float(mesh.weights[0, 0]) > 0.65:
+            report("heavy", mesh.site)
+
+    def step(mesh, opts):  # one tenth a pass: the rule reports again after each pass until 0.6
+        w = np.array(mesh.weights, np.float32, copy=True)
+        w[0, 0] = round(float(w[0, 0]) - 0.1, 6)
+        return [InfluenceEdit(mesh, np.array(mesh.joints, copy=True), w)]
+
+    def weight_change(asset, edits, before):  # what measure would say for weights: the largest change
+        return max(float(np.abs(np.asarray(e.mesh.weights) - np.asarray(old[1])).max()) for e, old in before)
+
+    engine.rule(
+        "TST911",
+        "fake-stepwise",
+        SkinnedMesh,
+        "warning",
+        "w00 above 0.65",
+        messages={"heavy": "h"},
+        fix=Fix(True, "lower w00 by 0.1", step),
+    )(check)
+    try:
+        b, _ = skinned_chain()
+        path = b.write(tmp_path / "a.glb")
+        asset = load(path, path.name)
+        assert float(asset.meshes[0].weights[0, 0]) == 1.0
+        comp = compile_settings(Settings(select=["TST911"]), path.name)
+        plan = fix_asset(asset, comp, _AcceptAll(), measure=weight_change)
+        (f,) = plan.fixes
+        assert float(asset.meshes[0].weights[0, 0]) == pytest.approx(0.6)  # 4 passes of 0.1
+        assert f.displacement == pytest.approx(0.4, abs=1e-6)  # was 0.1: the largest single pass
+    finally:
+        r = engine.REGISTRY.pop("TST911", None)
+        engine._NAMES.pop(r.name, None)
+
+
+class _AcceptAll:
+    def refuse(self, edits):  # noqa: ANN001, ANN201
+        return None
+
+    def write(self, plan):  # noqa: ANN001, ANN201
+        return {}

@@ -103,6 +103,7 @@ def fix_asset(
         clip.looping = loops(clip, compiled.settings.loop)
     plan = FixPlan()
     records: dict[tuple[str, int], AppliedFix] = {}
+    first: dict[tuple[str, int], list[tuple[Edit, tuple]]] = {}  # each fix's state before its first edit
     fixable = [r for r in sorted(compiled.rules, key=lambda x: x.code) if r.fix is not None and r.target is not None]
     fixable = [r for r in fixable if r.fix.safe or unsafe]
     for _ in range(MAX_PASSES):
@@ -145,7 +146,8 @@ def fix_asset(
                 if measure is not None:
                     try:
                         with quiet_numpy():
-                            displacement = measure(asset, edits, before)
+                            since = _since_first(first.setdefault(key, []), before)
+                            displacement = measure(asset, [e for e, _ in since], since)
                     except Exception:
                         displacement = None
                 rec = records.get(key)
@@ -161,6 +163,23 @@ def fix_asset(
         if not changed:
             break
     return plan
+
+
+def _target(e: Edit) -> tuple[str, int]:
+    if isinstance(e, InfluenceEdit):
+        return "mesh", id(e.mesh)
+    if isinstance(e, KeyEdit):
+        return "keys", id(e.channel)
+    return "channels", id(e.clip)
+
+
+def _since_first(state: list[tuple[Edit, tuple]], before: list[tuple[Edit, tuple]]) -> list[tuple[Edit, tuple]]:
+    """``state`` (a fix's edits so far, each object's state before the fix first changed it) with this
+    pass's ``before`` added for the objects it edits for the first time: what ``measure`` compares the
+    model with, so that a fix applied in several passes reports its whole move, not its largest pass."""
+    seen = {_target(e) for e, _ in state}
+    state.extend((e, old) for e, old in before if _target(e) not in seen)
+    return state
 
 
 def _record(r: Any, obj: Any, refused: str | None) -> AppliedFix:
