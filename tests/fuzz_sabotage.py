@@ -61,3 +61,46 @@ def _rig010_or_crash(obj, opts, report):
 engine.REGISTRY["RIG010"].func = _rig010_or_crash
 if hasattr(api, "load"):  # should rigcheck.api import it at the top one day
     api.load = load
+
+
+# -- the fix target (``Worker(fix=True)``): a writer that raises, a fix that leaves a file behind ---------
+import rigcheck.fixes  # noqa: E402
+from rigcheck.fixes import run as _fix_run  # noqa: E402
+
+_writer_for = rigcheck.fixes.writer_for
+_store_write = _fix_run._Store.write
+
+
+def _marked(path, marker: bytes) -> bool:
+    with open(path, "rb") as f:
+        return marker in f.read()
+
+
+class _RaisingWriter:
+    def __init__(self, writer):
+        self.writer = writer
+
+    def refuse(self, edits):
+        return self.writer.refuse(edits)
+
+    def write(self, plan):
+        raise RuntimeError("planted")
+
+
+def writer_for(path, asset, *args, **kwargs):
+    writer, reason = _writer_for(path, asset, *args, **kwargs)
+    if writer is not None and _marked(path, b"SABOTAGE-FIXRAISE"):
+        writer = _RaisingWriter(writer)
+    return writer, reason
+
+
+def store_write(self):
+    out = _store_write(self)
+    if _marked(self.path, b"SABOTAGE-FIXLEFT"):
+        with open(self.path.parent / f".{self.path.name}.planted.rigcheck-fix.tmp", "wb") as f:
+            f.write(b"x")
+    return out
+
+
+rigcheck.fixes.writer_for = writer_for
+_fix_run._Store.write = store_write

@@ -92,6 +92,36 @@ def test_planted_crash_report_is_removed(sabotaged):
     assert not Path(f"/var/tmp/st_python.{sabotaged.pid}").exists()
 
 
+@pytest.fixture(scope="module")
+def sabotaged_fix():
+    env = {"RIGCHECK_FUZZ_PRELOAD": "fuzz_sabotage", "PYTHONPATH": str(TESTS)}
+    with fuzz.Worker(timeout=20, memory_mb=512, env=env, fix=True) as w:
+        yield w
+
+
+def _fixable(marker: str) -> fuzz.Input:
+    """CLP003's bad glTF (a sign flip its safe fix repairs), with a marker in its ``extras``."""
+    doc = json.loads((fuzz.FIXTURES / "clp003" / "bad.gltf").read_bytes())
+    doc["extras"] = {"marker": marker}
+    return fuzz.Input("gltf", "a.gltf", {"a.gltf": json.dumps(doc).encode()})
+
+
+@pytest.mark.parametrize(
+    ("marker", "cls"),
+    [
+        ("SABOTAGE-FIXRAISE", "fix-error:stopped:RuntimeError"),
+        ("SABOTAGE-FIXLEFT", "stray-write:fix-left-in-folder"),
+    ],
+)
+def test_harness_catches_fix_failures(sabotaged_fix, marker, cls):
+    outcome = sabotaged_fix.run(_fixable(marker))
+    assert cls in [f.cls for f in outcome.failures], outcome
+    clean = sabotaged_fix.run(_fixable("none"))  # fixed in place (CLP003 gone), nothing left behind
+    assert clean.failures == [] and "CLP003" not in clean.codes
+    linted = fuzz.Worker(timeout=20, memory_mb=512).run(_fixable("none"))
+    assert "CLP003" in linted.codes  # the lint worker does not fix
+
+
 def test_restart_counts_crashes(sabotaged):
     before = sabotaged.restarts
     sabotaged.run(_input("SABOTAGE-SEGV"))
@@ -160,6 +190,20 @@ def test_bounded_fuzz_run(target, tmp_path):
         if c in unexpected
     )
     assert not unexpected, f"{stats.line()}\nsmallest inputs saved in {tmp_path}:\n{found}"
+
+
+# The fix target: ``rigcheck fix --unsafe-fixes`` in place on mutated inputs (a few seconds per target).
+FIX_EXECS = {"gltf": 60, "glb": 60, "usda": 30}
+
+
+@pytest.mark.fuzz
+@pytest.mark.parametrize("target", sorted(FIX_EXECS))
+def test_bounded_fix_fuzz_run(target, tmp_path):
+    seeds = fuzz.load_seeds(target, [fuzz.FIXTURES])
+    stats = fuzz.fuzz(target, execs=FIX_EXECS[target], seed=1, feedback=False, out=tmp_path, seeds=seeds, fix=True)
+    assert stats.execs == FIX_EXECS[target] and stats.mutator_errors == 0
+    found = "\n".join(f"{c}: {inp.origin}: {f.message[:300]}" for c, (inp, f) in stats.smallest.items())
+    assert not stats.failures, f"{stats.line()}\nsmallest inputs saved in {tmp_path}:\n{found}"
 
 
 SAVED = fuzz.saved_inputs()

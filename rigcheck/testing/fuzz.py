@@ -1320,6 +1320,7 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
     # the soft limit only: a process the loader starts (a USD child) may set its own, up to the hard one
     resource.setrlimit(resource.RLIMIT_AS, (limit, resource.getrlimit(resource.RLIMIT_AS)[1]))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    tempfile.gettempdir()  # its first call writes and removes a probe file in TMPDIR: before the guard
     guard = _Guard()
     sys.addaudithook(guard)
     tmpdir = os.environ.get("TMPDIR", "")
@@ -1355,8 +1356,13 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         guard.writes = []
         guard.folder = folder
         t0 = time.perf_counter()
+        fix = None
+        if req.get("fix"):  # the fix target: ``rigcheck fix --unsafe-fixes`` on the input, in place
+            from ..fixes.run import FixSettings
+
+            fix = FixSettings(mode="write", unsafe=True)
         try:
-            result = api.lint_files([os.path.join(folder, req["main"])], base=folder, isolated=True)
+            result = api.lint_files([os.path.join(folder, req["main"])], base=folder, isolated=True, fix=fix)
         except MemoryError as exc:
             guard.folder = None
             failures.append(
@@ -1392,6 +1398,8 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
                     # usd-memory-bytes, running out is the designed IO005; rigcheck's own loaders check
                     # every declared size first, so for them it is a failure)
                     failures.append(Failure("memory:load", d.message))
+            if fix is not None:
+                failures.extend(_fix_failures(result, folder, set(req["files"])))
         seconds = time.perf_counter() - t0
         writes = list(dict.fromkeys(guard.writes))
         by_place: dict[str, list[str]] = {}
@@ -1423,6 +1431,31 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         send(Outcome(failures, exit_code, codes, seconds))
 
 
+_FIX_BUGS = ("the writer stopped", "the fixes stopped", "internal error", "could not be reverted")
+
+
+def _fix_failures(result: Any, folder: str, inputs: set[str]) -> list[Failure]:
+    """What ``rigcheck fix`` did wrong on an input (the fix target): a writer or fix that raised (its
+    message says "stopped" or "internal error"), and files it left in the input's folder (a temporary
+    ``.rigcheck-fix.tmp``, or any file that is not one of the input's)."""
+    out: list[Failure] = []
+    texts = list(result.warnings)
+    for r in result.files:
+        texts.append(r.fix_error or "")
+        texts += [str(f.get("refused") or "") + " " + str(f.get("error") or "") for f in r.fixes or []]
+    for t in texts:
+        hit = next((b for b in _FIX_BUGS if b in t), None)
+        if hit is not None:
+            m = re.search(r"(\w+Error|\w+Exception)", t)
+            out.append(Failure(f"fix-error:{hit.split()[-1]}:{m.group(1) if m else '?'}", t[:2000]))
+    for dirpath, _, names in os.walk(folder):
+        for name in names:
+            rel = os.path.relpath(os.path.join(dirpath, name), folder).replace(os.sep, "/")
+            if rel not in inputs:
+                out.append(Failure("stray-write:fix-left-in-folder", f"{rel} left in the input's folder"))
+    return out
+
+
 def _dir_class(path: str) -> str:
     """A stable name for where a stray write went: its first two folders (``/var/tmp``, ``/home/x``)."""
     parts = Path(path).parts
@@ -1442,11 +1475,16 @@ class Worker:
     worker after a crash or a time-out (the input is blamed)."""
 
     def __init__(
-        self, timeout: float = DEFAULT_TIMEOUT, memory_mb: int = DEFAULT_MEMORY_MB, env: dict[str, str] | None = None
+        self,
+        timeout: float = DEFAULT_TIMEOUT,
+        memory_mb: int = DEFAULT_MEMORY_MB,
+        env: dict[str, str] | None = None,
+        fix: bool = False,
     ) -> None:
         self.timeout = timeout
         self.memory_mb = memory_mb
         self.env = env or {}  # more environment (tests: RIGCHECK_FUZZ_PRELOAD, a module the worker imports)
+        self.fix = fix  # run ``rigcheck fix --unsafe-fixes`` on each input instead of a lint
         self.proc: subprocess.Popen[bytes] | None = None
         self.root = ""
         self.restarts = 0
@@ -1568,7 +1606,7 @@ class Worker:
         if self.proc is None:
             self.start()
         assert self.proc is not None and self.proc.stdin is not None
-        blob = pickle.dumps({"files": inp.files, "main": inp.main})
+        blob = pickle.dumps({"files": inp.files, "main": inp.main, "fix": self.fix})
         self.pending = inp
         self.sent_at = time.monotonic()
         self.wall_sent_at = time.time()
@@ -1752,6 +1790,7 @@ def fuzz(
     memory_mb: int = DEFAULT_MEMORY_MB,
     seeds: list[Input] | None = None,
     progress: Callable[[Stats], None] | None = None,
+    fix: bool = False,
 ) -> Stats:
     """Fuzz one target for ``execs`` executions or ``seconds`` (whichever ends first).
 
@@ -1773,7 +1812,7 @@ def fuzz(
         raise RuntimeError(f"no seed for {target}: no {EXTENSIONS[target]} file in {', '.join(map(str, seed_roots()))}")
     stats = Stats(target, seeds=len(base) + len(pool))
     donors = [s.files[s.main] for s in base[:64]]
-    workers = [Worker(timeout, memory_mb) for _ in range(max(1, jobs))]
+    workers = [Worker(timeout, memory_mb, fix=fix) for _ in range(max(1, jobs))]
     start = time.monotonic()
     last_progress = start
     i = 0
