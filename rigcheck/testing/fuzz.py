@@ -1798,6 +1798,8 @@ def fuzz(
     ``feedback`` off (the CI run) the inputs depend on nothing else, so a run is reproducible. With
     ``feedback`` an input whose diagnostic codes are new joins the pool (and ``corpus/<target>/``, from
     which a later run resumes). ``out/<target>/<class>/`` keeps the smallest failing input of each class.
+    ``fix``: each input is fixed in place (``rigcheck fix --unsafe-fixes``) instead of linted; a writer or
+    fix that raised, or a file left in the input's folder, is a failure too (``fix-error``, ``stray-write``).
     """
     if execs is None and seconds is None:
         raise ValueError("give execs or seconds")
@@ -2010,6 +2012,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, help="seconds per input (default 10)")
     ap.add_argument("--memory-mb", type=int, default=DEFAULT_MEMORY_MB, help="address space above start-up")
     ap.add_argument("--fixtures-only", action="store_true", help="seeds from fixtures/ only (inputs safe to commit)")
+    ap.add_argument("--fix", action="store_true", help="run `rigcheck fix --unsafe-fixes` on each input, not a lint")
     ap.add_argument("--minimize", action="store_true", help="shrink each class's smallest input at the end")
     ap.add_argument("--minimize-execs", type=int, default=400, help="executions per shrink (default 400)")
     ap.add_argument("--replay", type=Path, nargs="*", help="run saved inputs (folders with fuzz.json) and exit")
@@ -2058,10 +2061,11 @@ def main(argv: list[str] | None = None) -> int:
             memory_mb=args.memory_mb,
             seeds=load_seeds(t, [FIXTURES]) if args.fixtures_only else None,
             progress=progress,
+            fix=args.fix,
         )
         total.append(s)
         if args.minimize and s.smallest:
-            with Worker(args.timeout, args.memory_mb) as w:
+            with Worker(args.timeout, args.memory_mb, fix=args.fix) as w:
                 for cls, (inp, f) in sorted(s.smallest.items()):
                     small = minimize(inp, cls, w, args.minimize_execs)
                     seen = w.run(small).failures
