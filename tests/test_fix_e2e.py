@@ -127,3 +127,30 @@ class _AcceptAll:
 
     def write(self, plan):  # noqa: ANN001, ANN201
         return {}
+
+
+def test_a_read_only_folder_is_not_written(tmp_path, capsys, monkeypatch):
+    """Fixing in place renames a temporary file over the asset, which writes the folder: a folder its owner
+    made read-only (chmod a-w) is refused as a read-only file is, also for root (whom the OS lets write
+    it, as it lets root write a read-only file): exit 1, the file's ``fix_error``, nothing changed or left."""
+    import os
+    import shutil
+
+    monkeypatch.chdir(tmp_path)
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    shutil.copy(Path(__file__).resolve().parents[1] / "fixtures" / "clp003" / "bad.glb", folder / "a.glb")
+    data = (folder / "a.glb").read_bytes()
+    os.chmod(folder, 0o555)
+    try:
+        code, out, err = run(capsys, "fix", "ro/a.glb", "--output-format", "json")
+        assert (folder / "a.glb").read_bytes() == data
+        assert sorted(p.name for p in folder.iterdir()) == ["a.glb"]
+    finally:
+        os.chmod(folder, 0o755)
+    entry = json.loads(out)["files"][0]
+    assert code == 1
+    real = os.path.realpath(folder)
+    assert entry["fix_error"] == f"not written: {real} is read-only (a fixed file is renamed into its folder)"
+    assert [d["code"] for d in entry["diagnostics"]] == ["CLP003"]
+    assert f"rigcheck: error: ro/a.glb: not written: {real} is read-only" in err

@@ -5,7 +5,8 @@ format's writer (``rigcheck.fixes.writer_for``) and ``measure`` (when ``rigcheck
 there), asks the writer for the new contents (``Writer.write``) and stores them:
 
 - ``mode="write"``: in place, atomically: every new content to a temporary file beside its target
-  (same permission bits, fsync), then ``os.replace`` for each; a target that is read-only, or whose
+  (same permission bits, fsync), then ``os.replace`` for each; a target that is read-only (or in a
+  read-only folder: the rename writes it; refused for root too, as a read-only file), or whose
   real path (through a symbolic link) leaves the asset's folder, or that is neither the asset nor one of
   its found ``Asset.resources`` inside that folder, is never written (``FileResult.fix_error``; nothing
   of the file is written then, as ruff's E902 the file fails the run);
@@ -319,6 +320,9 @@ class _Store:
                     st = os.stat(real)
                     if _read_only(real, st):
                         raise NotWritten(f"not written: {printable(p.as_posix())} is read-only")
+                    if _read_only(real.parent, os.stat(real.parent)):  # the rename writes the folder
+                        where = printable(real.parent.as_posix())
+                        raise NotWritten(f"not written: {where} is read-only (a fixed file is renamed into its folder)")
                     old = real.read_bytes()
                 except OSError as exc:
                     raise NotWritten(f"not written: {printable(p.as_posix())}: {exc.strerror or exc}") from None
