@@ -154,3 +154,43 @@ def test_a_read_only_folder_is_not_written(tmp_path, capsys, monkeypatch):
     assert entry["fix_error"] == f"not written: {real} is read-only (a fixed file is renamed into its folder)"
     assert [d["code"] for d in entry["diagnostics"]] == ["CLP003"]
     assert f"rigcheck: error: ro/a.glb: not written: {real} is read-only" in err
+
+
+def _two_assets_one_bin(folder: Path) -> None:
+    """CLP009's bad glTF twice (a.gltf, b.gltf), both reading their data from one x.bin."""
+    import base64
+
+    doc = json.loads((Path(__file__).resolve().parents[1] / "fixtures" / "clp009" / "bad.gltf").read_text())
+    data = base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1])
+    (folder / "x.bin").write_bytes(data)
+    doc["buffers"] = [{"uri": "x.bin", "byteLength": len(data)}]
+    for name in ("a.gltf", "b.gltf"):
+        (folder / name).write_text(json.dumps(doc, indent=1))
+
+
+@pytest.mark.parametrize("sub", [False, True])
+def test_a_buffer_file_another_asset_uses_is_not_written(tmp_path, capsys, monkeypatch, sub):
+    """Fixing a.gltf re-packed x.bin, which b.gltf (in the same folder, or one above: ``sub/x.bin``) reads
+    too: b.gltf was left with a byteLength past the file's end (IO001; the Khronos validator's
+    BUFFER_BYTE_LENGTH_MISMATCH). A buffer file that another glTF names (``resources.referrers``) is not
+    fixable here."""
+    monkeypatch.chdir(tmp_path)
+    _two_assets_one_bin(tmp_path)
+    if sub:  # b.gltf one folder up, naming sub/x.bin
+        (tmp_path / "sub").mkdir()
+        for name in ("a.gltf", "x.bin"):
+            (tmp_path / name).rename(tmp_path / "sub" / name)
+        doc = json.loads((tmp_path / "b.gltf").read_text())
+        doc["buffers"][0]["uri"] = "sub/x.bin"
+        (tmp_path / "b.gltf").write_text(json.dumps(doc))
+    a = tmp_path / "sub" / "a.gltf" if sub else tmp_path / "a.gltf"
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    code, out, err = run(capsys, "fix", str(a.relative_to(tmp_path)))
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+    bin_name = "sub/x.bin" if sub else "x.bin"
+    assert (
+        f"not fixable here: CLP009 redundant-keys on clip 'bend': its buffer file {bin_name} is also used by b.gltf"
+        in out
+    )
+    code, out, err = run(capsys, "lint", "--no-cache", ".")
+    assert "IO001" not in out and out.count("CLP009") == 2

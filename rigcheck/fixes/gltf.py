@@ -23,7 +23,9 @@ data, sparse accessors, accessors without readable bytes (re-read with the ``lim
 loaded with), accessors whose bytes another accessor also reads, values a component type cannot
 hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
 animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
-uses an extension whose references rigcheck cannot renumber (or meshopt). Whatever ``refuse``
+uses an extension whose references rigcheck cannot renumber (or meshopt), and every edit of a file
+whose buffer file another glTF reads too (``resources.referrers``: fixing one would break the other).
+Whatever ``refuse``
 accepts, ``write`` writes; it never raises on a file (what it cannot judge it refuses).
 """
 
@@ -71,6 +73,12 @@ DIVISOR = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 4294967
 
 def _known(ext: str) -> bool:
     return ext in RENUMBERED or ext in NO_REFERENCES or ext.startswith("KHR_materials_")
+
+
+def _shown(p: Path) -> str:
+    """A path as messages name it: relative to the cwd when below it, else absolute (``/``-separated)."""
+    rel = os.path.relpath(p)
+    return Path(rel if not rel.startswith("..") else os.path.abspath(p)).as_posix()
 
 
 @dataclass
@@ -226,6 +234,7 @@ class GltfWriter:
         self._counts: dict[int, int] | None = None  # accessor -> how many places name it
         self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
         self._alias: set[int] | None = None
+        self._shared_why: str | None = None  # why the buffer files cannot change ("" they can), once known
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -431,6 +440,9 @@ class GltfWriter:
         """Why ``edits`` (one fix on one object) cannot be written to this file, or None."""
         try:
             src = self._source()
+            shared = self._shared_buffer(src)
+            if shared:
+                raise _Refused(shared)
             repack = False
             for e in edits:
                 repack |= self._check(src, e)
@@ -539,6 +551,29 @@ class GltfWriter:
         if len(paths) != len(set(paths)):
             return "two buffers name the same file"
         return None
+
+    def _shared_buffer(self, src: _Src) -> str:
+        """Why the file's buffer files cannot change: one of them is read by another glTF too (found as
+        ``rigcheck.resources.referrers`` finds the assets a ``.bin`` belongs to: the glTF files of its
+        folder and the folders above it, up to the work tree or the cwd); "" when none is. Every edit
+        of the file is refused then (an in-place edit would change the other asset's data too, a
+        re-pack would move it)."""
+        if self._shared_why is None:
+            from ..resources import referrers, search_bound
+            from ..words import printable
+
+            self._shared_why = ""
+            me = os.path.realpath(self.path)
+            for b in src.buffers:
+                if b.kind != "file" or b.path is None:
+                    continue
+                bin_path = Path(os.path.abspath(b.path))
+                others = [r for r in referrers(bin_path, search_bound(bin_path, None)) if os.path.realpath(r) != me]
+                if others:
+                    name, other = (printable(_shown(p)) for p in (bin_path, others[0]))
+                    self._shared_why = f"its buffer file {name} is also used by {other}"
+                    break
+        return self._shared_why
 
     # -- writing ----------------------------------------------------------------------
     def write(self, plan: FixPlan) -> dict[Path, bytes]:
