@@ -16,7 +16,8 @@ there), asks the writer for the new contents (``Writer.write``) and stores them:
 
 The file is then linted again (the written file, the copy, or the temporary one) and that lint is the
 file's result: the exit code is lint's after fixing (ruff's). Safety net: a diagnostic the re-lint has
-and the file had not before (by ``rigcheck.fingerprint`` identity, counted) reverts the file's fixes
+and the file had not before (by ``rigcheck.fingerprint`` identity, counted; a clip's findings by code,
+kind and clip: ``_identities``) reverts the file's fixes
 (the original bytes are put back, a copy is removed) and every applied fix of the file is reported
 with ``reverted`` (the new codes); the result is then the original's lint.
 
