@@ -5,7 +5,8 @@ the lint findings before and after.
 
 Each file is copied (with the buffers, images and layers it names) into a scratch folder and fixed there: the
 corpus is never written. Findings are counted by code (isolated settings: the default profile); "new" lists
-findings the fixed file has that the original had not (by ``rigcheck.fingerprint`` identity), which must be none.
+findings the fixed file has that the original had not (as ``rigcheck fix``'s safety net counts them:
+``rigcheck.fixes.run.identities``, a clip's findings by code, kind and clip), which must be none.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from pathlib import Path
 
 from rigcheck.api import is_asset_name, lint_files
 from rigcheck.engine import load_builtin_rules
-from rigcheck.fingerprint import numbered_identities
 from rigcheck.fixes import FixPlan
+from rigcheck.fixes.run import clip_sites, identities
+from rigcheck.loaders import load
 from rigcheck.testing.fixing import copy_asset, fix_in_place
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,8 +35,8 @@ def codes(diags: list[dict]) -> Counter:
     return Counter(d["code"] for d in diags)
 
 
-def idents(diags: list[dict]) -> Counter:
-    return Counter(i for i, _ in numbered_identities(diags))
+def idents(diags: list[dict], clips: list) -> Counter:
+    return identities(diags, clips)
 
 
 def show(c: Counter) -> str:
@@ -71,9 +73,10 @@ def main(argv: list[str]) -> int:
                 dst = copy_asset(src, Path(tmp))
                 plan = fix_in_place(dst, unsafe=unsafe)
                 after = findings(dst)
-                new = idents(after) - idents(before)
+                clips = clip_sites(load(src, src.name))
+                new = idents(after, clips) - idents(before, clips)
             left = Counter({k: v for k, v in codes(after).items() if k in fixable})
-            cells += [applied(plan), show(left) + (f" **new: {show(Counter(i[0] for i in new))}**" if new else "")]
+            cells += [applied(plan), show(left) + (f" **new: {show(Counter(k[0] for k in new))}**" if new else "")]
             for r in refused(plan):
                 reasons[r.split(":", 1)[0] + ":" + r.split(":", 1)[1][:90]] += 1
             totals["files fixed" + (" (unsafe)" if unsafe else "")] += bool(plan.applied)

@@ -103,10 +103,14 @@ def _in_clip(site: dict[str, Any], clips: list[tuple[str | None, str | None]]) -
 
 
 def _identities(diags: list[Diagnostic], clips: list[tuple[str | None, str | None]]) -> Counter[Any]:
-    """The findings of a file, counted by ``rigcheck.fingerprint`` identity, but a clip's findings by their
-    code, kind and clip: their site is the clip's *worst* channel (``/animations/0/channels/7``, a joint),
-    which a fix that drops channels or keys renumbers or moves, without any new finding."""
-    dicts = [d.to_dict() for d in diags]
+    return identities([d.to_dict() for d in diags], clips)
+
+
+def identities(dicts: list[dict[str, Any]], clips: list[tuple[str | None, str | None]]) -> Counter[Any]:
+    """The findings of a file (report dicts), counted by ``rigcheck.fingerprint`` identity, but a clip's
+    findings (``clips``: ``clip_sites`` of the asset) by their code, kind and clip: their site is the
+    clip's *worst* channel (``/animations/0/channels/7``, a joint), which a fix that drops channels or
+    keys renumbers or moves, without any new finding. Each key starts with the finding's code."""
     out: Counter[Any] = Counter()
     for d, (ident, n) in zip(dicts, numbered_identities(dicts), strict=True):
         clip = _in_clip(d.get("site") or {}, clips)
@@ -417,4 +421,4 @@ def found_resources(asset: Asset) -> list[Path]:
     return [Path(os.path.abspath(r.path)) for r in asset.resources if r.found]
 
 
-__all__ = ["MODES", "FixSettings", "NotWritten", "fix_file", "found_resources"]
+__all__ = ["MODES", "FixSettings", "NotWritten", "clip_sites", "fix_file", "found_resources", "identities"]
