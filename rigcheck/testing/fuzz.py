@@ -1431,12 +1431,13 @@ def _worker_main(root: str, memory_mb: int, out_fd: int) -> None:
         send(Outcome(failures, exit_code, codes, seconds))
 
 
-_FIX_BUGS = ("the writer stopped", "the fixes stopped", "internal error", "could not be reverted")
+# a writer or fix that raised (the glTF writer's refuse turns its own exception into "cannot judge")
+_FIX_BUGS = ("the writer stopped", "the fixes stopped", "internal error", "could not be reverted", "cannot judge")
 
 
 def _fix_failures(result: Any, folder: str, inputs: set[str]) -> list[Failure]:
     """What ``rigcheck fix`` did wrong on an input (the fix target): a writer or fix that raised (its
-    message says "stopped" or "internal error"), and files it left in the input's folder (a temporary
+    message says "stopped", "internal error" or "cannot judge"), and files it left in the input's folder (a temporary
     ``.rigcheck-fix.tmp``, or any file that is not one of the input's)."""
     out: list[Failure] = []
     texts = list(result.warnings)
