@@ -83,7 +83,7 @@ def main(argv: list[str]) -> int:
                 after = findings(dst)
                 new = idents(after) - idents(before)
             left = Counter({k: v for k, v in codes(after).items() if k in fixable})
-            cells += [applied(plan), show(left) + (f" **new: {show(Counter(i[0] for i in new))}**" if new else "")]
+            cells += [applied(plan), show(left) + (f" **new: {show(Counter(k[0] for k in new))}**" if new else "")]
             for r in refused(plan):
                 reasons[r.split(":", 1)[0] + ":" + r.split(":", 1)[1][:90]] += 1
             totals["files fixed" + (" (unsafe)" if unsafe else "")] += bool(plan.applied)

@@ -63,7 +63,7 @@ def test_a_buffer_file_another_gltf_also_reads_is_not_rewritten(tmp_path, capsys
     code, report = run(capsys, "fix", "--select", "CLP008", "a.gltf")
     (fix,) = report["files"][0]["fixes"]
     assert fix["code"] == "CLP008"
-    assert fix["refused"] == "the key times accessor 9's buffer file a.bin is also read by b.gltf"
+    assert fix["refused"] == "its buffer file a.bin is also used by b.gltf"
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
     assert code == 0
     # alone, a.gltf's buffer is its own: fixed

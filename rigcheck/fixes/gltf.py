@@ -20,11 +20,12 @@ original layout (indent, separators, ASCII escaping), every other property in it
 
 ``refuse`` says why an object's edits cannot be written ("not fixable here: <reason>"): compressed
 data, sparse accessors, accessors without readable bytes (re-read with the ``limits`` the asset was
-loaded with), accessors whose bytes another accessor also reads, a ``.bin`` two buffers or another glTF/GLB file
-of its folder (or of the folders up to the asset's) also names, values a component type cannot
-hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
+loaded with), accessors whose bytes another accessor also reads, a ``.bin`` two buffers name, values a
+component type cannot hold, instances of one primitive (several nodes) whose fixes differ, the last channel of an
 animation, a data URI that would outgrow max-data-uri-bytes, and size-changing edits in a file that
-uses an extension whose references rigcheck cannot renumber (or meshopt). Whatever ``refuse``
+uses an extension whose references rigcheck cannot renumber (or meshopt), and every edit of a file
+whose buffer file another glTF reads too (``resources.referrers``: fixing one would break the other).
+Whatever ``refuse``
 accepts, ``write`` writes; it never raises on a file (what it cannot judge it refuses).
 """
 
@@ -72,6 +73,12 @@ DIVISOR = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 4294967
 
 def _known(ext: str) -> bool:
     return ext in RENUMBERED or ext in NO_REFERENCES or ext.startswith("KHR_materials_")
+
+
+def _shown(p: Path) -> str:
+    """A path as messages name it: relative to the cwd when below it, else absolute (``/``-separated)."""
+    rel = os.path.relpath(p)
+    return Path(rel if not rel.startswith("..") else os.path.abspath(p)).as_posix()
 
 
 @dataclass
@@ -227,7 +234,7 @@ class GltfWriter:
         self._counts: dict[int, int] | None = None  # accessor -> how many places name it
         self._repack_refusal: str | None = None  # why no re-pack is possible ("" none), once known
         self._alias: set[int] | None = None
-        self._sharers: dict[Path, str | None] | None = None  # buffer file -> another glTF that names it
+        self._shared_why: str | None = None  # why the buffer files cannot change ("" they can), once known
 
     # -- the file ---------------------------------------------------------------------
     def _source(self) -> _Src:
@@ -332,9 +339,6 @@ class GltfWriter:
             )
             if twin is not None:  # two copies of the file's bytes, each written whole: one edit would be lost
                 raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also buffer {twin}'s")
-            other = self._also_read_by(target)
-            if other is not None:
-                raise _Refused(f"the {what} accessor {k}'s buffer file {target.name} is also read by {other}")
         extent = acc.stride * (acc.count - 1) + acc.last if acc.count else 0
         if bv.offset + acc.offset + extent > len(src.data[bv.buffer]):
             raise _Refused(f"the {what} accessor {k}'s bytes are past the end of its buffer")
@@ -377,33 +381,6 @@ class GltfWriter:
             return None
         target = Path(os.path.abspath(res.path))
         return target if _inside(target, self.path) else None
-
-    def _also_read_by(self, target: Path) -> str | None:
-        """Another glTF/GLB file that names the buffer file ``target`` (its name, relative to the asset's
-        folder), or None. Writing a shared ``.bin`` for this asset would change the other one's data (a
-        re-pack moves the bytes under its bufferViews). A buffer URI never leaves its file's folder, so
-        the files that can name ``target`` are in its folder or above; the folders from ``target``'s up to
-        the asset's are looked at (JSON of at most ``SHARED_SCAN_BYTES``; larger files are not read)."""
-        if self._sharers is None:
-            self._sharers = {}
-        if target in self._sharers:
-            return self._sharers[target]
-        found = None
-        real = os.path.realpath(target)
-        folder = Path(os.path.abspath(self.path)).parent
-        here = Path(os.path.abspath(target)).parent
-        dirs = [here]
-        while here != folder and folder in here.parents:
-            here = here.parent
-            dirs.append(here)
-        me = os.path.realpath(self.path)
-        for d in dirs:
-            other = next((f for f in _folder_buffers(d).get(real, []) if os.path.realpath(f) != me), None)
-            if other is not None:
-                found = os.path.relpath(other, folder).replace(os.sep, "/")
-                break
-        self._sharers[target] = found
-        return found
 
     def _prim(self, src: _Src, mesh: SkinnedMesh) -> tuple[int, int, dict[str, Any], list[tuple[Any, Any]]]:
         """``(m, p, attributes, [(JOINTS_n accessor, WEIGHTS_n accessor)...])`` of a mesh, checked."""
@@ -475,6 +452,9 @@ class GltfWriter:
         """Why ``edits`` (one fix on one object) cannot be written to this file, or None."""
         try:
             src = self._source()
+            shared = self._shared_buffer(src)
+            if shared:
+                raise _Refused(shared)
             repack = False
             for e in edits:
                 repack |= self._check(src, e)
@@ -598,6 +578,29 @@ class GltfWriter:
         if len(paths) != len(set(paths)):
             return "two buffers name the same file"
         return None
+
+    def _shared_buffer(self, src: _Src) -> str:
+        """Why the file's buffer files cannot change: one of them is read by another glTF too (found as
+        ``rigcheck.resources.referrers`` finds the assets a ``.bin`` belongs to: the glTF files of its
+        folder and the folders above it, up to the work tree or the cwd); "" when none is. Every edit
+        of the file is refused then (an in-place edit would change the other asset's data too, a
+        re-pack would move it)."""
+        if self._shared_why is None:
+            from ..resources import referrers, search_bound
+            from ..words import printable
+
+            self._shared_why = ""
+            me = os.path.realpath(self.path)
+            for b in src.buffers:
+                if b.kind != "file" or b.path is None:
+                    continue
+                bin_path = Path(os.path.abspath(b.path))
+                others = [r for r in referrers(bin_path, search_bound(bin_path, None)) if os.path.realpath(r) != me]
+                if others:
+                    name, other = (printable(_shown(p)) for p in (bin_path, others[0]))
+                    self._shared_why = f"its buffer file {name} is also used by {other}"
+                    break
+        return self._shared_why
 
     # -- writing ----------------------------------------------------------------------
     def write(self, plan: FixPlan) -> dict[Path, bytes]:
@@ -1142,71 +1145,6 @@ def _remap(n: int, drop: list[int]) -> dict[int | None, int]:
         if i not in gone:
             out[i] = j
             j += 1
-    return out
-
-
-SHARED_SCAN_BYTES = 64 * 2**20
-"""The largest JSON (a ``.gltf``, a GLB's JSON chunk) ``GltfWriter._also_read_by`` reads."""
-
-
-_FOLDERS: dict[tuple[str, int, int], dict[str, list[Path]]] = {}
-
-
-def _folder_buffers(d: Path) -> dict[str, list[Path]]:
-    """The real path of every buffer file the glTF/GLB files of folder ``d`` name -> those files (sorted).
-    Kept per process while the folder's listing is unchanged (its names and mtime), so that fixing the N
-    files of a folder reads each of them once, not N times (fixes never change a buffer's URI)."""
-    try:
-        names = sorted(os.listdir(d))
-        key = (str(d), os.stat(d).st_mtime_ns, hash(tuple(names)))
-    except OSError:
-        return {}
-    if key in _FOLDERS:
-        return _FOLDERS[key]
-    out: dict[str, list[Path]] = {}
-    for name in names:
-        if name.lower().endswith((".gltf", ".glb")):
-            f = d / name
-            for uri in _buffer_uris(f):
-                out.setdefault(os.path.realpath(d / uri), []).append(f)
-    if len(_FOLDERS) >= 256:
-        _FOLDERS.clear()
-    _FOLDERS[key] = out
-    return out
-
-
-def _buffer_uris(path: Path) -> list[str]:
-    """The relative file URIs of the buffers of the glTF/GLB file ``path`` (as the loader reads them:
-    percent-decoded, inside its folder); [] for a file that cannot be read or parsed."""
-    import struct
-
-    from ..loaders._uri import split_uri
-
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(20)
-            if head[:4] == b"glTF":
-                if len(head) < 20 or head[16:20] != b"JSON":
-                    return []
-                size = struct.unpack("<I", head[12:16])[0]
-                if size > SHARED_SCAN_BYTES:
-                    return []
-                text = fh.read(size)
-            else:
-                if os.fstat(fh.fileno()).st_size > SHARED_SCAN_BYTES:
-                    return []
-                text = head + fh.read()
-        doc = json.loads(text.rstrip(b" \x00").decode("utf-8"))
-    except (OSError, ValueError, RecursionError):
-        return []
-    buffers = doc.get("buffers") if isinstance(doc, dict) else None
-    out = []
-    for b in buffers if isinstance(buffers, list) else []:
-        uri = b.get("uri") if isinstance(b, dict) else None
-        if isinstance(uri, str):
-            parts, why = split_uri(uri)
-            if not why:
-                out.append("/".join(parts))
     return out
 
 
