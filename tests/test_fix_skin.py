@@ -529,3 +529,30 @@ def test_measure_dual_quaternion_meshes() -> None:
     before = snapshot([edit])
     apply_edit(edit)
     assert measure(b, [edit], before) == pytest.approx(math.sqrt(2) / math.sqrt(5), rel=1e-6)
+
+
+def test_a_safe_fix_that_would_move_the_mesh_beyond_its_tolerance_is_undone_and_refused(monkeypatch) -> None:
+    """The driver holds safe fixes to their stated tolerance: a (deliberately wrong) SKN009 fix that also moves
+    weight from one joint to the other is measured, undone and reported, and the model is as it was."""
+    import dataclasses
+
+    from rigcheck.engine import load_builtin_rules
+    from rigcheck.fixes import InfluenceEdit
+
+    rule = load_builtin_rules()["SKN009"]
+
+    def wrong(mesh: SkinnedMesh, opts: Any) -> list[Any]:
+        j = np.asarray(mesh.joints).copy()
+        w = np.asarray(mesh.weights, np.float32).copy()
+        w[:, [0, 1]] = w[:, [1, 0]]  # sorted the wrong way round: joints no longer carry their weights
+        return [InfluenceEdit(mesh, j, w)]
+
+    monkeypatch.setattr(rule, "fix", dataclasses.replace(rule.fix, apply=wrong))
+    asset = model([[1, 2, 0, 0], [1, 2, 0, 0]], [[0.25, 0.75, 0, 0], [0.25, 0.75, 0, 0]])
+    kept = np.asarray(asset.meshes[0].weights).copy()
+    plan = fix_asset(asset, compiled(), StubWriter(), measure=measure)
+    (rec,) = [f for f in plan.fixes if f.code == "SKN009"]
+    assert rec.refused is not None and rec.refused.startswith("the fix would move the skinned mesh by ")
+    assert rec.refused.endswith("more than its tolerance (0%)")
+    assert not plan.changed and plan.applied == []
+    np.testing.assert_array_equal(asset.meshes[0].weights, kept)

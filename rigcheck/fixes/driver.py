@@ -96,7 +96,8 @@ def fix_asset(
 
     ``writer`` None: the format has no writer (``no_writer`` says why, e.g. "rigcheck writes no FBX
     files"): every fix the rules would make is recorded as refused. ``measure``: the displacement of
-    each applied fix (None: not measured)."""
+    each applied fix (None: not measured); a safe fix whose measured displacement exceeds its
+    ``Fix.tolerance`` is undone (that pass of it) and, if it had made no change yet, recorded as refused."""
     from ..loops import loops
 
     for clip in asset.clips:
@@ -104,6 +105,7 @@ def fix_asset(
     plan = FixPlan()
     records: dict[tuple[str, int], AppliedFix] = {}
     first: dict[tuple[str, int], list[tuple[Edit, tuple]]] = {}  # each fix's state before its first edit
+    capped: set[tuple[str, int]] = set()  # safe fixes stopped at their tolerance (no further passes)
     fixable = [r for r in sorted(compiled.rules, key=lambda x: x.code) if r.fix is not None and r.target is not None]
     fixable = [r for r in fixable if r.fix.safe or unsafe]
     for _ in range(MAX_PASSES):
@@ -111,7 +113,7 @@ def fix_asset(
         for r in fixable:
             for obj in TARGETS[r.target](asset):
                 key = (r.code, id(obj))
-                if key in records and records[key].refused is not None:
+                if key in capped or (key in records and records[key].refused is not None):
                     continue
                 if not unsafe and not r.fix.safe_on(obj):
                     continue
@@ -149,16 +151,32 @@ def fix_asset(
                 if elements == 0 and not any(isinstance(e, DropChannel) for e in edits):
                     swap(before)  # the fix reproduced what is there: not a change (and no endless passes)
                     continue
-                changed = True
-                _track(plan, edits)
                 displacement = None
                 if measure is not None:
+                    state = first.setdefault(key, [])
+                    known = len(state)
                     try:
                         with quiet_numpy():
-                            since = _since_first(first.setdefault(key, []), before)
+                            since = _since_first(state, before)
                             displacement = measure(asset, [e for e, _ in since], since)
                     except Exception:
                         displacement = None
+                    limit = r.fix.tolerance
+                    if displacement is not None and r.fix.safe_on(obj) and displacement > limit * (1 + 1e-6) + 1e-12:
+                        # a safe fix never moves the mesh beyond its stated tolerance: this pass is undone
+                        swap(before)
+                        del state[known:]
+                        capped.add(key)
+                        if key not in records:
+                            why = (
+                                f"the fix would move the skinned mesh by {100 * displacement:.3g}% of its size, "
+                                f"more than its tolerance ({100 * limit:.3g}%)"
+                            )
+                            records[key] = _record(r, obj, why)
+                            plan.fixes.append(records[key])
+                        continue
+                changed = True
+                _track(plan, edits)
                 rec = records.get(key)
                 if rec is None:
                     rec = records[key] = _record(r, obj, None)
