@@ -59,7 +59,7 @@ def install() -> None:
     if "TST901" in engine.REGISTRY:
         return
     rules = [
-        ("TST901", "fake-bad-name", "error", "BAD", Fix(True, "rename the mesh", _edit)),
+        ("TST901", "fake-bad-name", "error", "BAD", Fix(True, "rename the mesh", _edit, tolerance=0.05)),
         ("TST902", "fake-unsafe-name", "warning", "UNS", Fix(False, "rename the mesh (unsafe)", _edit)),
         ("TST903", "fake-new-finding", "error", "OK_", None),
     ]

@@ -104,7 +104,7 @@ def test_a_fix_applied_in_several_passes_reports_its_whole_displacement(tmp_path
         "warning",
         "w00 above 0.65",
         messages={"heavy": "h"},
-        fix=Fix(True, "lower w00 by 0.1", step),
+        fix=Fix(True, "lower w00 by 0.1", step, tolerance=1.0),
     )(check)
     try:
         b, _ = skinned_chain()
