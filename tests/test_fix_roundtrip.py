@@ -10,12 +10,12 @@ SMD) are left alone with a reason.
 from __future__ import annotations
 
 import json
-import shutil
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import pytest
+from khronos import khronos_entries
 
 from rigcheck.api import lint_files
 from rigcheck.engine import load_builtin_rules
@@ -139,30 +139,9 @@ def test_every_fix_is_applied_to_a_bad_fixture_of_its_rule(tmp_path: Path) -> No
     assert shown == set(fixable_codes())
 
 
-KHRONOS = ROOT / "scripts" / "khronos_validate.mjs"
-
-
 def khronos(paths: list[Path]) -> dict[Path, Counter]:
     """The Khronos glTF-Validator's messages per file, counted by (code, severity); infos and hints included."""
-    import os
-    import subprocess
-
-    if shutil.which("node") is None:
-        pytest.skip("node is not installed")
-    probe = subprocess.run(["node", str(KHRONOS), "--probe"], capture_output=True, text=True, cwd=KHRONOS.parent)
-    if probe.returncode != 0:
-        if os.environ.get("CI"):  # .ci/run installs it: missing there is a failure
-            pytest.fail(f"gltf-validator is not installed in scripts/: {probe.stderr.strip()[:200]}")
-        pytest.skip("gltf-validator not found (npm ci in scripts/)")
-    run = subprocess.run(
-        ["node", str(KHRONOS), *map(str, paths)], capture_output=True, text=True, check=True, cwd=KHRONOS.parent
-    )
-    out = {}
-    for line in run.stdout.splitlines():
-        entry = json.loads(line)
-        out[Path(entry["file"])] = Counter((m["code"], m["severity"]) for m in entry["messages"])
-    assert len(out) == len(paths)
-    return out
+    return {f: Counter((m["code"], m["severity"]) for m in e["messages"]) for f, e in khronos_entries(paths).items()}
 
 
 def fixed_copies(sources: list[Path], tmp_path: Path, with_resources: bool) -> list[tuple[Path, Path]]:

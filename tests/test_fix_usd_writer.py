@@ -142,6 +142,13 @@ def _channel(clip, attr: str, joint: str):
     return next(c for c in clip.channels if c.site.path.endswith("." + attr) and c.site.joint == joint)
 
 
+def _move_a(asset):
+    """A key edit of joint A's translations (a sublayer's value in the tests that use it)."""
+    clip = asset.clips[0]
+    ch = _channel(clip, "translations", "A")
+    return [KeyEdit(clip, ch, None, np.asarray([[1, 0, 0]], np.float32))]
+
+
 def _fix(path: Path, edits_of, edit_references: bool = False):
     """Load, make the edits (``edits_of(asset)``), ask the writer, apply, write: ``(writer, reason, out)``."""
     asset = load(path)
@@ -517,12 +524,7 @@ def test_symlinked_layer_in_folder_refused(tmp_path):
     header = HEADER.replace(")\n", "    subLayers = [@anim.usda@]\n)\n", 1)
     path = _write(tmp_path / "root.usda", _stage_text(anim="", header=header))
 
-    def edits(asset):
-        clip = asset.clips[0]
-        ch = _channel(clip, "translations", "A")
-        return [KeyEdit(clip, ch, None, np.asarray([[1, 0, 0]], np.float32))]
-
-    _, reason, _ = _fix(path, edits, edit_references=True)
+    _, reason, _ = _fix(path, _move_a, edit_references=True)
     assert reason == "the value is authored in anim.usda, which is no layer file the loader read in the folder"
 
 
@@ -645,12 +647,7 @@ def test_layer_of_another_package_refused(tmp_path):
     header = HEADER.replace(")\n", "    subLayers = [@anim.usdz@]\n)\n", 1)
     path = _write(tmp_path / "root.usda", _stage_text(anim="", header=header))
 
-    def edits(asset):
-        clip = asset.clips[0]
-        ch = _channel(clip, "translations", "A")
-        return [KeyEdit(clip, ch, None, np.asarray([[1, 0, 0]], np.float32))]
-
-    _, reason, _ = _fix(path, edits, edit_references=True)
+    _, reason, _ = _fix(path, _move_a, edit_references=True)
     assert reason == "the value is authored in anim.usdz, a layer inside another package"
 
 

@@ -7,18 +7,13 @@ listed here with their reason; and where both judge the same property they agree
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
 from pathlib import Path
 
-import pytest
+from khronos import khronos_entries
 
 from rigcheck.api import lint_files
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "scripts" / "khronos_validate.mjs"
 FIXTURES = ROOT / "fixtures"
 
 # Good fixtures the validator does not call clean, and why rigcheck differs on purpose.
@@ -31,22 +26,10 @@ DIVERGENCES = {
 
 
 def validate(paths: list[Path]) -> dict[str, dict]:
-    if shutil.which("node") is None:
-        pytest.skip("node is not installed")
-    probe = subprocess.run(["node", str(SCRIPT), "--probe"], capture_output=True, text=True, cwd=SCRIPT.parent)
-    if probe.returncode != 0:
-        if os.environ.get("CI"):  # .ci/run installs it: missing there is a failure
-            pytest.fail(f"gltf-validator is not installed in scripts/: {probe.stderr.strip()[:200]}")
-        pytest.skip("gltf-validator not found (npm ci in scripts/)")
-    run = subprocess.run(
-        ["node", str(SCRIPT), *map(str, paths)], capture_output=True, text=True, check=True, cwd=SCRIPT.parent
-    )
+    """The validator's entry per file, by its name relative to ``fixtures/`` (or its full path)."""
     out = {}
-    for line in run.stdout.splitlines():
-        entry = json.loads(line)
-        file = Path(entry["file"])
+    for file, entry in khronos_entries(paths).items():
         out[file.relative_to(FIXTURES).as_posix() if file.is_relative_to(FIXTURES) else str(file)] = entry
-    assert len(out) == len(paths)
     return out
 
 
